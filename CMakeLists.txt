@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.20)
+project(demoplan VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+option(DEMOPLAN_BUILD_TESTS "Build the test suite" ON)
+option(DEMOPLAN_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
+
+# Every external dependency is found here, once.
+include(DemoplanDependencies)
+
+if(DEMOPLAN_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+include(DemoplanHelpers)
+
+add_subdirectory(schemas)
+add_subdirectory(stages)
+add_subdirectory(reports)
+add_subdirectory(datasets)
+add_subdirectory(pipeline)
+if(DEMOPLAN_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(DEMOPLAN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,52 @@
+# All find_package calls of the project. Targets below link what they use.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CGAL 5.5 REQUIRED)
+find_package(SuiteSparse REQUIRED COMPONENTS CHOLMOD)
+find_package(urdfdom REQUIRED)
+find_package(fcl 0.7 REQUIRED)
+find_package(octomap REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nanoflann REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(spdlog REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(assimp REQUIRED)
+
+# Spectra is header-only and ships no CMake config on Debian 12.
+find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsSolver.h REQUIRED)
+add_library(demoplan_spectra INTERFACE)
+target_include_directories(demoplan_spectra SYSTEM INTERFACE ${SPECTRA_INCLUDE_DIR})
+target_link_libraries(demoplan_spectra INTERFACE Eigen3::Eigen)
+add_library(Spectra::Spectra ALIAS demoplan_spectra)
+
+# HDF5's FindHDF5 exports variables on older CMake; wrap them in one target.
+add_library(demoplan_hdf5 INTERFACE)
+target_include_directories(demoplan_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(demoplan_hdf5 INTERFACE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+target_compile_definitions(demoplan_hdf5 INTERFACE ${HDF5_DEFINITIONS} ${HDF5_C_DEFINITIONS})
+add_library(HDF5::C ALIAS demoplan_hdf5)
+
+# urdfdom exports plain variables.
+add_library(demoplan_urdfdom INTERFACE)
+target_include_directories(demoplan_urdfdom SYSTEM INTERFACE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(demoplan_urdfdom INTERFACE ${urdfdom_LIBRARIES})
+add_library(urdfdom::urdfdom ALIAS demoplan_urdfdom)
+
+# octomap exports plain variables.
+add_library(demoplan_octomap INTERFACE)
+target_include_directories(demoplan_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(demoplan_octomap INTERFACE ${OCTOMAP_LIBRARIES})
+add_library(octomap::octomap ALIAS demoplan_octomap)
+
+if(DEMOPLAN_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  find_program(DEMOPLAN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+endif()
+if(DEMOPLAN_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,48 @@
+#ifndef DEMOPLAN_SCHEMAS_EMBEDDING_H_
+#define DEMOPLAN_SCHEMAS_EMBEDDING_H_
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "schemas/artifact.h"
+
+namespace demoplan {
+
+// One method's embedding of the trajectory samples.
+struct MethodEmbedding {
+  // Points x dmax; column d holds coordinate d (descending eigenvalue).
+  Eigen::MatrixXd coords;
+  // dmax eigenvalues of the double-centred matrix (Isomap variants) or
+  // squared singular values / (N-1) (SVD), descending.
+  Eigen::VectorXd eigenvalues;
+  // Embedded point -> row of the stacked trajectories.
+  std::vector<std::int64_t> point_index;
+  // SVD only: the mean and the principal axes (dmax x channels), so that
+  // out-of-sample points can be projected.
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd components;
+  // How it was computed: "exact" or "landmark", landmark count, solver.
+  nlohmann::json info = nlohmann::json::object();
+};
+
+// The `embedding` artifact: "svd", "isomap", "stisomap".
+struct Embeddings {
+  static constexpr const char* kType = "embedding";
+
+  int dmax = 0;
+  std::map<std::string, MethodEmbedding> methods;
+  std::string summary;
+
+  const MethodEmbedding& Method(const std::string& name) const;  // throws InputError
+  Artifact ToArtifact() const;
+  static Embeddings FromArtifact(const Artifact& artifact);
+};
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_SCHEMAS_EMBEDDING_H_

@@ -1,0 +1,75 @@
+#include "schemas/params.h"
+
+#include <gtest/gtest.h>
+
+namespace demoplan {
+namespace {
+
+struct ToyOptions {
+  int k = 8;
+  int landmarks = 0;
+  double lambda = 100.0;
+  bool trim = true;
+  std::string smoother = "whittaker";
+};
+
+const ParamTable<ToyOptions>& Table() {
+  static const ParamTable<ToyOptions> table =
+      ParamTable<ToyOptions>("toy")
+          .Int("k", &ToyOptions::k, 1, 1000, "neighbours")
+          .Int("landmarks", &ToyOptions::landmarks, 0, 1e7, "landmarks", {{"auto", -1}})
+          .Double("lambda", &ToyOptions::lambda, 0, 1e12, "smoothing")
+          .Bool("trim", &ToyOptions::trim, "trim idle")
+          .Choice("smoother", &ToyOptions::smoother, {"none", "whittaker", "savgol"}, "smoother");
+  return table;
+}
+
+TEST(Params, DefaultsComeFromTheStruct) {
+  const auto& decls = Table().Decls();
+  ASSERT_EQ(decls.size(), 5u);
+  EXPECT_EQ(decls[0].name, "toy.k");
+  EXPECT_EQ(decls[0].default_value, 8);
+  EXPECT_EQ(decls[4].default_value, "whittaker");
+  EXPECT_EQ(Table().ToJson(ToyOptions{})["toy.landmarks"], 0);
+}
+
+TEST(Params, TextIsCoercedToTheDeclaredType) {
+  const auto& d = Table().Decls();
+  EXPECT_EQ(ParseParamText(d[0], "10", "--set"), 10);
+  EXPECT_EQ(ParseParamText(d[1], "auto", "--set"), "auto");
+  EXPECT_EQ(ParseParamText(d[2], "1e3", "--set").get<double>(), 1000.0);
+  EXPECT_EQ(ParseParamText(d[3], "no", "--set"), false);
+  // An integer given for a float is stored as a float, so keys agree.
+  EXPECT_TRUE(CoerceParam(d[2], 5, "file").is_number_float());
+  ToyOptions o = Table().Parse({{"toy.landmarks", "auto"}, {"toy.k", 3}});
+  EXPECT_EQ(o.landmarks, -1);
+  EXPECT_EQ(o.k, 3);
+  EXPECT_EQ(Table().ToJson(o)["toy.landmarks"], "auto");
+}
+
+TEST(Params, BadValuesNameTheParameterAndWhatIsAllowed) {
+  const auto& d = Table().Decls();
+  try {
+    ParseParamText(d[0], "0", "--set");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "--set: toy.k = 0: expected an integer in [1, 1000]");
+  }
+  EXPECT_THROW(ParseParamText(d[0], "8.5", "--set"), InputError);
+  EXPECT_THROW(ParseParamText(d[0], "abc", "--set"), InputError);
+  EXPECT_THROW(ParseParamText(d[2], "nan", "--set"), InputError);
+  try {
+    ParseParamText(d[4], "savgo", "params.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'savgol'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Params, DidYouMeanFindsNearNames) {
+  EXPECT_EQ(DidYouMean("neighbours.kk", {"neighbours.k", "embed.dims"}), "neighbours.k");
+  EXPECT_EQ(DidYouMean("zzzzzz", {"neighbours.k", "embed.dims"}), "");
+}
+
+}  // namespace
+}  // namespace demoplan
