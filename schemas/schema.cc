@@ -1,5 +1,7 @@
 #include "schemas/schema.h"
 
+#include <fnmatch.h>
+
 #include <map>
 #include <mutex>
 #include <regex>
@@ -99,6 +101,7 @@ void ValidateArtifact(const Artifact& artifact, const std::string& where) {
   for (const auto& d : schema.at("datasets")) {
     const std::string name = d.at("name");
     declared[name] = &d;
+    if (name.find('*') != std::string::npos) continue;
     if (!artifact.Has(name)) {
       if (d.value("optional", false)) continue;
       throw InputError(where, "dataset '" + name + "' is missing (schema " + label + ")");
@@ -141,7 +144,25 @@ void ValidateArtifact(const Artifact& artifact, const std::string& where) {
       }
     }
   }
-  for (const auto& [name, _] : artifact.arrays()) {
+  // A declared name with a wildcard ("files/*") admits any dataset it
+  // matches, of the declared dtype and rank.
+  for (const auto& [name, array] : artifact.arrays()) {
+    if (declared.count(name)) continue;
+    const nlohmann::json* pattern = nullptr;
+    for (const auto& [declared_name, d] : declared) {
+      if (declared_name.find('*') != std::string::npos &&
+          fnmatch(declared_name.c_str(), name.c_str(), 0) == 0) {
+        pattern = d;
+      }
+    }
+    if (pattern != nullptr) {
+      if ((*pattern)["dtype"] != DTypeName(array.dtype()) ||
+          (*pattern)["shape"].size() != array.shape.size()) {
+        throw InputError(where, "dataset '" + name + "' does not match " +
+                                    (*pattern)["name"].get<std::string>() + " of schema " + label);
+      }
+      continue;
+    }
     if (!declared.count(name)) {
       throw InputError(where, "dataset '" + name + "' is not part of schema " + label);
     }

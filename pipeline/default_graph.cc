@@ -1,0 +1,12 @@
+#include "pipeline/stage_graph.h"
+#include "pipeline/stages.h"
+
+namespace demoplan {
+
+StageGraph DefaultStageGraph() {
+  std::vector<StageDef> stages;
+  // One line per stage; the graph orders them by their inputs.
+  return StageGraph(std::move(stages));
+}
+
+}  // namespace demoplan

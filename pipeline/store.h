@@ -1,0 +1,63 @@
+#ifndef DEMOPLAN_PIPELINE_STORE_H_
+#define DEMOPLAN_PIPELINE_STORE_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "schemas/artifact.h"
+
+namespace demoplan {
+
+// The artifacts of one workdir: <workdir>/store/<type>/<key>.h5, each with a
+// <key>.h5.sha256 beside it holding the digest of the whole file. An
+// artifact is trusted only when both exist and agree; the digest is written
+// after the file is complete, so a run killed at any moment leaves nothing a
+// later run trusts.
+class Store {
+ public:
+  explicit Store(std::string workdir);
+
+  const std::string& workdir() const { return workdir_; }
+  std::string PathFor(const std::string& type, const std::string& key) const;
+
+  // The artifact stored under this key, if present and intact. A present but
+  // corrupt one is reported through `problem` and treated as absent.
+  bool Contains(const std::string& type, const std::string& key,
+                std::string* problem = nullptr) const;
+  // Writes atomically and records the digest; sets the content hash.
+  void Put(const std::string& type, const std::string& key, Artifact& artifact) const;
+  // Loads and verifies (file digest, schema, content hash).
+  Artifact Get(const std::string& type, const std::string& key) const;
+  // The content hash recorded in a stored artifact's header.
+  std::string ContentHashOf(const std::string& type, const std::string& key) const;
+
+  struct VerifyProblem {
+    std::string path;
+    std::string problem;
+  };
+  // Re-hashes every stored artifact; `checked` counts the files looked at.
+  std::vector<VerifyProblem> Verify(int* checked) const;
+
+  // Run records (<workdir>/runs/<id>.json), newest last.
+  std::vector<std::string> RunRecords() const;
+  std::optional<nlohmann::json> LatestRunRecord() const;
+  void WriteRunRecord(const std::string& run_id, const nlohmann::json& record) const;
+
+ private:
+  std::string workdir_;
+};
+
+// The artifact the newest run of `workdir` stored for `stage`, loaded and
+// verified. Throws InputError ("run `demoplan run` first") when there is
+// none. For commands that query a finished run (`plan`, `assess`).
+Artifact LatestStageArtifact(const std::string& workdir, const std::string& stage);
+
+// Writes `text` to `path` atomically (temporary file, fsync, rename).
+void WriteFileAtomically(const std::string& path, const std::string& text);
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_PIPELINE_STORE_H_
