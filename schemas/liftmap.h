@@ -1,0 +1,71 @@
+#ifndef DEMOPLAN_SCHEMAS_LIFTMAP_H_
+#define DEMOPLAN_SCHEMAS_LIFTMAP_H_
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "schemas/artifact.h"
+
+namespace demoplan {
+
+// The `liftmap` artifact: the data of the map between the 2-D planning space
+// and the configuration space (Melchior & Simmons, "lifting"). N embedded
+// demonstration points, V triangulation vertices (after merging duplicate
+// planning-space points), T Delaunay triangles, C channels.
+//
+// The triangulation itself is not serialised as a CGAL structure: a reader
+// rebuilds it from `vertex_coords` (in stored order, which makes the rebuild
+// deterministic) and checks it against `triangles`, which are stored for
+// readers such as figures and h5py.
+struct LiftMapData {
+  static constexpr const char* kType = "liftmap";
+
+  std::string embedding;  // the planning embedding ("stisomap", ...)
+  std::vector<std::string> channel_names;
+
+  // Every embedded demonstration point: its planning-space coordinates
+  // (N x 2), its configuration (N x C), its row of the stacked trajectories
+  // and the vertex it was merged into.
+  Eigen::MatrixXd point_coords;
+  Eigen::MatrixXd point_configurations;
+  std::vector<std::int64_t> point_row;
+  std::vector<std::int64_t> vertex_of_point;
+
+  // Triangulation vertices (V x 2) and their configurations (V x C): the mean
+  // over the points merged into the vertex. vertex_members[v] counts them.
+  Eigen::MatrixXd vertex_coords;
+  Eigen::MatrixXd vertex_configurations;
+  std::vector<std::int64_t> vertex_members;
+
+  // Finite Delaunay triangles, counterclockwise, smallest vertex first,
+  // sorted. Empty when the vertices are collinear (dimension < 2).
+  std::vector<std::array<std::int32_t, 3>> triangles;
+  // Affine dimension of the vertex set: 2 normally, 1 collinear, 0 one point.
+  int dimension = 2;
+
+  // Planning-space points closer than this (absolute, planning units) were
+  // merged into one vertex.
+  double merge_distance = 0.0;
+  // project(): neighbours and Tikhonov regularisation (fraction of the
+  // local Gram matrix's trace) of the reconstruction weights.
+  int project_k = 8;
+  double project_reg = 1e-3;
+
+  std::string summary;
+
+  int points() const { return static_cast<int>(point_coords.rows()); }
+  int vertices() const { return static_cast<int>(vertex_coords.rows()); }
+  int channels() const { return static_cast<int>(point_configurations.cols()); }
+
+  Artifact ToArtifact() const;
+  // Checks the sizes agree; throws InputError naming the artifact otherwise.
+  static LiftMapData FromArtifact(const Artifact& artifact);
+};
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_SCHEMAS_LIFTMAP_H_
