@@ -2,8 +2,10 @@
 # stage's typed Run to the driver's StageDef. Add a stage's file and library
 # here once it builds.
 set(DEMOPLAN_STAGE_REGISTRATIONS
+  register_lift.cc
 )
 set(DEMOPLAN_STAGE_LIBRARIES
+  demoplan::lift
 )
 
 demoplan_library(pipeline
