@@ -9,7 +9,21 @@ set(DEMOPLAN_STAGE_LIBRARIES
 )
 
 demoplan_library(pipeline
-  SOURCES stage_graph.cc default_graph.cc
+  SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc
           ${DEMOPLAN_STAGE_REGISTRATIONS}
   PUBLIC_LINK demoplan::schemas ${DEMOPLAN_STAGE_LIBRARIES} Threads::Threads
-  PRIVATE_LINK spdlog::spdlog)
+  PRIVATE_LINK yaml-cpp)
+
+# The command line: a table of commands (cli.cc), one file per command.
+demoplan_library(cli
+  SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc
+  PUBLIC_LINK demoplan::pipeline CLI11::CLI11)
+target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
+  DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(demoplan main.cc)
+target_link_libraries(demoplan PRIVATE demoplan::cli)
+set_target_properties(demoplan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+
+demoplan_test(pipeline driver_test SOURCES driver_test.cc LINK demoplan::pipeline)

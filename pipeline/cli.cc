@@ -1,0 +1,58 @@
+#include "pipeline/cli.h"
+
+#include <iostream>
+#include <map>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+
+std::vector<CommandDef> Commands() {
+  return {
+      {"run", "run the pipeline, reusing every artifact that is up to date", SetupRun},
+      {"status", "say which stages are up to date and why the others are stale", SetupStatus},
+      {"params", "list every parameter: type, default, range, meaning", SetupParams},
+      {"dag", "print the stage graph", SetupDag},
+      {"inspect", "print an artifact's header and datasets", SetupInspect},
+      {"verify", "re-hash every artifact in the store", SetupVerify},
+      {"stage", "run one stage on artifact files, outside the driver", SetupStage},
+  };
+}
+
+int RunCommandLine(int argc, char** argv) {
+  CLI::App app{"demoplan: reaching plans for robot arms from logged kinesthetic demonstrations"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("demoplan ") + DEMOPLAN_VERSION);
+  std::map<CLI::App*, std::function<int()>> runners;
+  try {
+    for (const auto& command : Commands()) {
+      CLI::App* sub = app.add_subcommand(command.name, command.help);
+      runners[sub] = command.setup(*sub);
+    }
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+      return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+      return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+      app.exit(e);
+      return 2;
+    }
+    for (CLI::App* sub : app.get_subcommands()) return runners.at(sub)();
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const PlanRefused& e) {
+    std::cerr << "refused: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace demoplan

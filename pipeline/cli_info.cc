@@ -1,0 +1,137 @@
+// `demoplan params`, `dag`, `inspect` and `verify`: commands that read.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "pipeline/cli.h"
+#include "pipeline/cli_common.h"
+#include "pipeline/driver.h"
+#include "pipeline/store.h"
+#include "schemas/error.h"
+
+namespace demoplan {
+
+std::function<int()> SetupParams(CLI::App& app) {
+  auto stage = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  app.add_option("STAGE", *stage, "only this stage's parameters");
+  app.add_flag("--json", *json, "machine-readable output");
+  return [stage, json]() {
+    const StageGraph graph = DefaultStageGraph();
+    if (!stage->empty()) graph.Get(*stage);  // unknown stage: exit 2 with a suggestion
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& s : graph.stages()) {
+      if (!stage->empty() && s.name != *stage) continue;
+      for (const auto& p : s.params) {
+        out.push_back({{"stage", s.name}, {"name", p.name}, {"type", p.TypeName()},
+                       {"default", p.default_value}, {"allowed", p.Allowed()},
+                       {"meaning", p.meaning}});
+      }
+    }
+    if (*json) {
+      std::cout << out.dump(2) << "\n";
+      return 0;
+    }
+    std::string current;
+    for (const auto& p : out) {
+      if (p["stage"] != current) {
+        current = p["stage"];
+        std::cout << (current == out[0]["stage"] ? "" : "\n") << current << "\n";
+      }
+      std::printf("  %-30s %-8s default %-10s %s\n      %s\n", p["name"].get<std::string>().c_str(),
+                  p["type"].get<std::string>().c_str(),
+                  FormatParamValue(p["default"]).c_str(),
+                  p["allowed"].get<std::string>().c_str(), p["meaning"].get<std::string>().c_str());
+    }
+    return 0;
+  };
+}
+
+std::function<int()> SetupDag(CLI::App& app) {
+  auto dot = std::make_shared<bool>(false);
+  app.add_flag("--dot", *dot, "Graphviz output");
+  return [dot]() {
+    const StageGraph graph = DefaultStageGraph();
+    if (*dot) {
+      std::cout << "digraph demoplan {\n  rankdir=LR;\n";
+      if (graph.Has("ingest")) std::cout << "  dataset [shape=folder];\n  dataset -> ingest;\n";
+      for (const auto& s : graph.stages()) {
+        std::cout << "  " << s.name << " [shape=box, label=\"" << s.name << "\\n(" << s.output_type
+                  << ")\"];\n";
+        for (const auto& i : s.inputs) std::cout << "  " << i << " -> " << s.name << ";\n";
+      }
+      std::cout << "}\n";
+      return 0;
+    }
+    for (const auto& s : graph.stages()) {
+      std::string inputs = s.reads_dataset ? "dataset" : "";
+      for (const auto& i : s.inputs) inputs += (inputs.empty() ? "" : ", ") + i;
+      std::printf("%-11s v%-2d %-13s <- %s\n", s.name.c_str(), s.version, s.output_type.c_str(),
+                  inputs.c_str());
+    }
+    return 0;
+  };
+}
+
+std::function<int()> SetupInspect(CLI::App& app) {
+  auto file = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  app.add_option("FILE", *file, "an artifact (.h5)")->required();
+  app.add_flag("--json", *json, "machine-readable output");
+  return [file, json]() {
+    const ArtifactSummary a = ReadArtifactSummary(*file);
+    nlohmann::json datasets = nlohmann::json::array();
+    for (const auto& d : a.datasets) {
+      datasets.push_back({{"name", d.name}, {"dtype", d.dtype}, {"shape", d.shape}});
+    }
+    const nlohmann::json out = {{"file", *file},
+                                {"schema", a.type},
+                                {"schema_version", a.schema_version},
+                                {"demoplan_version", a.header.demoplan_version},
+                                {"stage", a.header.stage},
+                                {"stage_version", a.header.stage_version},
+                                {"params", a.header.params},
+                                {"inputs", a.header.inputs},
+                                {"content_hash", a.header.content_hash},
+                                {"created", a.header.created},
+                                {"summary", a.meta.value("summary", "")},
+                                {"datasets", datasets}};
+    if (*json) {
+      std::cout << out.dump(2) << "\n";
+      return 0;
+    }
+    std::cout << *file << "\n"
+              << "  schema        " << a.type << " v" << a.schema_version << "\n"
+              << "  stage         " << a.header.stage << " v" << a.header.stage_version << "\n"
+              << "  demoplan      " << a.header.demoplan_version << "\n"
+              << "  created       " << a.header.created << "\n"
+              << "  content_hash  " << a.header.content_hash << "\n"
+              << "  summary       " << a.meta.value("summary", "") << "\n"
+              << "  params        " << a.header.params.dump() << "\n"
+              << "  inputs\n";
+    for (const auto& i : a.header.inputs) std::cout << "    " << i << "\n";
+    std::cout << "  datasets\n";
+    for (const auto& d : a.datasets) {
+      std::string shape;
+      for (auto s : d.shape) shape += (shape.empty() ? "" : " x ") + std::to_string(s);
+      std::printf("    %-32s %-8s %s\n", d.name.c_str(), d.dtype.c_str(), shape.c_str());
+    }
+    return 0;
+  };
+}
+
+std::function<int()> SetupVerify(CLI::App& app) {
+  auto workdir = std::make_shared<std::string>(kDefaultWorkdir);
+  app.add_option("--workdir", *workdir, "the workdir")->capture_default_str();
+  return [workdir]() {
+    int checked = 0;
+    const auto problems = Store(*workdir).Verify(&checked);
+    for (const auto& p : problems) std::cout << "CORRUPT " << p.path << ": " << p.problem << "\n";
+    std::cout << "checked " << checked << " artifacts: "
+              << (problems.empty() ? "all intact" : std::to_string(problems.size()) + " corrupt")
+              << "\n";
+    return problems.empty() ? 0 : 2;
+  };
+}
+
+}  // namespace demoplan

@@ -1,0 +1,151 @@
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "pipeline/cli.h"
+#include "pipeline/cli_common.h"
+#include "pipeline/driver.h"
+
+namespace demoplan {
+
+namespace fs = std::filesystem;
+
+std::string DefaultDatasetDir() {
+  const fs::path here = "datasets/wam-touch3";
+  if (fs::exists(here)) return here.string();
+  const fs::path built = fs::path(DEMOPLAN_SOURCE_DIR) / "datasets" / "wam-touch3";
+  if (fs::exists(built)) return built.string();
+  return here.string();
+}
+
+namespace {
+
+// Prints the run as it goes: one line per stage, progress inside long
+// stages (redrawn in place on a terminal).
+class ConsoleObserver : public RunObserver {
+ public:
+  ConsoleObserver(int stages, bool quiet) : stages_(stages), quiet_(quiet), tty_(::isatty(2)) {}
+  void Message(const std::string& text) override {
+    ClearLine();
+    std::cerr << text << "\n";
+  }
+  void StageStarted(const std::string& stage, const std::string& reason) override {
+    ClearLine();
+    std::cerr << stage << ": " << reason << "\n";
+  }
+  void StageProgress(const std::string& stage, double fraction, const std::string& what) override {
+    if (quiet_) return;
+    char line[256];
+    std::snprintf(line, sizeof(line), "  %s: %3.0f%% %s", stage.c_str(), 100.0 * fraction,
+                  what.c_str());
+    if (tty_) {
+      std::cerr << "\r\033[K" << line << std::flush;
+      pending_ = true;
+    } else {
+      std::cerr << line << "\n";
+    }
+  }
+  void StageWarning(const std::string& stage, const std::string& text) override {
+    ClearLine();
+    std::cerr << stage << ": warning: " << text << "\n";
+  }
+  void StageFinished(const nlohmann::json& r) override {
+    ClearLine();
+    ++finished_;
+    char head[128];
+    const bool reused = r.value("reused", false);
+    std::snprintf(head, sizeof(head), "[%2d/%d] %-11s %-8s %7.2f s", finished_, stages_,
+                  r.value("name", "").c_str(), reused ? "reused" : "computed",
+                  r.value("seconds", 0.0));
+    std::cout << head;
+    const std::string summary = r.value("summary", "");
+    if (!summary.empty()) std::cout << "  " << summary;
+    std::cout << std::endl;
+  }
+
+ private:
+  void ClearLine() {
+    if (pending_) std::cerr << "\r\033[K";
+    pending_ = false;
+  }
+  int stages_;
+  bool quiet_;
+  bool tty_;
+  bool pending_ = false;
+  int finished_ = 0;
+};
+
+}  // namespace
+
+std::function<int()> SetupRun(CLI::App& app) {
+  auto request = std::make_shared<RunRequest>();
+  auto quiet = std::make_shared<bool>(false);
+  request->dataset_dir = "";
+  request->workdir = kDefaultWorkdir;
+  request->jobs = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--dataset", request->dataset_dir,
+                 "dataset folder (with dataset.yaml); default datasets/wam-touch3");
+  app.add_option("--workdir", request->workdir, "where the store, run records and report go")
+      ->capture_default_str();
+  app.add_option("--params", request->params.params_file,
+                 "YAML file of parameters (`stage: {param: value}`)");
+  app.add_option("--set", request->params.sets, "override one parameter: STAGE.PARAM=VALUE")
+      ->allow_extra_args(false);
+  app.add_option("--until", request->until, "run only this stage and the stages it needs");
+  app.add_option("--jobs", request->jobs, "stages run in parallel")->capture_default_str();
+  app.add_option("--wait-lock", request->lock_wait_s,
+                 "seconds to wait for another run on the same workdir (default: do not wait)");
+  app.add_flag("--quiet", *quiet, "no progress lines inside stages");
+  return [request, quiet]() {
+    if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
+    const StageGraph graph = DefaultStageGraph();
+    const int count = static_cast<int>(
+        request->until.empty() ? graph.stages().size() : graph.Upstream(request->until).size());
+    ConsoleObserver observer(count, *quiet);
+    std::cerr << "demoplan run: dataset " << request->dataset_dir << ", workdir "
+              << request->workdir << "\n";
+    const RunResult result = RunPipeline(graph, *request, observer);
+    int computed = 0, reused = 0;
+    for (const auto& s : result.record["stages"]) (s.value("reused", false) ? reused : computed)++;
+    std::cout << "run " << result.run_id << ": " << computed << " computed, " << reused
+              << " reused in " << result.record.value("seconds", 0.0) << " s; record "
+              << (fs::path(request->workdir) / "runs" / (result.run_id + ".json")).string()
+              << "\n";
+    const fs::path report = fs::path(request->workdir) / "report" / "index.html";
+    if (fs::exists(report)) std::cout << "report: " << report.string() << "\n";
+    return 0;
+  };
+}
+
+std::function<int()> SetupStatus(CLI::App& app) {
+  auto request = std::make_shared<RunRequest>();
+  auto json = std::make_shared<bool>(false);
+  request->workdir = kDefaultWorkdir;
+  app.add_option("--workdir", request->workdir, "the workdir")->capture_default_str();
+  app.add_option("--dataset", request->dataset_dir, "dataset folder; default datasets/wam-touch3");
+  app.add_option("--params", request->params.params_file, "YAML file of parameters");
+  app.add_option("--set", request->params.sets, "parameter override STAGE.PARAM=VALUE");
+  app.add_flag("--json", *json, "machine-readable output");
+  return [request, json]() {
+    if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
+    const nlohmann::json status = PipelineStatus(DefaultStageGraph(), *request);
+    if (*json) {
+      std::cout << status.dump(2) << "\n";
+      return 0;
+    }
+    std::cout << "workdir " << request->workdir << ": "
+              << (status["up_to_date"].get<bool>() ? "up to date" : "stale") << "\n";
+    for (const auto& s : status["stages"]) {
+      std::printf("  %-11s %-10s %s\n", s["name"].get<std::string>().c_str(),
+                  s["state"].get<std::string>().c_str(), s.value("reason", "").c_str());
+    }
+    return 0;
+  };
+}
+
+}  // namespace demoplan

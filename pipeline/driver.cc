@@ -1,0 +1,584 @@
+#include "pipeline/driver.h"
+
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "pipeline/lock.h"
+#include "pipeline/store.h"
+#include "schemas/error.h"
+#include "schemas/hash.h"
+
+namespace demoplan {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> ParamNames(const StageGraph& graph) {
+  std::vector<std::string> names;
+  for (const auto& [name, _] : graph.params()) names.push_back(name);
+  return names;
+}
+
+const ParamDecl& FindParam(const StageGraph& graph, const std::string& name,
+                           const std::string& where) {
+  auto it = graph.params().find(name);
+  if (it != graph.params().end()) return it->second;
+  std::string message = "unknown parameter '" + name + "'";
+  const std::string near = DidYouMean(name, ParamNames(graph));
+  if (!near.empty()) {
+    message += " (did you mean '" + near + "'?)";
+  } else {
+    message += "; `demoplan params` lists them all";
+  }
+  throw InputError(where, message);
+}
+
+std::string YamlPlace(const std::string& file, const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  return mark.is_null() ? file : Place(file, mark.line + 1, mark.column + 1);
+}
+
+void ApplyYamlValue(const StageGraph& graph, const std::string& file, const std::string& name,
+                    const YAML::Node& value, nlohmann::json* resolved) {
+  const std::string where = YamlPlace(file, value);
+  const ParamDecl& decl = FindParam(graph, name, where);
+  if (!value.IsScalar()) {
+    throw InputError(where, name + ": expected " + decl.Allowed() + ", got a " +
+                                (value.IsSequence() ? "list" : value.IsMap() ? "mapping" : "null"));
+  }
+  (*resolved)[name] = ParseParamText(decl, value.Scalar(), where);
+}
+
+std::string RunId() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[64];
+  std::strftime(text, sizeof(text), "%Y%m%dT%H%M%S", &tm);
+  char suffix[32];
+  std::snprintf(suffix, sizeof(suffix), "%03dZ-%d", static_cast<int>(ms), static_cast<int>(::getpid()));
+  return std::string(text) + suffix;
+}
+
+std::string NowIso() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void OnInterrupt(int) { g_interrupted = true; }
+
+// Forwards a stage's reports to the observer, throttling progress.
+class StageReporter : public Reporter {
+ public:
+  StageReporter(std::string stage, RunObserver& observer, std::mutex& mutex)
+      : stage_(std::move(stage)), observer_(observer), mutex_(mutex) {}
+  void Progress(double fraction, std::string_view what) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(500) && fraction < 1.0) return;
+    last_ = now;
+    std::lock_guard<std::mutex> lock(mutex_);
+    observer_.StageProgress(stage_, fraction, std::string(what));
+  }
+  void Info(std::string_view message) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    observer_.Message(stage_ + ": " + std::string(message));
+  }
+  void Warn(std::string_view message) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    warnings_.emplace_back(message);
+    observer_.StageWarning(stage_, std::string(message));
+  }
+  bool Cancelled() const override { return g_interrupted.load(); }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  std::string stage_;
+  RunObserver& observer_;
+  std::mutex& mutex_;
+  std::chrono::steady_clock::time_point last_{};
+  std::vector<std::string> warnings_;
+};
+
+const nlohmann::json* FindStageRecord(const nlohmann::json& record, const std::string& name) {
+  if (!record.contains("stages")) return nullptr;
+  for (const auto& s : record.at("stages")) {
+    if (s.value("name", "") == name) return &s;
+  }
+  return nullptr;
+}
+
+struct StageState {
+  const StageDef* def = nullptr;
+  bool started = false;
+  bool done = false;
+  std::string key;
+  std::string content_hash;
+  std::shared_ptr<const Artifact> artifact;  // loaded on demand
+  std::mutex load_mutex;
+  nlohmann::json record;
+};
+
+}  // namespace
+
+nlohmann::json ResolveParams(const StageGraph& graph, const ParamSources& sources) {
+  nlohmann::json resolved = nlohmann::json::object();
+  for (const auto& [name, decl] : graph.params()) resolved[name] = decl.default_value;
+
+  if (!sources.params_file.empty()) {
+    const std::string& file = sources.params_file;
+    if (!fs::exists(file)) throw InputError(file, "no such parameters file");
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(file);
+    } catch (const YAML::ParserException& e) {
+      throw InputError(Place(file, e.mark.line + 1, e.mark.column + 1),
+                       "malformed YAML: " + e.msg);
+    } catch (const YAML::Exception& e) {
+      throw InputError(file, std::string("cannot be read: ") + e.what());
+    }
+    if (root.IsNull()) {
+      // An empty file sets nothing.
+    } else if (!root.IsMap()) {
+      throw InputError(YamlPlace(file, root),
+                       "expected a mapping of stage names to parameters (e.g. `neighbours: {k: 10}`)");
+    } else {
+      for (const auto& entry : root) {
+        const std::string key = entry.first.as<std::string>();
+        if (entry.second.IsMap()) {
+          for (const auto& inner : entry.second) {
+            ApplyYamlValue(graph, file, key + "." + inner.first.as<std::string>(), inner.second,
+                           &resolved);
+          }
+        } else {
+          ApplyYamlValue(graph, file, key, entry.second, &resolved);
+        }
+      }
+    }
+  }
+  for (const auto& set : sources.sets) {
+    const auto eq = set.find('=');
+    const std::string where = "--set " + set;
+    if (eq == std::string::npos || eq == 0) {
+      throw InputError(where, "expected STAGE.PARAM=VALUE");
+    }
+    const std::string name = set.substr(0, eq);
+    const ParamDecl& decl = FindParam(graph, name, where);
+    resolved[name] = ParseParamText(decl, set.substr(eq + 1), where);
+  }
+  return resolved;
+}
+
+nlohmann::json StageParams(const StageDef& stage, const nlohmann::json& resolved) {
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& p : stage.params) params[p.name] = resolved.at(p.name);
+  return params;
+}
+
+std::string DatasetFingerprint(const std::string& dataset_dir) {
+  if (!fs::is_directory(dataset_dir)) {
+    throw InputError(dataset_dir, "no such dataset folder (expected a folder with dataset.yaml)");
+  }
+  const fs::path root = fs::absolute(dataset_dir);
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator();
+       ++it) {
+    const std::string name = it->path().filename().string();
+    if (!name.empty() && name.front() == '.') {
+      if (it->is_directory()) it.disable_recursion_pending();
+      continue;
+    }
+    if (it->is_regular_file()) files.push_back(fs::relative(it->path(), root));
+  }
+  std::sort(files.begin(), files.end());
+  Sha256 sha;
+  sha.UpdateField("demoplan-dataset");
+  sha.UpdateField(root.lexically_normal().string());
+  for (const auto& f : files) {
+    sha.UpdateField(f.string());
+    sha.UpdateField(Sha256File((root / f).string()));
+  }
+  return sha.HexDigest();
+}
+
+std::string CacheKey(const StageDef& stage, const nlohmann::json& stage_params,
+                     const std::vector<std::string>& input_hashes,
+                     const std::string& dataset_fingerprint) {
+  nlohmann::json ingredients = {{"stage", stage.name},
+                                {"stage_version", stage.version},
+                                {"params", stage_params},
+                                {"inputs", input_hashes}};
+  if (stage.reads_dataset) ingredients["dataset"] = dataset_fingerprint;
+  return Sha256Hex(CanonicalJson(ingredients));
+}
+
+std::vector<std::string> ParamDiff(const StageGraph& graph, const std::vector<std::string>& stages,
+                                   const nlohmann::json& before, const nlohmann::json& after) {
+  std::set<std::string> names;
+  for (const auto& s : stages) {
+    for (const auto& p : graph.Get(s).params) names.insert(p.name);
+  }
+  std::vector<std::string> diff;
+  for (const auto& name : names) {
+    const bool had = before.contains(name);
+    const nlohmann::json now = after.value(name, nlohmann::json());
+    if (had && before.at(name) == now) continue;
+    diff.push_back(name + " " + (had ? FormatParamValue(before.at(name)) : "(unset)") + " -> " +
+                   FormatParamValue(now));
+  }
+  return diff;
+}
+
+void ExportReport(const Artifact& report, const std::string& workdir,
+                  const nlohmann::json& stage_records) {
+  const fs::path root(workdir);
+  const fs::path temporary = root / (".report-tmp-" + std::to_string(::getpid()));
+  const fs::path old = root / (".report-old-" + std::to_string(::getpid()));
+  const fs::path target = root / "report";
+  fs::remove_all(temporary);
+  fs::create_directories(temporary);
+  const std::string prefix = "files/";
+  for (const auto& [name, array] : report.arrays()) {
+    if (name.rfind(prefix, 0) != 0) continue;
+    const fs::path relative = fs::path(name.substr(prefix.size())).lexically_normal();
+    if (relative.empty() || relative.is_absolute() || *relative.begin() == "..") {
+      throw std::logic_error("report artifact names a file outside the report: " + name);
+    }
+    const auto bytes = report.GetBytes(name);
+    fs::create_directories((temporary / relative).parent_path());
+    std::ofstream out(temporary / relative, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw InputError((temporary / relative).string(), "cannot be written");
+  }
+  nlohmann::json summary = report.meta().value("summary_json", nlohmann::json::object());
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& s : stage_records) {
+    stages[s.at("name").get<std::string>()] = {{"key", s.value("key", "")},
+                                               {"reused", s.value("reused", false)},
+                                               {"seconds", s.value("seconds", 0.0)}};
+  }
+  summary["stages"] = stages;
+  {
+    std::ofstream out(temporary / "summary.json");
+    out << summary.dump(2) << "\n";
+  }
+  fs::remove_all(old);
+  if (fs::exists(target)) fs::rename(target, old);
+  fs::rename(temporary, target);
+  fs::remove_all(old);
+}
+
+RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObserver& observer) {
+  if (request.jobs < 1) throw InputError("--jobs", std::to_string(request.jobs) + ": must be >= 1");
+  const nlohmann::json resolved = ResolveParams(graph, request.params);
+  std::vector<std::string> selected;
+  if (request.until.empty()) {
+    for (const auto& s : graph.stages()) selected.push_back(s.name);
+  } else {
+    if (!graph.Has(request.until)) graph.Get(request.until);  // throws with a suggestion
+    selected = graph.Upstream(request.until);
+  }
+
+  std::mutex observer_mutex;
+  auto say = [&](const std::string& text) {
+    std::lock_guard<std::mutex> lock(observer_mutex);
+    observer.Message(text);
+  };
+  WorkdirLock lock(request.workdir, request.lock_wait_s, say);
+  Store store(request.workdir);
+  const std::optional<nlohmann::json> previous = store.LatestRunRecord();
+
+  std::string fingerprint;
+  std::string dataset_dir;
+  bool needs_dataset = false;
+  for (const auto& name : selected) needs_dataset |= graph.Get(name).reads_dataset;
+  if (needs_dataset) {
+    dataset_dir = fs::absolute(request.dataset_dir).lexically_normal().string();
+    fingerprint = DatasetFingerprint(dataset_dir);
+  }
+
+  const std::string run_id = RunId();
+  const std::string started = NowIso();
+  const auto t_start = std::chrono::steady_clock::now();
+  std::map<std::string, std::unique_ptr<StageState>> states;
+  for (const auto& name : selected) {
+    states[name] = std::make_unique<StageState>();
+    states[name]->def = &graph.Get(name);
+  }
+
+  auto artifact_of = [&](const std::string& name) -> std::shared_ptr<const Artifact> {
+    StageState& s = *states.at(name);
+    std::lock_guard<std::mutex> guard(s.load_mutex);
+    if (!s.artifact) {
+      s.artifact = std::make_shared<const Artifact>(store.Get(s.def->output_type, s.key));
+    }
+    return s.artifact;
+  };
+
+  auto reason_for = [&](const StageDef& def, const std::string& key) -> std::string {
+    if (!previous) return "first run in this workdir";
+    const auto diff = ParamDiff(graph, graph.Upstream(def.name), previous->value("params", nlohmann::json::object()), resolved);
+    if (!diff.empty()) {
+      std::string text;
+      for (const auto& d : diff) text += (text.empty() ? "" : ", ") + d;
+      return "re-run (" + text + ")";
+    }
+    const nlohmann::json* before = FindStageRecord(*previous, def.name);
+    if (before == nullptr) return "not run before in this workdir";
+    if (before->value("key", "") == key) return "its stored artifact was missing or corrupt";
+    if (before->value("version", def.version) != def.version) {
+      return "stage version changed (v" + std::to_string(before->value("version", 0)) + " -> v" +
+             std::to_string(def.version) + ")";
+    }
+    if (def.reads_dataset && previous->value("dataset_fingerprint", "") != fingerprint) {
+      return "dataset files changed";
+    }
+    return "an input changed";
+  };
+
+  auto process = [&](StageState& state) {
+    const StageDef& def = *state.def;
+    const nlohmann::json params = StageParams(def, resolved);
+    std::vector<std::string> input_hashes;
+    for (const auto& input : def.inputs) input_hashes.push_back(states.at(input)->content_hash);
+    state.key = CacheKey(def, params, input_hashes, fingerprint);
+    nlohmann::json record = {{"name", def.name},
+                             {"type", def.output_type},
+                             {"version", def.version},
+                             {"key", state.key},
+                             {"params", params},
+                             {"inputs", input_hashes}};
+    std::string problem;
+    if (store.Contains(def.output_type, state.key, &problem)) {
+      const ArtifactSummary summary = ReadArtifactSummary(store.PathFor(def.output_type, state.key));
+      state.content_hash = summary.header.content_hash;
+      record["computed"] = false;
+      record["reused"] = true;
+      record["seconds"] = 0.0;
+      record["reason"] = "up to date";
+      record["param_diff"] = nlohmann::json::array();
+      record["summary"] = summary.meta.value("summary", "");
+    } else {
+      if (!problem.empty()) say("warning: " + problem);
+      const std::string reason = reason_for(def, state.key);
+      record["reason"] = reason;
+      record["param_diff"] =
+          previous ? ParamDiff(graph, graph.Upstream(def.name),
+                               previous->value("params", nlohmann::json::object()), resolved)
+                   : std::vector<std::string>{};
+      {
+        std::lock_guard<std::mutex> guard(observer_mutex);
+        observer.StageStarted(def.name, reason);
+      }
+      StageInputs inputs;
+      inputs.dataset_dir = dataset_dir;
+      std::vector<std::shared_ptr<const Artifact>> held;
+      for (const auto& input : def.inputs) {
+        held.push_back(artifact_of(input));
+        inputs.artifacts.push_back(held.back().get());
+      }
+      StageReporter reporter(def.name, observer, observer_mutex);
+      const auto t0 = std::chrono::steady_clock::now();
+      Artifact output = def.run(inputs, params, reporter);
+      if (g_interrupted) throw InputError(def.name, "interrupted");
+      if (output.type() != def.output_type) {
+        throw std::logic_error("stage " + def.name + " returned a '" + output.type() +
+                               "' artifact, declared '" + def.output_type + "'");
+      }
+      output.header().stage = def.name;
+      output.header().stage_version = def.version;
+      output.header().params = params;
+      output.header().inputs = input_hashes;
+      store.Put(def.output_type, state.key, output);
+      state.content_hash = output.header().content_hash;
+      record["computed"] = true;
+      record["reused"] = false;
+      record["seconds"] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      record["summary"] = output.meta().value("summary", "");
+      record["warnings"] = reporter.warnings();
+      std::lock_guard<std::mutex> guard(state.load_mutex);
+      state.artifact = std::make_shared<const Artifact>(std::move(output));
+    }
+    record["content_hash"] = state.content_hash;
+    state.record = record;
+    std::lock_guard<std::mutex> guard(observer_mutex);
+    observer.StageFinished(record);
+  };
+
+  // Schedule: a stage starts once all its inputs are done.
+  auto previous_handler = std::signal(SIGINT, OnInterrupt);
+  g_interrupted = false;
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::exception_ptr failure;
+  std::string failed_stage;
+  auto next_ready = [&]() -> StageState* {
+    for (const auto& name : selected) {
+      StageState& s = *states.at(name);
+      if (s.started) continue;
+      bool ready = true;
+      for (const auto& input : s.def->inputs) ready &= states.at(input)->done;
+      if (ready) return &s;
+    }
+    return nullptr;
+  };
+  auto worker = [&]() {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (true) {
+      if (failure) return;
+      const bool all_started = std::all_of(selected.begin(), selected.end(),
+                                           [&](const std::string& n) { return states.at(n)->started; });
+      if (all_started) return;
+      StageState* s = next_ready();
+      if (s == nullptr) {
+        changed.wait(lock);
+        continue;
+      }
+      s->started = true;
+      lock.unlock();
+      try {
+        process(*s);
+      } catch (...) {
+        lock.lock();
+        if (!failure) {
+          failure = std::current_exception();
+          failed_stage = s->def->name;
+        }
+        changed.notify_all();
+        return;
+      }
+      lock.lock();
+      s->done = true;
+      changed.notify_all();
+    }
+  };
+  std::vector<std::thread> workers;
+  const int jobs = std::min<int>(request.jobs, static_cast<int>(selected.size()));
+  for (int i = 1; i < jobs; ++i) workers.emplace_back(worker);
+  worker();
+  for (auto& t : workers) t.join();
+  std::signal(SIGINT, previous_handler);
+
+  nlohmann::json stage_records = nlohmann::json::array();
+  for (const auto& name : selected) {
+    if (!states.at(name)->record.is_null()) stage_records.push_back(states.at(name)->record);
+  }
+  nlohmann::json record = {
+      {"run_id", run_id},
+      {"status", failure ? "failed" : "ok"},
+      {"started", started},
+      {"finished", NowIso()},
+      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()},
+      {"demoplan_version", DemoplanVersion()},
+      {"dataset", dataset_dir},
+      {"dataset_fingerprint", fingerprint},
+      {"workdir", fs::absolute(request.workdir).lexically_normal().string()},
+      {"until", request.until},
+      {"jobs", request.jobs},
+      {"params", resolved},
+      {"stages", stage_records}};
+  if (failure) {
+    record["failed_stage"] = failed_stage;
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::exception& e) {
+      record["error"] = e.what();
+    } catch (...) {
+      record["error"] = "unknown error";
+    }
+    store.WriteRunRecord(run_id, record);
+    std::rethrow_exception(failure);
+  }
+  if (states.count("report")) {
+    ExportReport(*artifact_of("report"), request.workdir, stage_records);
+  }
+  store.WriteRunRecord(run_id, record);
+  return {run_id, record};
+}
+
+nlohmann::json PipelineStatus(const StageGraph& graph, const RunRequest& request) {
+  const nlohmann::json resolved = ResolveParams(graph, request.params);
+  Store store(request.workdir);
+  const auto previous = store.LatestRunRecord();
+  std::string fingerprint;
+  bool dataset_known = true;
+  try {
+    fingerprint = DatasetFingerprint(request.dataset_dir);
+  } catch (const InputError&) {
+    dataset_known = false;
+  }
+  std::map<std::string, std::string> hashes;  // stage -> content hash, when up to date
+  nlohmann::json stages = nlohmann::json::array();
+  bool all_fresh = true;
+  for (const auto& def : graph.stages()) {
+    nlohmann::json entry = {{"name", def.name}, {"type", def.output_type}};
+    std::string blocked;
+    for (const auto& input : def.inputs) {
+      if (!hashes.count(input)) blocked = input;
+    }
+    if (def.reads_dataset && !dataset_known) {
+      entry["state"] = "stale";
+      entry["reason"] = "dataset folder " + request.dataset_dir + " not found";
+    } else if (!blocked.empty()) {
+      entry["state"] = "stale";
+      entry["reason"] = "upstream stage " + blocked + " is stale";
+    } else {
+      const nlohmann::json params = StageParams(def, resolved);
+      std::vector<std::string> input_hashes;
+      for (const auto& input : def.inputs) input_hashes.push_back(hashes.at(input));
+      const std::string key = CacheKey(def, params, input_hashes, fingerprint);
+      entry["key"] = key;
+      std::string problem;
+      if (store.Contains(def.output_type, key, &problem)) {
+        entry["state"] = "up to date";
+        hashes[def.name] = store.ContentHashOf(def.output_type, key);
+      } else {
+        entry["state"] = "stale";
+        std::string reason = problem;
+        if (reason.empty() && previous) {
+          const auto diff = ParamDiff(graph, graph.Upstream(def.name),
+                                      previous->value("params", nlohmann::json::object()), resolved);
+          for (const auto& d : diff) reason += (reason.empty() ? "" : ", ") + d;
+          if (reason.empty()) {
+            reason = FindStageRecord(*previous, def.name) ? "an input changed" : "never run";
+          } else {
+            reason = "parameters changed: " + reason;
+          }
+        }
+        entry["reason"] = reason.empty() ? "never run" : reason;
+      }
+    }
+    all_fresh &= entry["state"] == "up to date";
+    stages.push_back(entry);
+  }
+  return {{"workdir", request.workdir},
+          {"dataset", request.dataset_dir},
+          {"up_to_date", all_fresh},
+          {"last_run", previous ? previous->value("run_id", "") : ""},
+          {"stages", stages}};
+}
+
+}  // namespace demoplan
