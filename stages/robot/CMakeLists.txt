@@ -1,0 +1,7 @@
+demoplan_library(robot
+  SOURCES robot_model.cc
+  PUBLIC_LINK Eigen3::Eigen fcl
+  PRIVATE_LINK demoplan::schemas urdfdom::urdfdom assimp::assimp)
+
+demoplan_test(robot robot_model_test SOURCES robot_model_test.cc
+  LINK demoplan::robot demoplan::schemas)
