@@ -552,14 +552,12 @@ class StSearch {
       }
       if (got == want) bound = std::sqrt(d2[got - 1]) / std::sqrt(static_cast<double>(options_.st_window));
       if (examine_heads_) {
+        const auto listed = idx.begin() + static_cast<std::ptrdiff_t>(got);
         for (int j : heads_) {
-          if (j != i) scored.push_back({Distance(i, j), j});
+          if (j != i && std::find(idx.begin(), listed, static_cast<std::uint32_t>(j)) == listed) {
+            scored.push_back({Distance(i, j), j});
+          }
         }
-        std::sort(scored.begin(), scored.end(),
-                  [](const auto& a, const auto& b) { return a.second < b.second; });
-        scored.erase(std::unique(scored.begin(), scored.end(),
-                                 [](const auto& a, const auto& b) { return a.second == b.second; }),
-                     scored.end());
       }
     }
     std::sort(scored.begin(), scored.end());

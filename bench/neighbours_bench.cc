@@ -1,0 +1,82 @@
+// Both neighbour graphs (Isomap k-NN and ST-Isomap) for N points in 7-D
+// with the default options. Target: N = 100,000 in under 10 s.
+//
+//   neighbours_bench [N] [sessions]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include "stages/neighbours/neighbours.h"
+
+namespace {
+
+// Smooth demonstrations of one reaching task with per-session variation
+// and sensor noise, as kinesthetic 7-DOF logs look after denoising.
+demoplan::Trajectories Synthesize(int n, int sessions) {
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0, 0.002);
+  std::uniform_real_distribution<double> vary(-0.2, 0.2);
+  demoplan::Trajectories t;
+  for (int c = 0; c < 7; ++c) {
+    t.channel_names.push_back("j" + std::to_string(c + 1));
+    t.channel_units.push_back("rad");
+  }
+  for (int s = 0; s < sessions; ++s) {
+    const int samples = n / sessions + (s < n % sessions ? 1 : 0);
+    demoplan::Session session;
+    session.id = "s" + std::to_string(s);
+    session.time_s.resize(samples);
+    session.q.resize(samples, 7);
+    const double offset = vary(rng), speed = 1 + vary(rng), phase = vary(rng);
+    for (int i = 0; i < samples; ++i) {
+      const double u = static_cast<double>(i) / std::max(1, samples - 1);
+      session.time_s(i) = i / 30.0;
+      for (int c = 0; c < 7; ++c) {
+        session.q(i, c) = std::sin(3.0 * u * speed + 0.7 * c + phase) * (1 + 0.1 * c) +
+                          offset * (c + 1) / 7.0 + 0.3 * std::cos(7.0 * u + c) + noise(rng);
+      }
+    }
+    t.sessions.push_back(std::move(session));
+  }
+  return t;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::atoi(argv[1]) : 100000;
+  const int sessions = argc > 2 ? std::atoi(argv[2]) : 20;
+  const demoplan::Trajectories t = Synthesize(n, sessions);
+  const demoplan::NeighboursOptions options;
+  const Eigen::MatrixXd points = demoplan::NeighbourSpace(t, options);
+  auto& reporter = demoplan::SilentReporter();
+
+  const auto start = std::chrono::steady_clock::now();
+  const demoplan::NeighbourGraph isomap = demoplan::BuildSpatialGraph(points, options, reporter);
+  const double isomap_s = Seconds(start);
+  const auto st_start = std::chrono::steady_clock::now();
+  const demoplan::NeighbourGraph st =
+      demoplan::BuildStGraph(points, t.SessionOffsets(), options, reporter);
+  const double st_s = Seconds(st_start);
+  const double total_s = Seconds(start);
+
+  std::printf("neighbours_bench: N = %d points, 7-D, %d sessions (k = %d, K = %d, w = %d, tvwin = %d)\n",
+              n, sessions, options.k, options.st_K, options.st_window, options.st_trivial_window);
+  std::printf("  isomap   %8.3f s  %12.0f points/s  %lld edges, %d components\n", isomap_s,
+              n / isomap_s, static_cast<long long>(isomap.edges() / 2),
+              isomap.connectivity.value("components", 0));
+  std::printf("  stisomap %8.3f s  %12.0f points/s  %lld edges, %zu correspondences, "
+              "%.1f%% certified, %d retries\n",
+              st_s, n / st_s, static_cast<long long>(st.edges() / 2), st.correspondences.size(),
+              100.0 * st.connectivity.value("st_certified", 0.0), st.connectivity.value("st_retries", 0));
+  std::printf("  both     %8.3f s  %12.0f points/s  (target: N = 100,000 under 10 s)\n", total_s,
+              n / total_s);
+  return 0;
+}
