@@ -26,6 +26,7 @@ Artifact Embeddings::ToArtifact() const {
       a.PutVector(m + "/mean", e.mean);
       a.PutMatrix(m + "/components", e.components);
     }
+    if (!e.landmarks.empty()) a.PutInts(m + "/landmarks", e.landmarks);
     info[m] = e.info;
   }
   a.meta()["dmax"] = dmax;
@@ -52,6 +53,7 @@ Embeddings Embeddings::FromArtifact(const Artifact& a) {
       e.mean = a.GetVector(m + "/mean");
       e.components = a.GetMatrix(m + "/components");
     }
+    if (a.Has(m + "/landmarks")) e.landmarks = a.GetInts(m + "/landmarks");
     if (a.meta().contains("info") && a.meta()["info"].contains(m)) e.info = a.meta()["info"][m];
     if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
       throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");

@@ -26,6 +26,8 @@ struct MethodEmbedding {
   // out-of-sample points can be projected.
   Eigen::VectorXd mean;
   Eigen::MatrixXd components;
+  // Landmark MDS only: the landmarks, as indices into point_index.
+  std::vector<std::int64_t> landmarks;
   // How it was computed: "exact" or "landmark", landmark count, solver.
   nlohmann::json info = nlohmann::json::object();
 };

@@ -1,0 +1,566 @@
+#include "stages/embed/embed.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <Spectra/SymEigsSolver.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::int32_t kUnseen = -1;
+constexpr std::int32_t kSettled = -2;
+
+std::string Count(std::int64_t n) {
+  std::string digits = std::to_string(n < 0 ? -n : n);
+  std::string out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  if (n < 0) out.insert(out.begin(), '-');
+  return out;
+}
+
+void ThrowIfCancelled(Reporter& reporter) {
+  if (reporter.Cancelled()) throw Cancelled();
+}
+
+// Runs fn(source, row) for every source in [0, n) in parallel, in chunks so
+// that progress is reported and cancellation polled from this thread.
+template <class Fn>
+void ForEachSource(const NeighbourGraph& graph, int n, Reporter& reporter, const std::string& what,
+                   Fn fn) {
+  const int V = graph.vertices();
+  tbb::enumerable_thread_specific<ShortestPaths> paths([&graph] { return ShortestPaths(graph); });
+  tbb::enumerable_thread_specific<std::vector<double>> rows([V] { return std::vector<double>(V); });
+  const int chunk = std::max(64, n / 50);
+  for (int begin = 0; begin < n; begin += chunk) {
+    ThrowIfCancelled(reporter);
+    const int end = std::min(n, begin + chunk);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 4), [&](const tbb::blocked_range<int>& r) {
+      ShortestPaths& sp = paths.local();
+      std::vector<double>& row = rows.local();
+      for (int s = r.begin(); s < r.end(); ++s) {
+        sp.From(s, row.data());
+        fn(s, row.data());
+      }
+    });
+    reporter.Progress(static_cast<double>(end) / n, what);
+  }
+}
+
+// y = -1/2 J D^2 J x without forming J D^2 J: centre x, multiply by the
+// squared distances, centre the result.
+class CentredSquaredDistances {
+ public:
+  using Scalar = double;
+  explicit CentredSquaredDistances(const GeodesicMatrix& d) : d_(d), centred_(d.size()) {}
+  Eigen::Index rows() const { return d_.size(); }
+  Eigen::Index cols() const { return d_.size(); }
+
+  void perform_op(const double* x_in, double* y_out) const {
+    const int n = d_.size();
+    Eigen::Map<const Eigen::VectorXd> x(x_in, n);
+    centred_ = x.array() - x.mean();
+    Eigen::Map<Eigen::VectorXd> y(y_out, n);
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i < r.end(); ++i) {
+        if (d_.single_precision()) {
+          Eigen::Map<const Eigen::ArrayXf> row(d_.RowF(i), n);
+          y[i] = (row.cast<double>().square() * centred_.array()).sum();
+        } else {
+          Eigen::Map<const Eigen::ArrayXd> row(d_.RowD(i), n);
+          y[i] = (row.square() * centred_.array()).sum();
+        }
+      }
+    });
+    const double mean = y.mean();
+    y = -0.5 * (y.array() - mean);
+    ++products_;
+  }
+  int products() const { return products_; }
+
+ private:
+  const GeodesicMatrix& d_;
+  mutable Eigen::VectorXd centred_;
+  mutable int products_ = 0;
+};
+
+// Coordinates sqrt(max(l, 0)) v of the top `dims` eigenpairs (descending),
+// padded with zero columns where fewer exist.
+MdsResult FromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& vectors, int dims,
+                         std::string solver) {
+  MdsResult result;
+  const int n = static_cast<int>(vectors.rows());
+  result.coords = Eigen::MatrixXd::Zero(n, dims);
+  result.eigenvalues = Eigen::VectorXd::Zero(dims);
+  const int have = std::min<int>(dims, static_cast<int>(values.size()));
+  for (int i = 0; i < have; ++i) {
+    result.eigenvalues[i] = values[i];
+    result.coords.col(i) = vectors.col(i) * std::sqrt(std::max(values[i], 0.0));
+  }
+  FixSigns(&result.coords);
+  result.solver = std::move(solver);
+  return result;
+}
+
+MdsResult DenseMds(const GeodesicMatrix& distances, int dims) {
+  const int n = distances.size();
+  Eigen::MatrixXd squared(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) squared(i, j) = distances(i, j) * distances(i, j);
+  }
+  const Eigen::VectorXd row_mean = squared.rowwise().mean();
+  const double grand_mean = row_mean.mean();
+  Eigen::MatrixXd b(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      b(i, j) = -0.5 * (squared(i, j) - row_mean[i] - row_mean[j] + grand_mean);
+    }
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
+  if (eig.info() != Eigen::Success) throw std::runtime_error("dense MDS: eigensolver failed");
+  const Eigen::VectorXd values = eig.eigenvalues().reverse();
+  const Eigen::MatrixXd vectors = eig.eigenvectors().rowwise().reverse();
+  return FromEigenpairs(values, vectors, dims, "dense");
+}
+
+std::int32_t CheckedVertex(std::int32_t v, int n) {
+  if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
+  return v;
+}
+
+}  // namespace
+
+bool EmbedOptions::Check(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (dims < 1) return fail("embed.dims = " + std::to_string(dims) + ": must be >= 1");
+  if (landmarks != kAutoLandmarks && landmarks < 0) {
+    return fail("embed.landmarks = " + std::to_string(landmarks) + ": must be 0, auto or a count");
+  }
+  if (landmarks > 0 && landmarks <= dims) {
+    return fail("embed.landmarks = " + std::to_string(landmarks) +
+                ": landmark MDS in embed.dims = " + std::to_string(dims) +
+                " dimensions needs more landmarks than dimensions");
+  }
+  if (auto_landmarks <= dims) {
+    return fail("embed.auto_landmarks = " + std::to_string(auto_landmarks) +
+                ": must be more than embed.dims = " + std::to_string(dims));
+  }
+  if (exact_limit < 1) return fail("embed.exact_limit = " + std::to_string(exact_limit) + ": must be >= 1");
+  return true;
+}
+
+const ParamTable<EmbedOptions>& EmbedParams() {
+  static const ParamTable<EmbedOptions> table =
+      ParamTable<EmbedOptions>("embed")
+          .Int("dims", &EmbedOptions::dims, 1, 50,
+               "dmax: the largest dimension embedded and analysed")
+          .Int("landmarks", &EmbedOptions::landmarks, 0, 1'000'000,
+               "0: exact classical MDS; n > 0: landmark MDS with n landmarks; auto: exact up to "
+               "embed.exact_limit points, else embed.auto_landmarks landmarks",
+               {{"auto", kAutoLandmarks}})
+          .Int("exact_limit", &EmbedOptions::exact_limit, 1, 100'000,
+               "largest point count embedded exactly when embed.landmarks = auto "
+               "(the geodesic matrix takes 4 N^2 bytes)")
+          .Int("auto_landmarks", &EmbedOptions::auto_landmarks, 2, 1'000'000,
+               "landmark count used by embed.landmarks = auto above embed.exact_limit");
+  return table;
+}
+
+// ---------------------------------------------------------------------------
+
+ShortestPaths::ShortestPaths(const NeighbourGraph& graph)
+    : graph_(graph), position_(graph.vertices(), kUnseen) {
+  heap_.reserve(graph.vertices());
+}
+
+void ShortestPaths::SiftUp(int at, const double* dist) {
+  const std::int32_t v = heap_[at];
+  const double key = dist[v];
+  while (at > 0) {
+    const int parent = (at - 1) / 4;
+    const std::int32_t p = heap_[parent];
+    if (dist[p] <= key) break;
+    heap_[at] = p;
+    position_[p] = at;
+    at = parent;
+  }
+  heap_[at] = v;
+  position_[v] = at;
+}
+
+void ShortestPaths::SiftDown(int at, const double* dist) {
+  const int n = static_cast<int>(heap_.size());
+  const std::int32_t v = heap_[at];
+  const double key = dist[v];
+  for (;;) {
+    const int first = 4 * at + 1;
+    if (first >= n) break;
+    int best = first;
+    double best_key = dist[heap_[first]];
+    const int last = std::min(first + 4, n);
+    for (int c = first + 1; c < last; ++c) {
+      const double k = dist[heap_[c]];
+      if (k < best_key) {
+        best_key = k;
+        best = c;
+      }
+    }
+    if (best_key >= key) break;
+    heap_[at] = heap_[best];
+    position_[heap_[at]] = at;
+    at = best;
+  }
+  heap_[at] = v;
+  position_[v] = at;
+}
+
+void ShortestPaths::From(int source, double* dist) {
+  const int n = graph_.vertices();
+  if (source < 0 || source >= n) throw std::logic_error("ShortestPaths: source out of range");
+  std::fill(dist, dist + n, kInf);
+  std::fill(position_.begin(), position_.end(), kUnseen);
+  heap_.clear();
+  const std::int64_t* indptr = graph_.indptr.data();
+  const std::int32_t* indices = graph_.indices.data();
+  const double* weights = graph_.weights.data();
+  dist[source] = 0.0;
+  heap_.push_back(source);
+  position_[source] = 0;
+  while (!heap_.empty()) {
+    const std::int32_t u = heap_[0];
+    position_[u] = kSettled;
+    const std::int32_t last = heap_.back();
+    heap_.pop_back();
+    if (!heap_.empty()) {
+      heap_[0] = last;
+      position_[last] = 0;
+      SiftDown(0, dist);
+    }
+    const double du = dist[u];
+    for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
+      const std::int32_t v = indices[e];
+      const double candidate = du + weights[e];
+      if (candidate < dist[v]) {
+        dist[v] = candidate;
+        if (position_[v] == kUnseen) {
+          heap_.push_back(v);
+          SiftUp(static_cast<int>(heap_.size()) - 1, dist);
+        } else {
+          SiftUp(position_[v], dist);
+        }
+      }
+    }
+  }
+}
+
+void RequireConnected(const NeighbourGraph& graph, const std::string& method) {
+  const int n = graph.vertices();
+  if (n == 0) throw InputError("graph", "graph '" + method + "' has no vertices");
+  std::vector<char> seen(n, 0);
+  std::vector<std::int32_t> stack{0};
+  seen[0] = 1;
+  int reached = 1;
+  while (!stack.empty()) {
+    const std::int32_t u = stack.back();
+    stack.pop_back();
+    for (std::int64_t e = graph.indptr[u]; e < graph.indptr[u + 1]; ++e) {
+      const std::int32_t v = CheckedVertex(graph.indices[e], n);
+      if (!seen[v]) {
+        seen[v] = 1;
+        ++reached;
+        stack.push_back(v);
+      }
+    }
+  }
+  if (reached == n) return;
+  const int first = static_cast<int>(std::find(seen.begin(), seen.end(), 0) - seen.begin());
+  const std::int64_t row = first < static_cast<int>(graph.point_index.size())
+                               ? graph.point_index[first]
+                               : first;
+  throw InputError("graph",
+                   "graph '" + method + "' is disconnected: " + Count(n - reached) + " of " +
+                       Count(n) + " vertices cannot be reached from vertex 0, the first being " +
+                       "vertex " + std::to_string(first) + " (trajectory row " +
+                       std::to_string(row) + "); geodesic distances are undefined there. Set "
+                       "neighbours.connect to connect or largest, or raise neighbours.k");
+}
+
+GeodesicMatrix::GeodesicMatrix(int n, bool single_precision) : n_(n), single_(single_precision) {
+  const std::size_t cells = static_cast<std::size_t>(n) * n;
+  if (single_) {
+    f_.resize(cells);
+  } else {
+    d_.resize(cells);
+  }
+}
+
+void GeodesicMatrix::SetRow(int i, const double* dist) {
+  const std::size_t at = static_cast<std::size_t>(i) * n_;
+  if (single_) {
+    for (int j = 0; j < n_; ++j) f_[at + j] = static_cast<float>(dist[j]);
+  } else {
+    std::copy(dist, dist + n_, d_.begin() + at);
+  }
+}
+
+GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
+                                 Reporter& reporter) {
+  RequireConnected(graph, method);
+  const int n = graph.vertices();
+  GeodesicMatrix matrix(n, n > kDoublePrecisionGeodesicLimit);
+  ForEachSource(graph, n, reporter, method + ": geodesic distances",
+                [&matrix](int s, const double* row) { matrix.SetRow(s, row); });
+  return matrix;
+}
+
+// ---------------------------------------------------------------------------
+
+void FixSigns(Eigen::MatrixXd* columns) {
+  for (Eigen::Index c = 0; c < columns->cols(); ++c) {
+    Eigen::Index at = 0;
+    double best = -1.0;
+    for (Eigen::Index r = 0; r < columns->rows(); ++r) {
+      const double a = std::abs((*columns)(r, c));
+      if (a > best) {
+        best = a;
+        at = r;
+      }
+    }
+    if (columns->rows() > 0 && (*columns)(at, c) < 0) columns->col(c) *= -1.0;
+  }
+}
+
+MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter) {
+  const int n = distances.size();
+  if (n <= kDenseMdsLimit || dims + 2 >= n) return DenseMds(distances, dims);
+  CentredSquaredDistances op(distances);
+  const int ncv = std::min(n, std::max(2 * dims + 1, 20));
+  Spectra::SymEigsSolver<CentredSquaredDistances> eigs(op, dims, ncv);
+  eigs.init();
+  reporter.Progress(0.0, "classical MDS (Lanczos)");
+  eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
+  if (eigs.info() != Spectra::CompInfo::Successful) {
+    throw std::runtime_error("classical MDS: Spectra did not converge for " + std::to_string(dims) +
+                             " eigenpairs of a " + Count(n) + "-point matrix after " +
+                             std::to_string(op.products()) + " products");
+  }
+  reporter.Progress(1.0, "classical MDS (Lanczos)");
+  return FromEigenpairs(eigs.eigenvalues(), eigs.eigenvectors(), dims,
+                        "spectra (" + std::to_string(op.products()) + " matrix-vector products)");
+}
+
+Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter) {
+  RequireConnected(graph, "landmarks");
+  const int n = graph.vertices();
+  count = std::min(count, n);
+  Landmarks result;
+  result.distances.resize(count, n);
+  std::vector<double> row(n);
+  std::vector<double> nearest(n, kInf);
+  ShortestPaths paths(graph);
+  paths.From(0, row.data());
+  int next = static_cast<int>(std::max_element(row.begin(), row.end()) - row.begin());
+  for (int k = 0; k < count; ++k) {
+    ThrowIfCancelled(reporter);
+    result.vertices.push_back(next);
+    paths.From(next, row.data());
+    float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
+    for (int j = 0; j < n; ++j) {
+      out[j] = static_cast<float>(row[j]);
+      nearest[j] = std::min(nearest[j], row[j]);
+    }
+    next = static_cast<int>(std::max_element(nearest.begin(), nearest.end()) - nearest.begin());
+    if ((k + 1) % 16 == 0 || k + 1 == count) {
+      reporter.Progress(static_cast<double>(k + 1) / count, "farthest-point landmarks");
+    }
+  }
+  return result;
+}
+
+MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter) {
+  const int m = static_cast<int>(landmarks.vertices.size());
+  const Eigen::Index n = landmarks.distances.cols();
+  // Squared distances among the landmarks, symmetrised.
+  Eigen::MatrixXd delta(m, m);
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) {
+      const double d = 0.5 * (static_cast<double>(landmarks.distances(a, landmarks.vertices[b])) +
+                              landmarks.distances(b, landmarks.vertices[a]));
+      delta(a, b) = d * d;
+    }
+  }
+  const Eigen::VectorXd delta_mean = delta.rowwise().mean();
+  const double grand = delta_mean.mean();
+  Eigen::MatrixXd b(m, m);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      b(i, j) = -0.5 * (delta(i, j) - delta_mean[i] - delta_mean[j] + grand);
+    }
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
+  if (eig.info() != Eigen::Success) throw std::runtime_error("landmark MDS: eigensolver failed");
+  const Eigen::VectorXd values = eig.eigenvalues().reverse();
+  const Eigen::MatrixXd vectors = eig.eigenvectors().rowwise().reverse();
+  // Pseudo-inverse transpose of the landmark coordinates: v_i' / sqrt(l_i).
+  Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(dims, m);
+  for (int i = 0; i < std::min(dims, m); ++i) {
+    if (values[i] > 0) pinv.row(i) = vectors.col(i).transpose() / std::sqrt(values[i]);
+  }
+  // Distance-based triangulation: y_x = -1/2 pinv (delta_x - delta_mean).
+  Eigen::MatrixXd y = Eigen::MatrixXd::Zero(dims, n);
+  reporter.Progress(0.0, "landmark triangulation");
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 4096),
+                    [&](const tbb::blocked_range<Eigen::Index>& r) {
+                      for (int k = 0; k < m; ++k) {
+                        const Eigen::VectorXd a = -0.5 * pinv.col(k);
+                        const float* row = landmarks.distances.data() + static_cast<std::size_t>(k) * n;
+                        for (Eigen::Index j = r.begin(); j < r.end(); ++j) {
+                          const double d = row[j];
+                          y.col(j).noalias() += a * (d * d - delta_mean[k]);
+                        }
+                      }
+                    });
+  // PCA alignment: centred, axes by decreasing variance.
+  const Eigen::VectorXd centre = y.rowwise().mean();
+  y.colwise() -= centre;
+  const Eigen::MatrixXd scatter = y * y.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pca(scatter);
+  const Eigen::MatrixXd axes = pca.eigenvectors().rowwise().reverse();
+  MdsResult result;
+  result.coords = (axes.transpose() * y).transpose();
+  FixSigns(&result.coords);
+  result.eigenvalues = result.coords.colwise().squaredNorm().transpose();
+  result.solver = "landmark (" + std::to_string(m) + " landmarks, dense)";
+  reporter.Progress(1.0, "landmark triangulation");
+  return result;
+}
+
+// ---------------------------------------------------------------------------
+
+MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,
+                           Reporter& reporter, const std::string& method) {
+  RequireConnected(graph, method);
+  const int n = graph.vertices();
+  int landmarks = options.landmarks;
+  if (landmarks == kAutoLandmarks) landmarks = n <= options.exact_limit ? 0 : options.auto_landmarks;
+  if (landmarks >= n) landmarks = 0;
+
+  MethodEmbedding embedding;
+  embedding.point_index = graph.point_index;
+  MdsResult mds;
+  nlohmann::json info = {{"vertices", n},
+                         {"edges", graph.edges() / 2},
+                         {"dims", options.dims},
+                         {"sign_convention", "the largest-magnitude entry of each axis is positive"}};
+  if (landmarks == 0) {
+    const GeodesicMatrix geodesics = AllPairsGeodesics(graph, method, reporter);
+    ThrowIfCancelled(reporter);
+    mds = ClassicalMds(geodesics, options.dims, reporter);
+    info["mode"] = "exact";
+    info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
+  } else {
+    const Landmarks chosen = FarthestPointLandmarks(graph, landmarks, reporter);
+    ThrowIfCancelled(reporter);
+    mds = LandmarkMds(chosen, options.dims, reporter);
+    embedding.landmarks.assign(chosen.vertices.begin(), chosen.vertices.end());
+    info["mode"] = "landmark";
+    info["landmarks"] = chosen.vertices.size();
+    info["landmark_rule"] = "farthest point, starting from the vertex farthest from vertex 0";
+    info["geodesic_storage"] = "float32";
+  }
+  info["solver"] = mds.solver;
+  embedding.coords = std::move(mds.coords);
+  embedding.eigenvalues = std::move(mds.eigenvalues);
+  for (Eigen::Index i = 0; i < embedding.coords.size(); ++i) {
+    if (!std::isfinite(embedding.coords.data()[i])) {
+      throw std::logic_error(method + " embedding has a non-finite coordinate");
+    }
+  }
+  embedding.info = std::move(info);
+  return embedding;
+}
+
+MethodEmbedding EmbedSvd(const Eigen::MatrixXd& points, int dims) {
+  const Eigen::Index n = points.rows();
+  const Eigen::Index c = points.cols();
+  MethodEmbedding embedding;
+  embedding.point_index.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) embedding.point_index[i] = i;
+  embedding.mean = n > 0 ? Eigen::VectorXd(points.colwise().mean().transpose())
+                         : Eigen::VectorXd::Zero(c);
+  const Eigen::MatrixXd centred = points.rowwise() - embedding.mean.transpose();
+  embedding.components = Eigen::MatrixXd::Zero(dims, c);
+  embedding.eigenvalues = Eigen::VectorXd::Zero(dims);
+  if (n > 0 && c > 0) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinV);
+    const Eigen::Index have = std::min<Eigen::Index>(dims, svd.singularValues().size());
+    const double scale = 1.0 / std::max<double>(1.0, static_cast<double>(n - 1));
+    for (Eigen::Index i = 0; i < have; ++i) {
+      const double s = svd.singularValues()[i];
+      embedding.eigenvalues[i] = s * s * scale;
+      embedding.components.row(i) = svd.matrixV().col(i).transpose();
+    }
+    Eigen::MatrixXd axes = embedding.components.transpose();
+    FixSigns(&axes);
+    embedding.components = axes.transpose();
+  }
+  embedding.coords = centred * embedding.components.transpose();
+  embedding.info = {{"mode", "exact"},
+                    {"points", n},
+                    {"channels", c},
+                    {"dims", dims},
+                    {"solver", "BDCSVD of the centred samples"},
+                    {"sign_convention", "the largest-magnitude entry of each axis is positive"}};
+  if (dims > c) embedding.info["note"] = "axes beyond the channel count are zero";
+  return embedding;
+}
+
+Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
+                    const EmbedOptions& options, Reporter& reporter) {
+  const Eigen::MatrixXd stacked = trajectories.Stacked();
+  if (stacked.rows() == 0) throw InputError("trajectories", "no samples to embed");
+  Embeddings result;
+  result.dmax = options.dims;
+  result.methods["svd"] = EmbedSvd(stacked, options.dims);
+  std::ostringstream summary;
+  summary << "embedded " << Count(stacked.rows()) << " samples in " << options.dims
+          << (options.dims == 1 ? " dimension: svd" : " dimensions: svd");
+  for (const auto& [method, graph] : graphs.methods) {
+    if (method == "svd") throw InputError("graph", "a graph may not be named 'svd'");
+    for (std::int64_t row : graph.point_index) {
+      if (row < 0 || row >= stacked.rows()) {
+        throw InputError("graph", "graph '" + method + "' refers to trajectory row " +
+                                      std::to_string(row) + ", but the trajectories have " +
+                                      Count(stacked.rows()) + " rows");
+      }
+    }
+    MethodEmbedding e = EmbedGraph(graph, options, reporter, method);
+    summary << ", " << method << " (" << e.info["mode"].get<std::string>() << ", "
+            << Count(graph.vertices()) << " points";
+    if (e.info.contains("landmarks")) summary << ", " << e.info["landmarks"].get<int>() << " landmarks";
+    summary << ")";
+    result.methods[method] = std::move(e);
+  }
+  result.summary = summary.str();
+  return result;
+}
+
+}  // namespace demoplan

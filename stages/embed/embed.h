@@ -1,0 +1,167 @@
+#ifndef DEMOPLAN_STAGES_EMBED_EMBED_H_
+#define DEMOPLAN_STAGES_EMBED_EMBED_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "schemas/embedding.h"
+#include "schemas/graph.h"
+#include "schemas/params.h"
+#include "schemas/reporter.h"
+#include "schemas/trajectories.h"
+
+namespace demoplan {
+
+constexpr int kEmbedStageVersion = 1;
+
+// `embed.landmarks = auto`.
+constexpr int kAutoLandmarks = -1;
+
+struct EmbedOptions {
+  // dmax: coordinates for d = 1..dims are computed (and analysed downstream).
+  int dims = 10;
+  // 0: classical MDS of every geodesic distance; n > 0: landmark MDS with n
+  // farthest-point landmarks; kAutoLandmarks: exact up to `exact_limit`
+  // points, landmark MDS with `auto_landmarks` landmarks above.
+  int landmarks = kAutoLandmarks;
+  // Largest graph embedded exactly under `landmarks = auto`. The exact
+  // geodesic matrix takes 4 N^2 bytes (400 MB at N = 10,000).
+  int exact_limit = 12000;
+  // Landmark count chosen by `landmarks = auto` for larger graphs.
+  int auto_landmarks = 300;
+
+  bool Check(std::string* error) const;
+};
+
+// Declares embed.dims, embed.landmarks, embed.exact_limit, embed.auto_landmarks.
+const ParamTable<EmbedOptions>& EmbedParams();
+
+// ---------------------------------------------------------------------------
+// Geodesic distances over a neighbour graph (Tenenbaum et al. 2000: the
+// shortest path through the graph approximates the manifold distance).
+
+// Dijkstra from one vertex at a time over the CSR graph. One object per
+// thread: it owns the heap it works in.
+class ShortestPaths {
+ public:
+  explicit ShortestPaths(const NeighbourGraph& graph);
+  // Path lengths from `source` to every vertex into dist[0 .. V); +inf for a
+  // vertex that cannot be reached.
+  void From(int source, double* dist);
+
+ private:
+  void SiftUp(int at, const double* dist);
+  void SiftDown(int at, const double* dist);
+
+  const NeighbourGraph& graph_;
+  // An indexed 4-ary min-heap of vertices keyed by their tentative
+  // distance; position_[v] is v's slot, kUnseen or kSettled.
+  std::vector<std::int32_t> heap_;
+  std::vector<std::int32_t> position_;
+};
+
+// Throws InputError naming the method and the first unreachable vertex (and
+// its trajectory row) when the graph has more than one connected component.
+void RequireConnected(const NeighbourGraph& graph, const std::string& method);
+
+// A dense symmetric matrix of geodesic distances, stored as float32 (large
+// N) or float64. Row-major; element (i, j) of an n x n matrix.
+class GeodesicMatrix {
+ public:
+  GeodesicMatrix() = default;
+  GeodesicMatrix(int n, bool single_precision);
+
+  int size() const { return n_; }
+  bool single_precision() const { return single_; }
+  double operator()(int i, int j) const {
+    const std::size_t at = static_cast<std::size_t>(i) * n_ + j;
+    return single_ ? f_[at] : d_[at];
+  }
+  const float* RowF(int i) const { return f_.data() + static_cast<std::size_t>(i) * n_; }
+  const double* RowD(int i) const { return d_.data() + static_cast<std::size_t>(i) * n_; }
+  // Copies a row of double distances in.
+  void SetRow(int i, const double* dist);
+  std::size_t Bytes() const { return f_.size() * sizeof(float) + d_.size() * sizeof(double); }
+
+ private:
+  int n_ = 0;
+  bool single_ = false;
+  std::vector<float> f_;
+  std::vector<double> d_;
+};
+
+// Above this many vertices geodesic matrices are stored as float32 (their
+// relative rounding, 6e-8, is far below what the data carries).
+constexpr int kDoublePrecisionGeodesicLimit = 4096;
+
+// Every pairwise geodesic distance, Dijkstra from each vertex in parallel
+// (TBB). Throws InputError when the graph is disconnected; `method` names
+// the graph in that message.
+GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
+                                 Reporter& reporter);
+
+// ---------------------------------------------------------------------------
+// Multidimensional scaling.
+
+struct MdsResult {
+  Eigen::MatrixXd coords;       // n x dims, column i = sqrt(max(l_i, 0)) v_i
+  Eigen::VectorXd eigenvalues;  // dims, descending
+  std::string solver;           // "dense", "spectra (k matrix-vector products)"
+};
+
+// Below this many points MDS uses a dense eigensolver.
+constexpr int kDenseMdsLimit = 600;
+
+// Classical MDS (Torgerson): the top `dims` eigenpairs of
+// B = -1/2 J D^2 J, J = I - 11'/n. For large n Spectra's Lanczos solver is
+// used with the centring applied inside the matrix-vector product, so no
+// second n x n matrix exists.
+MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter);
+
+// Deterministic sign convention: each column's entry of largest absolute
+// value (the first one on ties) is made positive.
+void FixSigns(Eigen::MatrixXd* columns);
+
+// Farthest-point landmarks (de Silva & Tenenbaum 2004): the first is the
+// vertex farthest from vertex 0, each next one the vertex farthest from
+// all chosen so far (lowest index on ties). Returns the landmarks and their
+// geodesic rows (count x V, float32) computed on the way.
+struct Landmarks {
+  std::vector<int> vertices;
+  Eigen::MatrixXf distances;  // row k: geodesics from vertices[k]
+};
+Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter);
+
+// Landmark MDS (de Silva & Tenenbaum 2004): classical MDS of the landmarks'
+// mutual distances, distance-based triangulation of every other point, then
+// a PCA alignment of the result (centred, axes by decreasing variance).
+// Eigenvalues are the column sums of squares, as in exact MDS.
+MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
+
+// ---------------------------------------------------------------------------
+// The methods.
+
+// Isomap / ST-Isomap from the method's graph: geodesics and classical MDS,
+// exact or landmark as the options say. point_index is the graph's.
+// Throws InputError for a disconnected graph. `method` names it in
+// messages and info.
+MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,
+                           Reporter& reporter, const std::string& method = "isomap");
+
+// SVD of the centred points (rows): coordinates on the top `dims` principal
+// axes, with the mean and the axes kept so that new points can be
+// projected: coords = (x - mean) components'. Axes beyond the data's
+// dimension are zero. point_index is 0..rows-1.
+MethodEmbedding EmbedSvd(const Eigen::MatrixXd& points, int dims);
+
+// The stage: SVD of every stacked sample, and Isomap / ST-Isomap from
+// whichever of the graphs "isomap", "stisomap" are present.
+Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
+                    const EmbedOptions& options, Reporter& reporter);
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_STAGES_EMBED_EMBED_H_
