@@ -5,6 +5,8 @@ set(DEMOPLAN_SCHEMA_DEFS
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/residual.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/liftmap.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/plans.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/safeset.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/regions.v1.json
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cc)
 add_custom_command(
@@ -15,7 +17,7 @@ add_custom_command(
   COMMENT "Embedding artifact schemas")
 
 demoplan_library(schemas
-  SOURCES artifact.cc hash.cc params.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc
+  SOURCES artifact.cc hash.cc params.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc safeset.cc regions.cc
           ${embedded}
   PUBLIC_LINK Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_LINK HDF5::C OpenSSL::Crypto)

@@ -34,6 +34,11 @@ struct PlanningGrid {
   Eigen::Vector2d upper() const { return origin + cell * Eigen::Vector2d(nx, ny); }
 };
 
+// A grid as artifact content: dataset `grid/origin` and meta `grid`
+// ({cell, nx, ny}). The reader throws InputError for a grid without cells.
+void WritePlanningGrid(Artifact& artifact, const PlanningGrid& grid);
+PlanningGrid ReadPlanningGrid(const Artifact& artifact);
+
 // The embedded demonstrations as polylines in the planning space: points
 // [offsets[s], offsets[s+1]) belong to demonstration s, in time order.
 struct PlanningDemos {

@@ -52,8 +52,10 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
 // Recomputes the invariants from scratch (for tests and `verify`): every
 // safe cell reachable from the goal in exactly one region, every cell of a
 // region seeing its exit boundary, exits in regions nearer the goal, no
-// cycles. Returns the same JSON shape as Regions::invariants.
-nlohmann::json CheckRegionInvariants(const Regions& regions);
+// cycles, every region reaching the goal. With `safe_set`, also that the
+// regions' safe area is the safe set's. Returns the JSON stored as
+// Regions::invariants: counts per invariant and their sum, "violations".
+nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe_set = nullptr);
 
 enum class WaypointPolicy { kCentre, kNearest, kCompromise };
 WaypointPolicy ParseWaypointPolicy(const std::string& name);  // throws InputError

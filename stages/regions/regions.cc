@@ -1,0 +1,684 @@
+#include "stages/regions/regions.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/convex_hull_2.h>
+
+#include "schemas/error.h"
+#include "stages/regions/grid_geometry.h"
+#include "stages/regions/region_polygons.h"
+
+namespace demoplan {
+
+bool RegionsOptions::Check(std::string* error) const {
+  if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
+    *error = "planning.embedding = '" + embedding + "': must be svd, isomap or stisomap";
+    return false;
+  }
+  if (waypoint != "centre" && waypoint != "nearest" && waypoint != "compromise") {
+    *error = "regions.waypoint = '" + waypoint + "': must be centre, nearest or compromise";
+    return false;
+  }
+  if (!(compromise_width >= 0.0)) {
+    *error = "regions.compromise_width = " + std::to_string(compromise_width) + ": must be >= 0";
+    return false;
+  }
+  if (!(goal_margin >= 0.0)) {
+    *error = "regions.goal_margin = " + std::to_string(goal_margin) + ": must be >= 0";
+    return false;
+  }
+  if (!(band_cells >= 1.5)) {
+    *error = "regions.band_cells = " + std::to_string(band_cells) +
+             ": must be >= 1.5 (narrower level sets break apart between grid cells)";
+    return false;
+  }
+  if (min_branch_cells < 1) {
+    *error = "regions.min_branch_cells = " + std::to_string(min_branch_cells) + ": must be >= 1";
+    return false;
+  }
+  return true;
+}
+
+const ParamTable<RegionsOptions>& RegionsParams() {
+  static const ParamTable<RegionsOptions> table =
+      ParamTable<RegionsOptions>("regions")
+          .Choice("planning.embedding", &RegionsOptions::embedding,
+                  {"svd", "isomap", "stisomap"},
+                  "the embedding whose first two coordinates are the planning space")
+          .Choice("waypoint", &RegionsOptions::waypoint, {"centre", "nearest", "compromise"},
+                  "the point of a region's exit boundary its control law aims at: the centre "
+                  "(safest), the nearest visible point (shortest), or a compromise that "
+                  "favours the centre at narrow boundaries")
+          .Double("compromise_width", &RegionsOptions::compromise_width, 0.0, 1e9,
+                  "boundary width (planning units) at which the compromise weighs centre and "
+                  "nearest point equally; 0: ten grid cells")
+          .Double("goal_margin", &RegionsOptions::goal_margin, 0.0, 1e9,
+                  "the goal region holds the safe cells within this distance (planning units) "
+                  "of the convex hull of the demonstrations' end points; 0: two grid cells")
+          .Double("band_cells", &RegionsOptions::band_cells, 1.5, 1000.0,
+                  "width of one step of the planning frontier, in grid cells")
+          .Int("min_branch_cells", &RegionsOptions::min_branch_cells, 1, 1000000,
+               "a frontier piece with fewer cells does not split a region into branches");
+  return table;
+}
+
+WaypointPolicy ParseWaypointPolicy(const std::string& name) {
+  if (name == "centre") return WaypointPolicy::kCentre;
+  if (name == "nearest") return WaypointPolicy::kNearest;
+  if (name == "compromise") return WaypointPolicy::kCompromise;
+  throw InputError("regions.waypoint",
+                   "'" + name + "' is not a waypoint policy (centre, nearest or compromise)");
+}
+
+namespace {
+
+constexpr std::int32_t kUnassigned = -3;
+
+// 12345 -> "12,345".
+std::string WithCommas(long long n) {
+  const std::string digits = std::to_string(n < 0 ? -n : n);
+  std::string out = n < 0 ? "-" : "";
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+// Distance from p to the convex polygon `hull` (counter-clockwise; 1 or 2
+// points degenerate to a point or a segment); 0 inside.
+double DistanceToHull(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& p) {
+  const auto segment_distance = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                   const Eigen::Vector2d& q) {
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    return (a + t * ab - q).norm();
+  };
+  if (hull.size() == 1) return (hull[0] - p).norm();
+  bool inside = hull.size() >= 3;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d& a = hull[i];
+    const Eigen::Vector2d& b = hull[(i + 1) % hull.size()];
+    const Eigen::Vector2d ab = b - a, ap = p - a;
+    if (ab.x() * ap.y() - ab.y() * ap.x() < 0) inside = false;
+    best = std::min(best, segment_distance(a, b, p));
+  }
+  return inside ? 0.0 : best;
+}
+
+struct GoalRegion {
+  std::vector<int> cells;
+  std::string construction;
+};
+
+// The goal (the paper: "the region containing the endpoints of all example
+// trajectories"): the safe cells within `margin` of the convex hull of the
+// end points, kept where they connect, inside that set, to an end point's
+// cell. An end point in an unsafe cell contributes the nearest safe cell
+// within the margin instead.
+GoalRegion BuildGoal(const SafeSet& safe_set, double margin, Reporter& reporter) {
+  const PlanningGrid& grid = safe_set.grid;
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  std::vector<K::Point_2> ends, hull_points;
+  for (int s = 0; s < safe_set.demos.demos(); ++s) {
+    const Eigen::Vector2d e = safe_set.demos.End(s);
+    ends.emplace_back(e.x(), e.y());
+  }
+  CGAL::convex_hull_2(ends.begin(), ends.end(), std::back_inserter(hull_points));
+  std::vector<Eigen::Vector2d> hull;
+  for (const auto& p : hull_points) hull.emplace_back(p.x(), p.y());
+
+  std::vector<std::uint8_t> candidate(grid.cells(), 0);
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (safe_set.Safe(c) && DistanceToHull(hull, grid.Centre(c)) <= margin) candidate[c] = 1;
+  }
+  // Seeds: each end point's cell, or the nearest candidate cell to it.
+  std::vector<int> seeds;
+  int moved = 0;
+  for (int s = 0; s < safe_set.demos.demos(); ++s) {
+    const Eigen::Vector2d e = safe_set.demos.End(s);
+    const int c = grid.CellOf(e);
+    if (c >= 0 && candidate[c]) {
+      seeds.push_back(c);
+      continue;
+    }
+    int best = -1;
+    double best_d = margin + grid.cell;
+    for (int k = 0; k < grid.cells(); ++k) {
+      if (!candidate[k]) continue;
+      const double d = (grid.Centre(k) - e).norm();
+      if (d <= best_d) best = k, best_d = d;
+    }
+    if (best >= 0) {
+      seeds.push_back(best);
+      ++moved;
+    }
+  }
+  if (seeds.empty()) {
+    throw InputError("regions.goal_margin",
+                     "no demonstration end point lies in or near the safe area; widen "
+                     "regions.goal_margin or the safe set (safeset.radius)");
+  }
+  std::vector<double> distance;
+  std::vector<int> parent;
+  GridDijkstra(grid, candidate, seeds, &distance, &parent);
+  GoalRegion goal;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (std::isfinite(distance[c])) goal.cells.push_back(c);
+  }
+  std::ostringstream text;
+  text << "safe cells within " << margin << " of the convex hull of the "
+       << safe_set.demos.demos() << " demonstration end points (" << hull.size()
+       << " hull vertices), connected to an end point";
+  if (moved > 0) {
+    text << "; " << moved << " end point(s) in unsafe cells replaced by the nearest safe cell";
+    reporter.Warn(std::to_string(moved) +
+                  " demonstration end point(s) lie outside the safe area; the goal uses the "
+                  "nearest safe cells");
+  }
+  goal.construction = text.str();
+  return goal;
+}
+
+// The region sweep's state.
+class Sweep {
+ public:
+  Sweep(const SafeSet& safe_set, const RegionsOptions& options, const std::vector<double>& dist,
+        const std::vector<int>& parent, std::vector<std::int32_t>* labels)
+      : grid_(safe_set.grid),
+        safe_(safe_set.safe),
+        options_(options),
+        dist_(dist),
+        parent_(parent),
+        labels_(*labels),
+        witness_(grid_.cells(), -1),
+        component_(grid_.cells(), -1) {}
+
+  // Region 0 is the goal; it has no exit.
+  void AddGoal() {
+    exits_.emplace_back();
+    open_.push_back(false);
+  }
+
+  void Run(Reporter& reporter) {
+    const double band = options_.band_cells * grid_.cell;
+    std::vector<std::vector<int>> levels;
+    for (int c = 0; c < grid_.cells(); ++c) {
+      if (labels_[c] != kUnassigned) continue;
+      const int level = static_cast<int>(std::floor(dist_[c] / band));
+      if (level >= static_cast<int>(levels.size())) levels.resize(level + 1);
+      levels[level].push_back(c);
+    }
+    std::vector<int> pending;
+    for (std::size_t k = 0; k < levels.size() || !pending.empty(); ++k) {
+      if (reporter.Cancelled()) throw Cancelled();
+      if (k < levels.size()) pending.insert(pending.end(), levels[k].begin(), levels[k].end());
+      if (pending.empty()) continue;
+      pending = Step(pending);
+      if (k % 8 == 0 && !levels.empty()) {
+        reporter.Progress(std::min(1.0, static_cast<double>(k) / levels.size()),
+                          "sweeping the planning frontier");
+      }
+      if (k > levels.size() + static_cast<std::size_t>(grid_.cells())) {
+        throw std::logic_error("region sweep makes no progress");
+      }
+    }
+  }
+
+  const std::vector<std::vector<int>>& exits() const { return exits_; }
+  long long visibility_tests() const { return tests_; }
+
+ private:
+  struct Piece {
+    std::vector<int> cells;
+    std::vector<int> adjacent;  // labelled neighbour cells
+    std::set<int> parents;      // their regions
+  };
+
+  bool Free(int c) const { return safe_[c] != 0; }
+
+  // One frontier step: splits the pending cells into connected pieces and
+  // assigns each to a region; returns the cells deferred to the next step.
+  std::vector<int> Step(const std::vector<int>& pending) {
+    std::vector<Piece> pieces;
+    for (int c : pending) component_[c] = -2;
+    for (int seed : pending) {
+      if (component_[seed] != -2) continue;
+      Piece piece;
+      const int id = static_cast<int>(pieces.size());
+      std::vector<int> stack{seed};
+      component_[seed] = id;
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        piece.cells.push_back(c);
+        ForEachMove(grid_, c, [this](int n) { return Free(n); }, [&](int n, double) {
+          if (component_[n] == -2) {
+            component_[n] = id;
+            stack.push_back(n);
+          } else if (labels_[n] >= 0) {
+            piece.adjacent.push_back(n);
+            piece.parents.insert(labels_[n]);
+          }
+        });
+      }
+      std::sort(piece.adjacent.begin(), piece.adjacent.end());
+      piece.adjacent.erase(std::unique(piece.adjacent.begin(), piece.adjacent.end()),
+                           piece.adjacent.end());
+      // Nearest the goal first, so that witnesses propagate outwards.
+      std::sort(piece.cells.begin(), piece.cells.end(),
+                [this](int a, int b) { return dist_[a] < dist_[b]; });
+      pieces.push_back(std::move(piece));
+    }
+    for (int c : pending) component_[c] = -1;
+
+    std::map<int, std::vector<int>> by_parent;  // open region -> its pieces
+    std::vector<int> opening;                    // pieces that open new regions
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const Piece& p = pieces[i];
+      if (p.parents.empty()) throw std::logic_error("frontier piece touches no region");
+      const int r = *p.parents.begin();
+      if (p.parents.size() == 1 && open_[r]) {
+        by_parent[r].push_back(static_cast<int>(i));
+      } else {
+        opening.push_back(static_cast<int>(i));
+      }
+    }
+    for (const auto& [r, ids] : by_parent) {
+      int significant = 0;
+      for (int i : ids) {
+        significant += static_cast<int>(pieces[i].cells.size()) >= options_.min_branch_cells;
+      }
+      if (significant >= 2) {
+        // The frontier splits (around a hole, or into branches): each part
+        // goes on as its own region.
+        open_[r] = false;
+        opening.insert(opening.end(), ids.begin(), ids.end());
+        continue;
+      }
+      bool failed = false;
+      for (int i : ids) {
+        if (AllSee(pieces[i].cells, r)) {
+          for (int c : pieces[i].cells) labels_[c] = r;
+        } else {
+          failed = true;
+          opening.push_back(i);
+        }
+      }
+      if (failed) open_[r] = false;
+    }
+    std::vector<int> deferred;
+    for (int i : opening) {
+      const Piece& p = pieces[i];
+      const int r = static_cast<int>(exits_.size());
+      exits_.push_back(p.adjacent);
+      open_.push_back(true);
+      int joined = 0;
+      for (int c : p.cells) {
+        if (Sees(c, r)) {
+          labels_[c] = r;
+          ++joined;
+        } else {
+          deferred.push_back(c);
+        }
+      }
+      if (joined == 0) throw std::logic_error("a new region received no cell");
+    }
+    return deferred;
+  }
+
+  bool AllSee(const std::vector<int>& cells, int r) {
+    for (int c : cells) {
+      if (!Sees(c, r)) return false;
+    }
+    return true;
+  }
+
+  // Whether a straight segment from c's centre reaches a cell of r's exit
+  // boundary through safe cells. Tries the witness of c's shortest-path
+  // parent first: neighbouring cells usually see the same boundary point.
+  bool Sees(int c, int r) {
+    const Eigen::Vector2d from = grid_.Centre(c);
+    const auto& exit = exits_[r];
+    const auto test = [&](int e) {
+      ++tests_;
+      return SegmentFree(grid_, safe_, from, grid_.Centre(e));
+    };
+    const int p = parent_[c];
+    if (p >= 0 && witness_[p] >= 0 && std::binary_search(exit.begin(), exit.end(), witness_[p]) &&
+        test(witness_[p])) {
+      witness_[c] = witness_[p];
+      return true;
+    }
+    if (p >= 0 && std::binary_search(exit.begin(), exit.end(), p)) {
+      witness_[c] = p;  // a move between neighbours keeps to free cells
+      return true;
+    }
+    for (int e : exit) {
+      if (test(e)) {
+        witness_[c] = e;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  const PlanningGrid& grid_;
+  const std::vector<std::uint8_t>& safe_;
+  const RegionsOptions& options_;
+  const std::vector<double>& dist_;
+  const std::vector<int>& parent_;
+  std::vector<std::int32_t>& labels_;
+  std::vector<int> witness_;
+  std::vector<int> component_;
+  std::vector<std::vector<int>> exits_;
+  std::vector<bool> open_;
+  long long tests_ = 0;
+};
+
+}  // namespace
+
+Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
+                         Reporter& reporter) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("regions parameters", error);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanningGrid& grid = safe_set.grid;
+  if (static_cast<int>(safe_set.safe.size()) != grid.cells()) {
+    throw std::logic_error("safe set does not match its grid");
+  }
+  if (safe_set.demos.demos() == 0) {
+    throw InputError("safeset", "has no demonstrations, so there is no goal");
+  }
+  const double goal_margin = options.goal_margin > 0 ? options.goal_margin : 2.0 * grid.cell;
+  const double compromise_width =
+      options.compromise_width > 0 ? options.compromise_width : 10.0 * grid.cell;
+
+  Regions regions;
+  regions.embedding = safe_set.embedding;
+  regions.model = safe_set.model;
+  regions.grid = grid;
+  regions.waypoint_policy = options.waypoint;
+  regions.compromise_width = compromise_width;
+  regions.goal_points.resize(safe_set.demos.demos(), 2);
+  for (int s = 0; s < safe_set.demos.demos(); ++s) {
+    regions.goal_points.row(s) = safe_set.demos.End(s).transpose();
+  }
+
+  reporter.Progress(0.0, "forming the goal region");
+  const GoalRegion goal = BuildGoal(safe_set, goal_margin, reporter);
+  regions.goal_construction = goal.construction;
+
+  // Geodesic distance to the goal through safe cells: its level sets are the
+  // positions of the planning frontier, which thereby follows the free space
+  // around bends, into branches and around holes.
+  std::vector<double> dist;
+  std::vector<int> parent;
+  GridDijkstra(grid, safe_set.safe, goal.cells, &dist, &parent);
+  std::vector<std::int32_t>& labels = regions.labels;
+  labels.assign(grid.cells(), Regions::kUnsafe);
+  long long unreachable = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (!safe_set.Safe(c)) continue;
+    if (std::isfinite(dist[c])) {
+      labels[c] = kUnassigned;
+    } else {
+      labels[c] = Regions::kUnreachable;
+      ++unreachable;
+    }
+  }
+  for (int c : goal.cells) labels[c] = 0;
+
+  Sweep sweep(safe_set, options, dist, parent, &labels);
+  sweep.AddGoal();
+  sweep.Run(reporter);
+  const auto& exits = sweep.exits();
+  const int count = static_cast<int>(exits.size());
+
+  regions.distance.assign(grid.cells(), std::numeric_limits<double>::quiet_NaN());
+  regions.cell_count.assign(count, 0);
+  regions.entry_distance.assign(count, std::numeric_limits<double>::infinity());
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (labels[c] == kUnassigned) throw std::logic_error("region sweep left a cell unassigned");
+    if (labels[c] < 0) continue;
+    regions.distance[c] = dist[c];
+    ++regions.cell_count[labels[c]];
+    regions.entry_distance[labels[c]] = std::min(regions.entry_distance[labels[c]], dist[c]);
+  }
+
+  // Clearance: distance to the nearest unsafe cell (or the grid's edge),
+  // for the safest point of each exit boundary.
+  std::vector<double> clearance;
+  {
+    std::vector<std::uint8_t> everywhere(grid.cells(), 1);
+    std::vector<int> sources;
+    for (int c = 0; c < grid.cells(); ++c) {
+      const int x = grid.Column(c), y = grid.Row(c);
+      if (!safe_set.Safe(c) || x == 0 || y == 0 || x == grid.nx - 1 || y == grid.ny - 1) {
+        sources.push_back(c);
+      }
+    }
+    std::vector<int> unused;
+    GridDijkstra(grid, everywhere, sources, &clearance, &unused);
+  }
+
+  regions.boundary_centre.setZero(count, 2);
+  regions.boundary_width.assign(count, 0.0);
+  regions.boundary_centre.row(0) = regions.goal_points.colwise().mean();
+  for (int r = 0; r < count; ++r) {
+    const auto& exit = exits[r];
+    std::set<std::int64_t> successors;
+    for (int e : exit) {
+      regions.exit_cells.push_back(e);
+      successors.insert(labels[e]);
+    }
+    regions.exit_offsets.push_back(static_cast<std::int64_t>(regions.exit_cells.size()));
+    regions.successors.insert(regions.successors.end(), successors.begin(), successors.end());
+    regions.successor_offsets.push_back(static_cast<std::int64_t>(regions.successors.size()));
+    if (exit.empty()) continue;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (int e : exit) mean += grid.Centre(e);
+    mean /= static_cast<double>(exit.size());
+    double diameter = 0.0;
+    for (std::size_t i = 0; i < exit.size(); ++i) {
+      for (std::size_t j = i + 1; j < exit.size(); ++j) {
+        diameter = std::max(diameter, (grid.Centre(exit[i]) - grid.Centre(exit[j])).norm());
+      }
+    }
+    regions.boundary_width[r] = diameter + grid.cell;
+    // The safest point: largest clearance; among nearly equal ones (within
+    // half a cell) the one nearest the boundary's mean.
+    double best_clearance = 0.0;
+    for (int e : exit) best_clearance = std::max(best_clearance, clearance[e]);
+    int best = exit.front();
+    double best_offset = std::numeric_limits<double>::infinity();
+    for (int e : exit) {
+      if (clearance[e] < best_clearance - 0.5 * grid.cell) continue;
+      const double offset = (grid.Centre(e) - mean).norm();
+      if (offset < best_offset) best = e, best_offset = offset;
+    }
+    regions.boundary_centre.row(r) = grid.Centre(best).transpose();
+  }
+
+  reporter.Progress(0.9, "outlining the regions");
+  TraceRegionPolygons(&regions);
+  regions.invariants = CheckRegionInvariants(regions, &safe_set);
+
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  regions.cost = {{"seconds", seconds},
+                  {"visibility_tests", sweep.visibility_tests()},
+                  {"cells", grid.cells()}};
+  const long long in_regions = std::accumulate(regions.cell_count.begin(),
+                                               regions.cell_count.end(), 0LL);
+  std::ostringstream summary;
+  summary << count << " regions (goal included) over " << WithCommas(in_regions) << " of "
+          << WithCommas(in_regions + unreachable) << " safe cells";
+  if (unreachable > 0) summary << " (" << WithCommas(unreachable) << " not connected to the goal)";
+  summary << "; goal of " << WithCommas(regions.cell_count[0]) << " cells around "
+          << safe_set.demos.demos() << " end points; "
+          << regions.invariants.value("violations", 0) << " invariant violations";
+  regions.summary = summary.str();
+  reporter.Progress(1.0, "regions done");
+  return regions;
+}
+
+nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe_set) {
+  const PlanningGrid& grid = regions.grid;
+  const int count = regions.count();
+  const auto& labels = regions.labels;
+  std::vector<std::uint8_t> safe(grid.cells(), 0);
+  for (int c = 0; c < grid.cells(); ++c) safe[c] = labels[c] != Regions::kUnsafe;
+
+  long long safe_cells = 0, in_region = 0, unreachable = 0, mask_mismatch = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    safe_cells += safe[c];
+    in_region += labels[c] >= 0;
+    unreachable += labels[c] == Regions::kUnreachable;
+    if (safe_set != nullptr && safe_set->Safe(c) != (safe[c] != 0)) ++mask_mismatch;
+  }
+  // Unreachable cells must really be cut off from the goal.
+  long long wrongly_unreachable = 0;
+  {
+    std::vector<int> goal;
+    for (int c = 0; c < grid.cells(); ++c) {
+      if (labels[c] == 0) goal.push_back(c);
+    }
+    std::vector<double> d;
+    std::vector<int> parent;
+    GridDijkstra(grid, safe, goal, &d, &parent);
+    for (int c = 0; c < grid.cells(); ++c) {
+      if (labels[c] == Regions::kUnreachable && std::isfinite(d[c])) ++wrongly_unreachable;
+      if (labels[c] >= 0 && !std::isfinite(d[c])) ++wrongly_unreachable;
+    }
+  }
+
+  // Exit boundaries: non-empty (but for the goal), in regions with smaller
+  // ids that are listed as successors, touching the region.
+  long long missing_exit = 0, exit_not_nearer = 0, exit_not_adjacent = 0;
+  std::vector<std::vector<int>> exits(count);
+  std::vector<std::set<int>> successors(count);
+  for (int r = 0; r < count; ++r) {
+    for (auto k = regions.exit_offsets[r]; k < regions.exit_offsets[r + 1]; ++k) {
+      exits[r].push_back(static_cast<int>(regions.exit_cells[k]));
+    }
+    for (auto k = regions.successor_offsets[r]; k < regions.successor_offsets[r + 1]; ++k) {
+      successors[r].insert(static_cast<int>(regions.successors[k]));
+    }
+    if (r > 0 && exits[r].empty()) ++missing_exit;
+    if (r == 0 && !exits[r].empty()) ++exit_not_nearer;
+    for (int e : exits[r]) {
+      const int owner = labels[e];
+      if (owner < 0 || owner >= r || !successors[r].count(owner)) ++exit_not_nearer;
+    }
+  }
+  std::vector<std::uint8_t> touches(count, 0);
+  for (int c = 0; c < grid.cells(); ++c) {
+    const int r = labels[c];
+    if (r <= 0) continue;
+    ForEachMove(grid, c, [&](int n) { return safe[n] != 0; }, [&](int n, double) {
+      if (!touches[r] && std::binary_search(exits[r].begin(), exits[r].end(), n)) touches[r] = 1;
+    });
+  }
+  for (int r = 1; r < count; ++r) exit_not_adjacent += !exits[r].empty() && !touches[r];
+
+  // Visibility: every cell of a region sees a cell of its exit boundary.
+  long long not_visible = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    const int r = labels[c];
+    if (r <= 0) continue;
+    const Eigen::Vector2d from = grid.Centre(c);
+    bool seen = false;
+    for (int e : exits[r]) {
+      if (SegmentFree(grid, safe, from, grid.Centre(e))) {
+        seen = true;
+        break;
+      }
+    }
+    not_visible += !seen;
+  }
+
+  // Acyclicity of the successor graph, by depth-first search (independent
+  // of the id order the sweep produces).
+  long long cycles = 0;
+  {
+    std::vector<int> state(count, 0);
+    std::vector<std::pair<int, std::set<int>::const_iterator>> stack;
+    for (int start = 0; start < count; ++start) {
+      if (state[start]) continue;
+      state[start] = 1;
+      stack.push_back({start, successors[start].begin()});
+      while (!stack.empty()) {
+        auto& [r, it] = stack.back();
+        if (it == successors[r].end()) {
+          state[r] = 2;
+          stack.pop_back();
+          continue;
+        }
+        const int s = *it++;
+        if (s < 0 || s >= count) continue;
+        if (state[s] == 1) {
+          ++cycles;
+        } else if (state[s] == 0) {
+          state[s] = 1;
+          stack.push_back({s, successors[s].begin()});
+        }
+      }
+    }
+  }
+  // Every region reaches the goal through its successors.
+  long long not_reaching_goal = 0;
+  {
+    std::vector<std::uint8_t> reaches(count, 0);
+    reaches[0] = 1;
+    for (int pass = 0; pass < count; ++pass) {
+      bool changed = false;
+      for (int r = 1; r < count; ++r) {
+        if (reaches[r]) continue;
+        for (int s : successors[r]) {
+          if (s >= 0 && s < count && reaches[s]) {
+            reaches[r] = 1;
+            changed = true;
+            break;
+          }
+        }
+      }
+      if (!changed) break;
+    }
+    for (int r = 0; r < count; ++r) not_reaching_goal += !reaches[r];
+  }
+
+  const long long violations = mask_mismatch + wrongly_unreachable + missing_exit +
+                               exit_not_nearer + exit_not_adjacent + not_visible + cycles +
+                               not_reaching_goal;
+  const long long reachable = safe_cells - unreachable;
+  nlohmann::json j = {
+      {"regions", count},
+      {"safe_cells", safe_cells},
+      {"cells_in_regions", in_region},
+      {"unreachable_cells", unreachable},
+      {"coverage", reachable > 0 ? static_cast<double>(in_region) / reachable : 1.0},
+      {"cells_not_visible", not_visible},
+      {"exits_missing", missing_exit},
+      {"exit_cells_not_nearer_goal", exit_not_nearer},
+      {"exits_not_touching_region", exit_not_adjacent},
+      {"cycles", cycles},
+      {"regions_not_reaching_goal", not_reaching_goal},
+      {"unreachable_mislabelled", wrongly_unreachable},
+      {"violations", violations}};
+  if (safe_set != nullptr) j["safe_mask_mismatch"] = mask_mismatch;
+  return j;
+}
+
+}  // namespace demoplan
