@@ -1,0 +1,593 @@
+#include "reports/figures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <set>
+
+namespace demoplan {
+
+using plot::Align;
+using plot::Axes;
+using plot::Color;
+using plot::Dash;
+using plot::Figure;
+using plot::LegendEntry;
+using plot::Marker;
+using plot::Style;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<double> Column(const Eigen::MatrixX2d& m, int c) {
+  return std::vector<double>(m.col(c).data(), m.col(c).data() + m.rows());
+}
+
+std::string Format(const char* format, double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return buffer;
+}
+
+Style StartStyle(Color colour) {
+  Style s = plot::MarkerStyle(colour, Marker::kCircle, 8);
+  s.marker_edge_width = 1.0;
+  return s;
+}
+
+Style EndStyle(Color colour) {
+  Style s = plot::MarkerStyle(colour, Marker::kSquare, 8);
+  s.marker_edge_width = 1.0;
+  return s;
+}
+
+Style PlanStyle() {
+  Style s = plot::LineStyle(plot::kBlack, 1.2);
+  s.marker = Marker::kSquare;
+  s.marker_size = 7;
+  s.color = {20, 20, 20};
+  return s;
+}
+
+Style PlanMarkers() {
+  Style s = plot::MarkerStyle({60, 200, 60}, Marker::kSquare, 7);
+  s.marker_edge = {0, 80, 0};
+  s.marker_edge_width = 1.0;
+  return s;
+}
+
+// Draws the sessions as lines with their start and end marked.
+void DrawSessions(Axes& ax, const SessionPaths& sessions, double width, double alpha) {
+  for (int s = 0; s < sessions.size(); ++s) {
+    const Eigen::MatrixX2d& p = sessions.paths[s];
+    if (p.rows() == 0) continue;
+    Style line = plot::LineStyle(plot::Palette(s), width);
+    line.alpha = alpha;
+    ax.Plot(Column(p, 0), Column(p, 1), line);
+  }
+  for (int s = 0; s < sessions.size(); ++s) {
+    const Eigen::MatrixX2d& p = sessions.paths[s];
+    if (p.rows() == 0) continue;
+    ax.Scatter({p(0, 0)}, {p(0, 1)}, StartStyle(plot::Palette(s)));
+    ax.Scatter({p(p.rows() - 1, 0)}, {p(p.rows() - 1, 1)}, EndStyle(plot::Palette(s)));
+  }
+  ax.AddLegendEntry({"start", StartStyle(plot::kWhite)});
+  ax.AddLegendEntry({"end", EndStyle(plot::kWhite)});
+}
+
+void DrawPlans(Axes& ax, const std::vector<PathInSpace>& plans) {
+  for (std::size_t i = 0; i < plans.size(); ++i) {
+    const Eigen::MatrixX2d& p = plans[i].points;
+    if (p.rows() == 0) continue;
+    const std::string label = i == 0 ? (plans.size() > 1 ? "planned paths" : "planned path") : "";
+    Style line = plot::LineStyle({20, 20, 20}, 1.2);
+    ax.Plot(Column(p, 0), Column(p, 1), line);
+    // Markers at about every 12 px of path: subsample long paths.
+    const Eigen::Index step = std::max<Eigen::Index>(1, p.rows() / 40);
+    std::vector<double> xs, ys;
+    for (Eigen::Index r = 0; r < p.rows(); r += step) {
+      xs.push_back(p(r, 0));
+      ys.push_back(p(r, 1));
+    }
+    ax.Scatter(xs, ys, PlanMarkers(), label);
+  }
+}
+
+void AddSessionLegend(Figure& figure, const std::vector<std::string>& labels) {
+  for (std::size_t s = 0; s < labels.size(); ++s) {
+    figure.AddSharedLegendEntry({labels[s], plot::LineStyle(plot::Palette(static_cast<int>(s)), 2.5)});
+  }
+}
+
+struct Box {
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  void Add(const Eigen::MatrixX2d& p) {
+    for (Eigen::Index r = 0; r < p.rows(); ++r) {
+      if (!std::isfinite(p(r, 0)) || !std::isfinite(p(r, 1))) continue;
+      x0 = std::min(x0, p(r, 0)), x1 = std::max(x1, p(r, 0));
+      y0 = std::min(y0, p(r, 1)), y1 = std::max(y1, p(r, 1));
+    }
+  }
+  double width() const { return x1 > x0 ? x1 - x0 : 1.0; }
+  double height() const { return y1 > y0 ? y1 - y0 : 1.0; }
+};
+
+// The height of a one-panel figure `width` wide whose equal-aspect plot of
+// `box` fills the panel, with room for a title and `legend_entries`
+// entries of a shared legend below.
+int HeightForAspect(int width, const Box& box, int legend_entries) {
+  const double plot_width = width - 110.0;
+  const double plot_height =
+      std::clamp(plot_width * (box.height() * 1.1) / (box.width() * 1.08), 340.0, 820.0);
+  const int legend_rows = (legend_entries * 250 + width - 41) / (width - 40);
+  return static_cast<int>(plot_height + 33 + 10 + 55 + legend_rows * 19 + 12);
+}
+
+Box BoxOf(const SessionPaths& sessions) {
+  Box box;
+  for (const auto& p : sessions.paths) box.Add(p);
+  return box;
+}
+
+// The light colours regions are painted in; the goal has its own.
+Color RegionColour(int region) {
+  static const Color kGoal{235, 105, 95};
+  static const Color kColours[] = {{158, 202, 225}, {253, 205, 140}, {161, 217, 155},
+                                   {203, 185, 222}, {240, 200, 175}, {247, 182, 210},
+                                   {219, 219, 141}, {158, 218, 229}, {198, 219, 239},
+                                   {253, 174, 107}, {199, 233, 192}, {218, 218, 235}};
+  if (region == 0) return kGoal;
+  return kColours[(region - 1) % static_cast<int>(std::size(kColours))];
+}
+
+}  // namespace
+
+plot::Style MethodStyle(const std::string& method) {
+  Style s;
+  s.line_width = 2.0;
+  s.marker_size = 8;
+  s.marker_edge_width = 0;
+  if (method == "svd") {
+    s.color = {31, 119, 180};
+    s.marker = Marker::kCircle;
+    s.dash = Dash::kDashed;
+  } else if (method == "isomap") {
+    s.color = {255, 127, 14};
+    s.marker = Marker::kSquare;
+    s.dash = Dash::kDotted;
+  } else if (method == "stisomap") {
+    s.color = {44, 160, 44};
+    s.marker = Marker::kTriangle;
+    s.marker_size = 9;
+  } else {
+    s.color = plot::kGrey;
+    s.marker = Marker::kDiamond;
+  }
+  return s;
+}
+
+std::string MethodTitle(const std::string& method) {
+  if (method == "svd") return "SVD";
+  if (method == "isomap") return "Isomap";
+  if (method == "stisomap") return "ST-Isomap";
+  return method;
+}
+
+cv::Mat ProjectionFigure(const ProjectionFigureData& data) {
+  Box box = BoxOf(data.sessions);
+  for (const auto& p : data.plans) box.Add(p.points);
+  Figure figure(920, HeightForAspect(920, box, data.sessions.size()));
+  figure.SetTitle(data.title);
+  Axes& ax = figure.At(0);
+  Style link = plot::LineStyle({200, 40, 40}, 0.7);
+  link.alpha = 0.45;
+  ax.Segments(data.links, link, "ST-Isomap correspondences");
+  DrawSessions(ax, data.sessions, 2.0, 1.0);
+  DrawPlans(ax, data.plans);
+  ax.SetEqualAspect(true);
+  ax.SetXLabel("SVD axis 1");
+  ax.SetYLabel("SVD axis 2");
+  AddSessionLegend(figure, data.sessions.labels);
+  return figure.Render();
+}
+
+cv::Mat EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
+                         const std::vector<std::string>& session_labels) {
+  const int n = std::max<int>(1, static_cast<int>(panels.size()));
+  Figure figure(std::max(560, 500 * n), 580, 1, n);
+  figure.SetTitle("Two-dimensional embeddings of the demonstrations");
+  for (int i = 0; i < static_cast<int>(panels.size()); ++i) {
+    Axes& ax = figure.At(0, i);
+    ax.SetTitle(panels[i].title);
+    DrawSessions(ax, panels[i].sessions, 1.6, 1.0);
+    ax.SetEqualAspect(true);
+    ax.SetXLabel("coordinate 1");
+    ax.SetYLabel("coordinate 2");
+    if (i > 0) ax.HideLegend();
+  }
+  AddSessionLegend(figure, session_labels);
+  return figure.Render();
+}
+
+cv::Mat TriangulationFigure(const LiftMapData& lift, const SessionPaths& sessions,
+                            const std::string& title) {
+  Box box = BoxOf(sessions);
+  box.Add(lift.vertex_coords);
+  Figure figure(920, HeightForAspect(920, box, sessions.size()));
+  figure.SetTitle(title);
+  Axes& ax = figure.At(0);
+  // Each edge once.
+  std::set<std::pair<int, int>> edges;
+  for (const auto& t : lift.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      edges.emplace(std::min(a, b), std::max(a, b));
+    }
+  }
+  std::vector<plot::Segment> segments;
+  segments.reserve(edges.size());
+  for (const auto& [a, b] : edges) {
+    segments.push_back({lift.vertex_coords(a, 0), lift.vertex_coords(a, 1), lift.vertex_coords(b, 0),
+                        lift.vertex_coords(b, 1)});
+  }
+  ax.Segments(segments, plot::LineStyle({150, 150, 150}, 0.6),
+              "Delaunay edges (" + std::to_string(lift.triangles.size()) + " triangles)");
+  for (int s = 0; s < sessions.size(); ++s) {
+    const Eigen::MatrixX2d& p = sessions.paths[s];
+    Style line = plot::LineStyle(plot::Palette(s), 1.2);
+    line.alpha = 0.9;
+    ax.Plot(Column(p, 0), Column(p, 1), line);
+  }
+  if (lift.vertices() > 0) {
+    Style dot = plot::MarkerStyle({30, 30, 30}, Marker::kCircle, 2.2);
+    ax.Scatter(std::vector<double>(lift.vertex_coords.col(0).data(),
+                                   lift.vertex_coords.col(0).data() + lift.vertices()),
+               std::vector<double>(lift.vertex_coords.col(1).data(),
+                                   lift.vertex_coords.col(1).data() + lift.vertices()),
+               dot, std::to_string(lift.vertices()) + " vertices");
+  }
+  ax.SetEqualAspect(true);
+  ax.SetXLabel("planning coordinate 1");
+  ax.SetYLabel("planning coordinate 2");
+  AddSessionLegend(figure, sessions.labels);
+  return figure.Render();
+}
+
+cv::Mat RegionsFigure(const RegionsFigureData& data) {
+  const Regions& regions = *data.regions;
+  const PlanningGrid& grid = regions.grid;
+  Box box;
+  Eigen::MatrixX2d corners(2, 2);
+  corners << grid.origin.x(), grid.origin.y(), grid.upper().x(), grid.upper().y();
+  box.Add(corners);
+  Figure figure(960, HeightForAspect(960, box, 8));
+  figure.SetTitle(data.title);
+  Axes& ax = figure.At(0);
+  // Region cells as a raster, row 0 at the top.
+  cv::Mat cells(grid.ny, grid.nx, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  bool any_unreachable = false;
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      const int index = grid.Index(ix, iy);
+      const std::int32_t label = regions.labels[index];
+      cv::Vec4b& px = cells.at<cv::Vec4b>(grid.ny - 1 - iy, ix);
+      Color c;
+      if (label >= 0) {
+        c = RegionColour(label);
+      } else if (label == Regions::kUnreachable ||
+                 (data.safeset != nullptr && data.safeset->Safe(index))) {
+        c = {185, 185, 185};
+        any_unreachable = true;
+      } else {
+        continue;
+      }
+      px = cv::Vec4b(c.b, c.g, c.r, 255);
+    }
+  }
+  const Eigen::Vector2d lo = grid.origin, hi = grid.upper();
+  ax.Raster(cells, lo.x(), hi.x(), lo.y(), hi.y(), 1.0);
+  // Exit boundaries, darkened.
+  cv::Mat exits(grid.ny, grid.nx, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  for (std::int64_t c : regions.exit_cells) {
+    exits.at<cv::Vec4b>(grid.ny - 1 - grid.Row(static_cast<int>(c)), grid.Column(static_cast<int>(c))) =
+        cv::Vec4b(40, 40, 40, 255);
+  }
+  if (!regions.exit_cells.empty()) ax.Raster(exits, lo.x(), hi.x(), lo.y(), hi.y(), 0.75);
+  // Outlines of the regions and of their holes.
+  for (std::size_t k = 0; k + 1 < regions.ring_offsets.size(); ++k) {
+    std::vector<double> xs, ys;
+    for (std::int64_t v = regions.ring_offsets[k]; v < regions.ring_offsets[k + 1]; ++v) {
+      xs.push_back(regions.ring_vertices(v, 0));
+      ys.push_back(regions.ring_vertices(v, 1));
+    }
+    if (xs.empty()) continue;
+    xs.push_back(xs.front());
+    ys.push_back(ys.front());
+    ax.Plot(xs, ys, plot::LineStyle({70, 70, 70}, 0.8));
+  }
+  // The demonstrations, thin, under the plan.
+  for (int s = 0; s < data.sessions.size(); ++s) {
+    const Eigen::MatrixX2d& p = data.sessions.paths[s];
+    Style line = plot::LineStyle({40, 40, 90}, 0.8);
+    line.alpha = 0.55;
+    ax.Plot(Column(p, 0), Column(p, 1), line, "demonstrations");
+  }
+  if (regions.goal_points.rows() > 0) {
+    ax.Scatter(Column(regions.goal_points, 0), Column(regions.goal_points, 1),
+               plot::MarkerStyle({110, 0, 0}, Marker::kCross, 7), "demonstration ends");
+  }
+  // Waypoints: the centre of each region's exit boundary.
+  std::vector<double> wx, wy;
+  for (int r = 1; r < regions.count() && r < regions.boundary_centre.rows(); ++r) {
+    if (!std::isfinite(regions.boundary_centre(r, 0))) continue;
+    wx.push_back(regions.boundary_centre(r, 0));
+    wy.push_back(regions.boundary_centre(r, 1));
+  }
+  Style waypoint = plot::MarkerStyle(plot::kWhite, Marker::kCircle, 7);
+  waypoint.marker_edge_width = 1.3;
+  ax.Scatter(wx, wy, waypoint, "waypoint (exit boundary centre)");
+  DrawPlans(ax, data.plans);
+  // Region numbers at a cell near each region's middle.
+  if (regions.count() <= 60) {
+    std::vector<Eigen::Vector2d> sum(regions.count(), Eigen::Vector2d::Zero());
+    std::vector<int> count(regions.count(), 0);
+    for (int i = 0; i < grid.cells(); ++i) {
+      const int label = regions.labels[i];
+      if (label < 0 || label >= regions.count()) continue;
+      sum[label] += grid.Centre(i);
+      ++count[label];
+    }
+    std::vector<double> best(regions.count(), std::numeric_limits<double>::infinity());
+    std::vector<Eigen::Vector2d> at(regions.count());
+    for (int i = 0; i < grid.cells(); ++i) {
+      const int label = regions.labels[i];
+      if (label < 0 || label >= regions.count()) continue;
+      const double d = (grid.Centre(i) - sum[label] / count[label]).squaredNorm();
+      if (d < best[label]) {
+        best[label] = d;
+        at[label] = grid.Centre(i);
+      }
+    }
+    for (int r = 0; r < regions.count(); ++r) {
+      if (count[r] == 0) continue;
+      ax.Text(at[r].x(), at[r].y(), r == 0 ? "goal" : std::to_string(r), {20, 20, 20}, 10,
+              Align::kCentre, Align::kCentre, true);
+    }
+  }
+  ax.AddLegendEntry({"goal region", plot::LineStyle(RegionColour(0)), true});
+  ax.AddLegendEntry({"regions (a colour each)", plot::LineStyle(RegionColour(1)), true});
+  ax.AddLegendEntry({"exit boundary", plot::LineStyle({70, 70, 70}), true});
+  if (any_unreachable) {
+    ax.AddLegendEntry({"safe, not connected to the goal", plot::LineStyle({185, 185, 185}), true});
+  }
+  ax.SetXLimits(lo.x(), hi.x());
+  ax.SetYLimits(lo.y(), hi.y());
+  ax.SetEqualAspect(true);
+  ax.SetGrid(false);
+  ax.SetLegendColumns(2);
+  ax.SetXLabel("planning coordinate 1");
+  ax.SetYLabel("planning coordinate 2");
+  return figure.Render();
+}
+
+cv::Mat ResidualFigure(const Residuals& residuals) {
+  struct Panel {
+    std::string title;
+    std::map<std::string, const ResidualCurve*> curves;
+  };
+  std::vector<Panel> panels;
+  Panel all{"all demonstrations", {}};
+  for (const auto& [m, res] : residuals.methods) all.curves[m] = &res.overall;
+  panels.push_back(all);
+  for (const auto& g : residuals.groups) {
+    Panel p{g, {}};
+    for (const auto& [m, res] : residuals.methods) {
+      if (auto it = res.by_group.find(g); it != res.by_group.end()) p.curves[m] = &it->second;
+    }
+    panels.push_back(p);
+  }
+  double top = 0;
+  for (const auto& p : panels) {
+    for (const auto& [m, c] : p.curves) {
+      for (double r : c->r) {
+        if (std::isfinite(r)) top = std::max(top, r);
+      }
+    }
+  }
+  top = top > 0 ? top * 1.08 : 1.0;
+  const int n = static_cast<int>(panels.size());
+  Figure figure(std::max(520, 430 * n), 470, 1, n);
+  figure.SetTitle("Residual variance against dimensionality");
+  std::vector<std::string> methods_seen;
+  for (int i = 0; i < n; ++i) {
+    Axes& ax = figure.At(0, i);
+    ax.SetTitle(panels[i].title);
+    std::vector<double> ex, ey;
+    for (const std::string method : {"svd", "isomap", "stisomap"}) {
+      auto it = panels[i].curves.find(method);
+      if (it == panels[i].curves.end()) continue;
+      const ResidualCurve& c = *it->second;
+      std::vector<double> d, r;
+      std::vector<plot::Segment> bars;
+      for (std::size_t k = 0; k < c.r.size(); ++k) {
+        d.push_back(static_cast<double>(k + 1));
+        r.push_back(c.r[k]);
+        const double se = k < c.standard_error.size() ? c.standard_error[k] : 0;
+        if (se > 0) bars.push_back({k + 1.0, c.r[k] - 2 * se, k + 1.0, c.r[k] + 2 * se});
+      }
+      const Style style = MethodStyle(method);
+      if (!bars.empty()) ax.Segments(bars, plot::LineStyle(style.color, 1.2));
+      ax.Plot(d, r, style);
+      if (c.elbow >= 1 && c.elbow <= static_cast<int>(c.r.size())) {
+        ex.push_back(c.elbow);
+        ey.push_back(c.r[c.elbow - 1]);
+      }
+      if (std::find(methods_seen.begin(), methods_seen.end(), method) == methods_seen.end()) {
+        methods_seen.push_back(method);
+      }
+    }
+    Style elbow = plot::MarkerStyle(plot::kBlack, Marker::kCircle, 17, false);
+    ax.Scatter(ex, ey, elbow);
+    ax.SetIntegerXTicks(true);
+    ax.SetXLimits(0.5, residuals.dmax + 0.5);
+    ax.SetYLimits(0, top);
+    ax.SetXLabel("dimensionality d");
+    ax.SetYLabel("residual variance R(d)");
+    ax.HideLegend();
+  }
+  for (const auto& m : methods_seen) figure.AddSharedLegendEntry({MethodTitle(m), MethodStyle(m)});
+  figure.AddSharedLegendEntry({"elbow", plot::MarkerStyle(plot::kBlack, Marker::kCircle, 12, false)});
+  bool sampled = false;
+  for (const auto& [m, res] : residuals.methods) sampled = sampled || res.overall.sampled;
+  if (sampled) {
+    figure.AddSharedLegendEntry({"+-2 standard errors (sampled pairs)", plot::LineStyle(plot::kGrey, 1.2)});
+  }
+  return figure.Render();
+}
+
+cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
+  const int channels = static_cast<int>(data.channel_names.size());
+  const int cols = channels > 3 ? 2 : 1;
+  const int rows = std::max(1, (channels + cols - 1) / cols);
+  Figure figure(cols == 2 ? 1100 : 720, 60 + 235 * rows, rows, cols);
+  figure.SetTitle(data.title);
+  for (int c = 0; c < channels; ++c) {
+    Axes& ax = figure.At(c / cols, c % cols);
+    // The value range of the paths; a limit is shown when it is near.
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    double t_end = 0;
+    auto extend = [&](const TimedPath& p) {
+      if (p.q.cols() <= c) return;
+      lo = std::min(lo, p.q.col(c).minCoeff());
+      hi = std::max(hi, p.q.col(c).maxCoeff());
+      if (p.time_s.size() > 0) t_end = std::max(t_end, p.time_s(p.time_s.size() - 1));
+    };
+    for (const auto& p : data.demonstrations) extend(p);
+    for (const auto& p : data.plans) extend(p);
+    if (!(hi >= lo)) lo = 0, hi = 1;
+    const double span = std::max(hi - lo, 1e-6);
+    double view_lo = lo - 0.08 * span, view_hi = hi + 0.08 * span;
+    const double lower = c < data.lower.size() ? data.lower(c) : kNaN;
+    const double upper = c < data.upper.size() ? data.upper(c) : kNaN;
+    if (std::isfinite(lower) && lower > lo - 0.6 * span) view_lo = std::min(view_lo, lower - 0.1 * span);
+    if (std::isfinite(upper) && upper < hi + 0.6 * span) view_hi = std::max(view_hi, upper + 0.1 * span);
+    const Color limit_colour{220, 50, 50};
+    if (std::isfinite(upper)) {
+      ax.HorizontalBand(upper, std::numeric_limits<double>::infinity(), limit_colour, 0.18,
+                        "beyond the joint limit");
+    }
+    if (std::isfinite(lower)) {
+      ax.HorizontalBand(-std::numeric_limits<double>::infinity(), lower, limit_colour, 0.18,
+                        "beyond the joint limit");
+    }
+    for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+      const TimedPath& p = data.demonstrations[s];
+      if (p.q.cols() <= c) continue;
+      Style line = plot::LineStyle(plot::Palette(static_cast<int>(s)), 1.0);
+      line.alpha = 0.7;
+      ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
+              std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
+    }
+    for (std::size_t i = 0; i < data.plans.size(); ++i) {
+      const TimedPath& p = data.plans[i];
+      if (p.q.cols() <= c) continue;
+      Style line = plot::LineStyle(plot::kBlack, i == 0 ? 2.4 : 1.6, i == 0 ? Dash::kSolid : Dash::kDashed);
+      ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
+              std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
+    }
+    ax.SetYLimits(view_lo, view_hi);
+    ax.SetXLimits(0, t_end > 0 ? t_end : 1);
+    std::string title = data.channel_names[c];
+    const std::string unit = c < static_cast<int>(data.channel_units.size()) ? data.channel_units[c] : "";
+    if (std::isfinite(lower) && std::isfinite(upper)) {
+      title += "  (limits " + Format("%.2f", lower) + " .. " + Format("%.2f", upper) +
+               (unit.empty() ? "" : " " + unit) + ")";
+    }
+    ax.SetTitle(title);
+    ax.SetYLabel(unit.empty() ? data.channel_names[c] : unit);
+    if (c / cols == rows - 1 || c + cols >= channels) ax.SetXLabel("time from start (s)");
+    ax.HideLegend();
+  }
+  for (int c = channels; c < rows * cols; ++c) figure.At(c / cols, c % cols).Hide();
+  for (std::size_t i = 0; i < data.plans.size(); ++i) {
+    figure.AddSharedLegendEntry({data.plans[i].label,
+                                 plot::LineStyle(plot::kBlack, i == 0 ? 2.4 : 1.6,
+                                                 i == 0 ? Dash::kSolid : Dash::kDashed)});
+  }
+  figure.AddSharedLegendEntry({"demonstrations (colour per session)", plot::LineStyle(plot::Palette(0), 1.0)});
+  Style band = plot::LineStyle({220, 50, 50});
+  band.alpha = 0.18;
+  figure.AddSharedLegendEntry({"beyond the joint limit", band, true});
+  return figure.Render();
+}
+
+cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators) {
+  Figure figure(1100, 480, 1, 2);
+  figure.SetTitle("Skill assessment: each demonstrator's sessions embedded alone (ST-Isomap)");
+  std::vector<std::string> labels;
+  for (const auto& d : demonstrators) {
+    if (std::find(labels.begin(), labels.end(), d.label) == labels.end()) labels.push_back(d.label);
+  }
+  std::sort(labels.begin(), labels.end());
+  auto label_colour = [&](const std::string& label) {
+    if (label.empty()) return plot::kGrey;
+    const auto at = std::find(labels.begin(), labels.end(), label) - labels.begin();
+    return plot::Palette(static_cast<int>(at));
+  };
+  const Marker markers[] = {Marker::kCircle, Marker::kSquare, Marker::kTriangle, Marker::kDiamond,
+                            Marker::kCross, Marker::kPlus};
+  Axes& curves = figure.At(0, 0);
+  int dmax = 1;
+  for (std::size_t i = 0; i < demonstrators.size(); ++i) {
+    const auto& d = demonstrators[i];
+    std::vector<double> xs;
+    for (std::size_t k = 0; k < d.residual.size(); ++k) xs.push_back(k + 1.0);
+    dmax = std::max<int>(dmax, static_cast<int>(d.residual.size()));
+    Style s = plot::LineStyle(label_colour(d.label), 1.6);
+    s.marker = markers[i % std::size(markers)];
+    s.marker_size = 7;
+    curves.Plot(xs, d.residual, s, d.demonstrator + (d.label.empty() ? "" : " (" + d.label + ")"));
+  }
+  curves.SetTitle("own residual variance");
+  curves.SetIntegerXTicks(true);
+  curves.SetXLimits(0.5, dmax + 0.5);
+  curves.SetXLabel("dimensionality d");
+  curves.SetYLabel("residual variance R(d)");
+  curves.SetLegend(plot::LegendPlace::kBest);
+
+  Axes& bars = figure.At(0, 1);
+  std::vector<std::size_t> order(demonstrators.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return demonstrators[a].score < demonstrators[b].score; });
+  double lo = 0, hi = 0;
+  for (const auto& d : demonstrators) lo = std::min(lo, d.score), hi = std::max(hi, d.score);
+  const double span = std::max(hi - lo, 1e-6);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto& d = demonstrators[order[k]];
+    const double y = static_cast<double>(k);
+    const Color c = label_colour(d.label);
+    bars.Polygon({0, d.score, d.score, 0}, {y - 0.35, y - 0.35, y + 0.35, y + 0.35}, c, 0.85,
+                 plot::LineStyle(plot::Mix(c, plot::kBlack, 0.4), 0.8),
+                 d.label.empty() ? "no label" : d.label);
+  }
+  std::vector<double> rows;
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    rows.push_back(static_cast<double>(k));
+    names.push_back(demonstrators[order[k]].demonstrator);
+  }
+  bars.SetYTickLabels(rows, names);
+  bars.SetXLimits(std::min(0.0, lo - 0.05 * span), hi + 0.08 * span);
+  bars.SetYLimits(-0.8, std::max<double>(1, order.size()) - 0.2);
+  bars.SetTitle("skill score (higher = more skilled)");
+  bars.SetXLabel("score");
+
+  bars.SetLegend(plot::LegendPlace::kLowerRight);
+  return figure.Render();
+}
+
+}  // namespace demoplan
