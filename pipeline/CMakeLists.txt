@@ -2,9 +2,11 @@
 # stage's typed Run to the driver's StageDef. Add a stage's file and library
 # here once it builds.
 set(DEMOPLAN_STAGE_REGISTRATIONS
+  register_ingest.cc
   register_lift.cc
 )
 set(DEMOPLAN_STAGE_LIBRARIES
+  demoplan::ingest
   demoplan::lift
 )
 

@@ -6,6 +6,7 @@ namespace demoplan {
 StageGraph DefaultStageGraph() {
   std::vector<StageDef> stages;
   // One line per stage; the graph orders them by their inputs.
+  stages.push_back(IngestStage());
   return StageGraph(std::move(stages));
 }
 

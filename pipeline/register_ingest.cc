@@ -1,0 +1,19 @@
+#include "pipeline/stages.h"
+#include "schemas/trajectories.h"
+#include "stages/ingest/ingest.h"
+
+namespace demoplan {
+
+StageDef IngestStage() {
+  StageDef def = MakeStage<IngestOptions>(
+      "ingest", kIngestStageVersion, {}, Trajectories::kType, IngestParams(),
+      [](const StageInputs& in, const IngestOptions& options, Reporter& reporter) {
+        return IngestDataset(in.dataset_dir, options, reporter).ToArtifact();
+      },
+      "read dataset.yaml and its CSV / HDF5 sessions, check them, attach "
+      "demonstrator, skill and task");
+  def.reads_dataset = true;
+  return def;
+}
+
+}  // namespace demoplan
