@@ -1,0 +1,664 @@
+#include "stages/plan/plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Joint limits are checked with this slack (channel units) for rounding.
+constexpr double kLimitSlack = 1e-9;
+// A start this many grid cells from a region cell is on the safe area's rim.
+constexpr double kRimCells = 1.5;
+
+std::string Num(double x, int precision = 3) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << x;
+  return s.str();
+}
+
+std::string PointText(const Eigen::Vector2d& p) {
+  return "(" + Num(p.x(), 4) + ", " + Num(p.y(), 4) + ")";
+}
+
+std::string Count(long long n) {
+  std::string digits = std::to_string(n);
+  std::string out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+std::string RefusalText(const std::string& detail) {
+  return "start outside the demonstrated area (" + detail + "); an operator must guide the arm";
+}
+
+// The samples of a polyline, `spacing` apart or closer, every corner kept.
+std::vector<Eigen::Vector2d> SamplePolyline(const std::vector<Eigen::Vector2d>& path,
+                                            double spacing) {
+  std::vector<Eigen::Vector2d> samples;
+  if (path.empty()) return samples;
+  samples.push_back(path.front());
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector2d a = path[i - 1], b = path[i];
+    const double length = (b - a).norm();
+    if (length == 0.0) continue;
+    const int pieces = std::max(1, static_cast<int>(std::ceil(length / spacing)));
+    for (int k = 1; k <= pieces; ++k) samples.push_back(a + (b - a) * (double(k) / pieces));
+  }
+  return samples;
+}
+
+struct Timing {
+  Eigen::VectorXd time_s;
+  double max_acceleration = 0.0;
+};
+
+// Largest joint acceleration by finite differences at interior samples.
+double MaxAcceleration(const Eigen::MatrixXd& q, const Eigen::VectorXd& time_s) {
+  double largest = 0.0;
+  for (Eigen::Index k = 1; k + 1 < q.rows(); ++k) {
+    const double dt0 = time_s(k) - time_s(k - 1), dt1 = time_s(k + 1) - time_s(k);
+    if (!(dt0 > 0.0) || !(dt1 > 0.0)) continue;
+    const Eigen::VectorXd v0 = (q.row(k) - q.row(k - 1)).transpose() / dt0;
+    const Eigen::VectorXd v1 = (q.row(k + 1) - q.row(k)).transpose() / dt1;
+    largest = std::max(largest, ((v1 - v0) / (0.5 * (dt0 + dt1))).cwiseAbs().maxCoeff());
+  }
+  return largest;
+}
+
+// Time law: every segment at most as fast as the scaled per-joint velocity
+// limits allow, and the speed along the joint-space path changing by at
+// most `acceleration` (forward and backward passes), from rest to rest.
+Timing TimeLaw(const Eigen::MatrixXd& q, const Eigen::VectorXd& velocity_limit, double scale,
+               double acceleration) {
+  Timing timing;
+  const Eigen::Index n = q.rows();
+  timing.time_s = Eigen::VectorXd::Zero(n);
+  if (n < 2) return timing;
+  const Eigen::Index segments = n - 1;
+  Eigen::VectorXd length(segments), fastest(segments), vmax(segments);
+  for (Eigen::Index i = 0; i < segments; ++i) {
+    const Eigen::VectorXd dq = (q.row(i + 1) - q.row(i)).transpose();
+    length(i) = dq.norm();
+    fastest(i) = (dq.cwiseAbs().array() / (scale * velocity_limit.array())).maxCoeff();
+    vmax(i) = fastest(i) > 0.0 ? length(i) / fastest(i) : std::numeric_limits<double>::infinity();
+  }
+  Eigen::VectorXd speed(n);
+  speed(0) = 0.0;
+  speed(n - 1) = 0.0;
+  for (Eigen::Index k = 1; k + 1 < n; ++k) speed(k) = std::min(vmax(k - 1), vmax(k));
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    speed(k + 1) = std::min(speed(k + 1), std::sqrt(speed(k) * speed(k) + 2.0 * acceleration * length(k)));
+  }
+  for (Eigen::Index k = n - 1; k > 0; --k) {
+    speed(k - 1) = std::min(speed(k - 1), std::sqrt(speed(k) * speed(k) + 2.0 * acceleration * length(k - 1)));
+  }
+  for (Eigen::Index i = 0; i < segments; ++i) {
+    double dt = 0.0;
+    if (length(i) > 0.0) {
+      const double sum = speed(i) + speed(i + 1);
+      dt = sum > 0.0 ? 2.0 * length(i) / sum : 2.0 * std::sqrt(length(i) / acceleration);
+      dt = std::max(dt, fastest(i));
+    }
+    timing.time_s(i + 1) = timing.time_s(i) + dt;
+  }
+  timing.max_acceleration = MaxAcceleration(q, timing.time_s);
+  return timing;
+}
+
+bool WithinLimits(const Eigen::VectorXd& q, const Eigen::VectorXd& lower,
+                  const Eigen::VectorXd& upper, int* channel) {
+  for (Eigen::Index j = 0; j < q.size(); ++j) {
+    // NaN limits compare false: no limit.
+    if (q(j) < lower(j) - kLimitSlack || q(j) > upper(j) + kLimitSlack) {
+      *channel = static_cast<int>(j);
+      return false;
+    }
+  }
+  return true;
+}
+
+double Mean(const std::vector<double>& values) {
+  double sum = 0.0;
+  int n = 0;
+  for (double v : values) {
+    if (std::isfinite(v)) sum += v, ++n;
+  }
+  return n > 0 ? sum / n : kNaN;
+}
+
+double Smallest(const std::vector<double>& values) {
+  double best = kNaN;
+  for (double v : values) {
+    if (std::isfinite(v) && !(best <= v)) best = v;
+  }
+  return best;
+}
+
+double Largest(const std::vector<double>& values) {
+  double best = kNaN;
+  for (double v : values) {
+    if (std::isfinite(v) && !(best >= v)) best = v;
+  }
+  return best;
+}
+
+nlohmann::json Number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+}  // namespace
+
+bool PlanOptions::Check(std::string* error) const {
+  if (planning_embedding != "svd" && planning_embedding != "isomap" &&
+      planning_embedding != "stisomap") {
+    *error = "planning.embedding = '" + planning_embedding + "': must be svd, isomap or stisomap";
+    return false;
+  }
+  if (policy != "refuse" && policy != "nearest-region" && policy != "nearest-safe") {
+    *error = "plan.policy = '" + policy + "': must be refuse, nearest-region or nearest-safe";
+    return false;
+  }
+  if (!(spacing >= 0.0)) {
+    *error = "plan.spacing = " + Num(spacing) + ": must be >= 0";
+    return false;
+  }
+  if (!(velocity_limit > 0.0)) {
+    *error = "plan.velocity_limit = " + Num(velocity_limit) + ": must be > 0";
+    return false;
+  }
+  if (!(velocity_scale > 0.0 && velocity_scale <= 1.0)) {
+    *error = "plan.velocity_scale = " + Num(velocity_scale) + ": must be in (0, 1]";
+    return false;
+  }
+  if (!(acceleration_limit > 0.0)) {
+    *error = "plan.acceleration_limit = " + Num(acceleration_limit) + ": must be > 0";
+    return false;
+  }
+  if (!(start_tolerance >= 0.0)) {
+    *error = "plan.start_tolerance = " + Num(start_tolerance) + ": must be >= 0";
+    return false;
+  }
+  if (random_starts < 0) {
+    *error = "plan.random_starts = " + std::to_string(random_starts) + ": must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+const ParamTable<PlanOptions>& PlanParams() {
+  static const ParamTable<PlanOptions> table =
+      ParamTable<PlanOptions>("plan")
+          .Choice("planning.embedding", &PlanOptions::planning_embedding,
+                  {"svd", "isomap", "stisomap"},
+                  "the embedding whose first two coordinates are the planning space")
+          .Choice("policy", &PlanOptions::policy, {"refuse", "nearest-region", "nearest-safe"},
+                  "a start outside every region: refuse and ask for an operator, move toward "
+                  "the nearest region, or execute the nearest safe point's action")
+          .Double("spacing", &PlanOptions::spacing, 0.0, 1e6,
+                  "distance between samples along the planning-space path (planning units); "
+                  "0: half a grid cell")
+          .Double("velocity_limit", &PlanOptions::velocity_limit, 1e-6, 1e6,
+                  "velocity limit (channel units/s) of a channel the robot model gives none")
+          .Double("velocity_scale", &PlanOptions::velocity_scale, 1e-6, 1.0,
+                  "fraction of the velocity limits a plan may use")
+          .Double("acceleration_limit", &PlanOptions::acceleration_limit, 1e-6, 1e6,
+                  "largest acceleration along the joint-space path (channel units/s^2)")
+          .Double("start_tolerance", &PlanOptions::start_tolerance, 0.0, 1e6,
+                  "largest distance (channel units) between a start configuration and the "
+                  "configuration lifted from its projection; 0: 5% of the demonstrations' "
+                  "configuration extent")
+          .Int("random_starts", &PlanOptions::random_starts, 0, 100000,
+               "plans from this many seeded random safe cells, besides every demonstration's "
+               "start")
+          .Int("seed", &PlanOptions::seed, 0, 2147483647, "seed of the random start cells");
+  return table;
+}
+
+Planner::Planner(const RegionMap& regions, const LiftMap& lift, const Trajectories& trajectories,
+                 const PlanOptions& options)
+    : regions_(regions), lift_(lift), options_(options) {
+  const std::string& region_space = regions.regions().embedding;
+  if (region_space != lift.data().embedding || lift.data().embedding != options.planning_embedding) {
+    throw InputError("planning.embedding",
+                     "the regions (" + region_space + "), the lift map (" +
+                         lift.data().embedding + ") and the plan (" +
+                         options.planning_embedding + ") use different planning spaces");
+  }
+  const int c = lift.channels();
+  if (trajectories.channels() != c) {
+    throw InputError("plan", "the trajectories have " + std::to_string(trajectories.channels()) +
+                                 " channels, the lift map " + std::to_string(c));
+  }
+  const auto per_channel = [c](const Eigen::VectorXd& v, double fallback) {
+    Eigen::VectorXd out = Eigen::VectorXd::Constant(c, fallback);
+    if (v.size() == c) out = v;
+    return out;
+  };
+  lower_ = per_channel(trajectories.lower, kNaN);
+  upper_ = per_channel(trajectories.upper, kNaN);
+  velocity_limit_ = per_channel(trajectories.velocity_limit, kNaN);
+  for (int j = 0; j < c; ++j) {
+    if (!(std::isfinite(velocity_limit_(j)) && velocity_limit_(j) > 0.0)) {
+      velocity_limit_(j) = options.velocity_limit;
+    }
+  }
+  spacing_ = options.spacing > 0.0 ? options.spacing : 0.5 * regions.grid().cell;
+  if (!(spacing_ > 0.0)) throw std::logic_error("plan: the region grid has no cell size");
+  if (options.start_tolerance > 0.0) {
+    start_tolerance_ = options.start_tolerance;
+  } else {
+    const Eigen::MatrixXd& configs = lift.data().point_configurations;
+    start_tolerance_ = 0.05 * (configs.colwise().maxCoeff() - configs.colwise().minCoeff()).norm();
+  }
+}
+
+Plan Planner::FromConfiguration(const Eigen::VectorXd& q, const std::string& kind,
+                                const std::string& label) const {
+  const Projection projection = lift_.Project(q);
+  return Make(projection.point, &q, kind, label);
+}
+
+Plan Planner::FromPoint(const Eigen::Vector2d& x, const std::string& kind,
+                        const std::string& label) const {
+  if (!x.allFinite()) throw InputError("start", "the planning-space point is not finite");
+  return Make(x, nullptr, kind, label);
+}
+
+std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) const {
+  const Projection projection = lift_.Project(q);
+  Step step;
+  step.point = projection.point;
+  step.region = regions_.Locate(step.point);
+  if (step.region < 0) return std::nullopt;
+  const auto waypoint = regions_.NextWaypoint(step.point);
+  if (!waypoint) return std::nullopt;
+  auto lifted = lift_.Lift(waypoint->point);
+  if (!lifted) return std::nullopt;
+  step.waypoint = waypoint->point;
+  step.waypoint_q = std::move(*lifted);
+  return step;
+}
+
+Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
+                   const std::string& label) const {
+  Plan plan;
+  plan.start_kind = kind;
+  plan.start_label = label;
+  plan.policy = options_.policy;
+  plan.start_point = x0;
+  if (q0 != nullptr) plan.start_q = *q0;
+  const int c = lift_.channels();
+
+  // Rows of the plan before the lifted path: the start configuration and an
+  // approach from outside, interpolated in joint space.
+  std::vector<Eigen::Vector2d> pre_points;
+  std::vector<Eigen::VectorXd> pre_q;
+  auto fail = [&](const std::string& outcome, const std::string& reason) {
+    plan.outcome = outcome;
+    plan.reason = reason;
+    plan.planning.resize(0, 2);
+    plan.q.resize(0, c);
+    plan.time_s.resize(0);
+    plan.margin = plan.margin_fraction = plan.path_length = plan.max_acceleration = kNaN;
+    plan.duration_s = kNaN;
+    return plan;
+  };
+
+  // Inside: liftable, (for a configuration) close to the configuration
+  // lifted from its projection, and in a region. A start on the rim of the
+  // safe area (its own cell unsafe because the cell's centre falls outside
+  // the triangulation, as at a demonstration's extreme first point) steps
+  // into the adjacent region cell in joint space.
+  const std::optional<Eigen::VectorXd> start_lift = lift_.Lift(x0);
+  const int start_region = regions_.Locate(x0);
+  std::string outside;
+  bool rim_step = false;
+  Eigen::Vector2d entry = x0;
+  if (!start_lift) {
+    outside = "planning-space point " + PointText(x0) + " is outside the triangulation";
+  } else if (q0 != nullptr && (*q0 - *start_lift).norm() > start_tolerance_) {
+    outside = "the configuration is " + Num((*q0 - *start_lift).norm()) +
+              " from the demonstrated configuration at its projection; plan.start_tolerance = " +
+              Num(start_tolerance_);
+  } else if (start_region < 0) {
+    const auto nearest = regions_.NearestRegionCell(x0);
+    if (nearest && nearest->distance <= kRimCells * regions_.grid().cell) {
+      rim_step = true;
+      entry = nearest->point;
+      plan.reason = "the start lies on the rim of the safe area; first step into region " +
+                    std::to_string(nearest->region) + " " + Num(nearest->distance) + " away";
+    } else {
+      outside = "planning-space point " + PointText(x0) +
+                (regions_.IsSafe(x0) ? " is safe but not connected to the goal"
+                                     : " is in no region");
+    }
+  }
+
+  if (!outside.empty()) {
+    plan.start_outside = true;
+    if (options_.policy == "refuse") return fail("refused", RefusalText(outside));
+  }
+  if (q0 != nullptr) {
+    int channel = -1;
+    if (!WithinLimits(*q0, lower_, upper_, &channel)) {
+      return fail("failed", "the start configuration is outside the limits of channel " +
+                                lift_.data().channel_names[channel]);
+    }
+  }
+  if (!outside.empty()) {
+    std::optional<RegionMap::Nearest> nearest = options_.policy == "nearest-region"
+                                                    ? regions_.NearestRegionCell(x0)
+                                                    : regions_.NearestSafeCell(x0);
+    if (!nearest) return fail("failed", outside + "; the safe area is empty");
+    if (options_.policy == "nearest-region") {
+      entry = nearest->point;
+      plan.reason = outside + "; moved toward the nearest region (region " +
+                    std::to_string(nearest->region) + ", " + Num(nearest->distance) + " away)";
+    } else {
+      if (nearest->region < 0) {
+        return fail("failed", outside + "; the nearest safe point " + PointText(nearest->point) +
+                                  " belongs to no region, so it has no action");
+      }
+      // Execute the nearest safe point's action: head for its waypoint.
+      const auto action = regions_.NextWaypoint(nearest->point);
+      entry = action ? action->point : nearest->point;
+      plan.reason = outside + "; executing the action of the nearest safe point " +
+                    PointText(nearest->point) + " (" + Num(nearest->distance) + " away)";
+    }
+    const auto entry_q = lift_.Lift(entry);
+    if (!entry_q) {
+      return fail("failed", plan.reason + "; the entry point " + PointText(entry) +
+                                " cannot be lifted");
+    }
+    const Eigen::VectorXd* from = q0 != nullptr ? q0 : (start_lift ? &*start_lift : nullptr);
+    if (from != nullptr) {
+      const int pieces = std::max(1, static_cast<int>(std::ceil((entry - x0).norm() / spacing_)));
+      for (int k = 0; k < pieces; ++k) {
+        const double t = double(k) / pieces;
+        pre_points.push_back(x0 + (entry - x0) * t);
+        pre_q.push_back(*from + (*entry_q - *from) * t);
+      }
+    } else {
+      plan.reason += "; the start cannot be lifted, so the plan begins at the entry point";
+    }
+  } else if (rim_step) {
+    const auto entry_q = lift_.Lift(entry);
+    if (!entry_q) return fail("failed", plan.reason + "; that cell's centre cannot be lifted");
+    const Eigen::VectorXd& from = q0 != nullptr ? *q0 : *start_lift;
+    const int pieces = std::max(1, static_cast<int>(std::ceil((entry - x0).norm() / spacing_)));
+    for (int k = 0; k < pieces; ++k) {
+      const double t = double(k) / pieces;
+      pre_points.push_back(x0 + (entry - x0) * t);
+      pre_q.push_back(from + (*entry_q - from) * t);
+    }
+  } else if (q0 != nullptr && (*q0 - *start_lift).norm() > 1e-9) {
+    pre_points.push_back(x0);
+    pre_q.push_back(*q0);
+  }
+
+  // The control law region by region, then on to the nearest demonstrated
+  // end point that is visible from where the path enters the goal.
+  std::vector<Eigen::Vector2d> path = regions_.PathToGoal(entry);
+  if (path.empty()) {
+    return fail("failed", (plan.reason.empty() ? "" : plan.reason + "; ") + "the entry point " +
+                              PointText(entry) + " is in no region");
+  }
+  {
+    const Eigen::MatrixX2d& goals = regions_.regions().goal_points;
+    int best = -1;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (Eigen::Index g = 0; g < goals.rows(); ++g) {
+      const Eigen::Vector2d target = goals.row(g).transpose();
+      const double d2 = (target - path.back()).squaredNorm();
+      if (d2 < best_d2 && regions_.IsSafe(target) && regions_.SegmentSafe(path.back(), target)) {
+        best = static_cast<int>(g), best_d2 = d2;
+      }
+    }
+    if (best >= 0 && best_d2 > 0.0) path.push_back(goals.row(best).transpose());
+  }
+  const std::vector<Eigen::Vector2d> samples = SamplePolyline(path, spacing_);
+
+  const Eigen::Index pre = static_cast<Eigen::Index>(pre_q.size());
+  const Eigen::Index total = pre + static_cast<Eigen::Index>(samples.size());
+  plan.planning.resize(total, 2);
+  plan.q.resize(total, c);
+  plan.region.assign(static_cast<std::size_t>(total), -1);
+  plan.lifted.assign(static_cast<std::size_t>(total), 0);
+  for (Eigen::Index i = 0; i < pre; ++i) {
+    plan.planning.row(i) = pre_points[i].transpose();
+    plan.q.row(i) = pre_q[i].transpose();
+    plan.region[i] = regions_.Locate(pre_points[i]);
+    int channel = -1;
+    if (!WithinLimits(pre_q[i], lower_, upper_, &channel)) {
+      return fail("failed", "approach sample " + std::to_string(i) + " is outside the limits of " +
+                                lift_.data().channel_names[channel]);
+    }
+  }
+  // Check every lifted sample: liftable, in the safe area, within limits.
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    const Eigen::Index i = pre + static_cast<Eigen::Index>(s);
+    const Eigen::Vector2d& x = samples[s];
+    const std::string where = "sample " + std::to_string(i) + " at " + PointText(x);
+    const auto q = lift_.Lift(x);
+    if (!q) return fail("failed", where + " is outside the triangulation (not liftable)");
+    if (!regions_.IsSafe(x)) return fail("failed", where + " is outside the safe area");
+    int channel = -1;
+    if (!WithinLimits(*q, lower_, upper_, &channel)) {
+      return fail("failed", where + " lifts outside the limits of channel " +
+                                lift_.data().channel_names[channel]);
+    }
+    plan.planning.row(i) = x.transpose();
+    plan.q.row(i) = q->transpose();
+    plan.region[i] = regions_.Locate(x);
+    plan.lifted[i] = 1;
+  }
+  for (std::int32_t r : plan.region) {
+    if (r >= 0 && (plan.regions_visited.empty() || plan.regions_visited.back() != r)) {
+      plan.regions_visited.push_back(r);
+    }
+  }
+  plan.outcome = "succeeded";
+  Finish(&plan);
+  return plan;
+}
+
+void Planner::Finish(Plan* plan) const {
+  // Consecutive identical configurations (a corner on a vertex, the start
+  // on its own lift) would stand still for no time: drop them.
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < plan->q.rows(); ++i) {
+    if (!keep.empty() && (plan->q.row(i) - plan->q.row(keep.back())).norm() == 0.0) continue;
+    keep.push_back(i);
+  }
+  if (static_cast<Eigen::Index>(keep.size()) != plan->q.rows()) {
+    Eigen::MatrixX2d planning(keep.size(), 2);
+    Eigen::MatrixXd q(keep.size(), plan->q.cols());
+    std::vector<std::int32_t> region;
+    std::vector<std::uint8_t> lifted;
+    for (std::size_t k = 0; k < keep.size(); ++k) {
+      planning.row(k) = plan->planning.row(keep[k]);
+      q.row(k) = plan->q.row(keep[k]);
+      region.push_back(plan->region[keep[k]]);
+      lifted.push_back(plan->lifted[keep[k]]);
+    }
+    plan->planning = std::move(planning);
+    plan->q = std::move(q);
+    plan->region = std::move(region);
+    plan->lifted = std::move(lifted);
+  }
+  const Timing timing =
+      TimeLaw(plan->q, velocity_limit_, options_.velocity_scale, options_.acceleration_limit);
+  plan->time_s = timing.time_s;
+  plan->max_acceleration = timing.max_acceleration;
+  plan->duration_s = timing.time_s.size() > 0 ? timing.time_s(timing.time_s.size() - 1) : 0.0;
+  const PathMetrics metrics = MeasurePath(plan->q, lower_, upper_);
+  plan->margin = metrics.margin;
+  plan->margin_fraction = metrics.margin_fraction;
+  plan->path_length = metrics.path_length;
+}
+
+void ThrowIfNotSucceeded(const Plan& plan) {
+  if (plan.succeeded()) return;
+  if (plan.outcome == "refused") throw PlanRefused(plan.reason);
+  throw PlanRefused("no safe plan: " + plan.reason);
+}
+
+PathMetrics MeasurePath(const Eigen::MatrixXd& q, const Eigen::VectorXd& lower,
+                        const Eigen::VectorXd& upper) {
+  PathMetrics m;
+  m.margin = kNaN;
+  m.margin_fraction = kNaN;
+  for (Eigen::Index j = 0; j < q.cols(); ++j) {
+    const double lo = j < lower.size() ? lower(j) : kNaN;
+    const double hi = j < upper.size() ? upper(j) : kNaN;
+    for (Eigen::Index i = 0; i < q.rows(); ++i) {
+      double d = kNaN;
+      if (std::isfinite(lo)) d = q(i, j) - lo;
+      if (std::isfinite(hi)) d = std::isfinite(d) ? std::min(d, hi - q(i, j)) : hi - q(i, j);
+      if (!std::isfinite(d)) continue;
+      if (!(m.margin <= d)) m.margin = d;
+      if (std::isfinite(lo) && std::isfinite(hi) && hi > lo) {
+        const double f = d / (hi - lo);
+        if (!(m.margin_fraction <= f)) m.margin_fraction = f;
+      }
+    }
+  }
+  for (Eigen::Index i = 1; i < q.rows(); ++i) m.path_length += (q.row(i) - q.row(i - 1)).norm();
+  return m;
+}
+
+Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeSet& safe_set,
+               const Trajectories& trajectories, const PlanOptions& options, Reporter& reporter) {
+  const LiftMap lift(lift_data);
+  const RegionMap region_map(regions);
+  const Planner planner(region_map, lift, trajectories, options);
+  if (safe_set.embedding != regions.embedding) {
+    throw InputError("planning.embedding", "the safe set (" + safe_set.embedding +
+                                               ") and the regions (" + regions.embedding +
+                                               ") use different planning spaces");
+  }
+
+  Plans result;
+  result.embedding = options.planning_embedding;
+  result.channel_names = trajectories.channel_names;
+
+  // Starts: every demonstration's first configuration, then seeded random
+  // safe cells (a partial Fisher-Yates shuffle, portable across libraries).
+  std::vector<int> safe_cells;
+  for (int i = 0; i < static_cast<int>(safe_set.safe.size()); ++i) {
+    if (safe_set.safe[i] != 0) safe_cells.push_back(i);
+  }
+  std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed));
+  const int random = std::min<int>(options.random_starts, static_cast<int>(safe_cells.size()));
+  for (int i = 0; i < random; ++i) {
+    const auto span = static_cast<std::uint64_t>(safe_cells.size() - i);
+    std::swap(safe_cells[i], safe_cells[i + static_cast<int>(rng() % span)]);
+  }
+  const int demos = static_cast<int>(trajectories.sessions.size());
+  const int total = demos + random;
+  for (int s = 0; s < demos; ++s) {
+    const Session& session = trajectories.sessions[s];
+    if (session.q.rows() == 0) continue;
+    result.plans.push_back(
+        planner.FromConfiguration(session.q.row(0).transpose(), "demonstration", session.id));
+    reporter.Progress(double(s + 1) / std::max(total, 1), "planning from demonstration starts");
+    if (reporter.Cancelled()) throw Cancelled();
+  }
+  for (int i = 0; i < random; ++i) {
+    const int cell = safe_cells[i];
+    result.plans.push_back(planner.FromPoint(safe_set.grid.Centre(cell), "random-cell",
+                                             "cell " + std::to_string(cell)));
+    reporter.Progress(double(demos + i + 1) / std::max(total, 1), "planning from random safe cells");
+    if (reporter.Cancelled()) throw Cancelled();
+  }
+
+  // Summary metrics against the demonstrations' own.
+  std::vector<double> plan_margin, plan_fraction, plan_length, plan_accel;
+  long long succeeded = 0, refused = 0, failed = 0, samples = 0;
+  nlohmann::json by_kind = nlohmann::json::object();
+  for (const Plan& plan : result.plans) {
+    if (!by_kind.contains(plan.start_kind)) by_kind[plan.start_kind] = nlohmann::json::object();
+    auto& kind = by_kind[plan.start_kind];
+    kind["attempted"] = kind.value("attempted", 0) + 1;
+    kind["succeeded"] = kind.value("succeeded", 0) + (plan.succeeded() ? 1 : 0);
+    if (plan.succeeded()) {
+      ++succeeded;
+      samples += plan.samples();
+      plan_margin.push_back(plan.margin);
+      plan_fraction.push_back(plan.margin_fraction);
+      plan_length.push_back(plan.path_length);
+      plan_accel.push_back(plan.max_acceleration);
+    } else if (plan.outcome == "refused") {
+      ++refused;
+    } else {
+      ++failed;
+    }
+  }
+  std::vector<double> demo_margin, demo_fraction, demo_length, demo_accel;
+  const Eigen::VectorXd lower = trajectories.lower.size() == trajectories.channels()
+                                    ? trajectories.lower
+                                    : Eigen::VectorXd::Constant(trajectories.channels(), kNaN);
+  const Eigen::VectorXd upper = trajectories.upper.size() == trajectories.channels()
+                                    ? trajectories.upper
+                                    : Eigen::VectorXd::Constant(trajectories.channels(), kNaN);
+  for (const Session& session : trajectories.sessions) {
+    const PathMetrics m = MeasurePath(session.q, lower, upper);
+    demo_margin.push_back(m.margin);
+    demo_fraction.push_back(m.margin_fraction);
+    demo_length.push_back(m.path_length);
+    demo_accel.push_back(MaxAcceleration(session.q, session.time_s));
+  }
+  const long long attempted = static_cast<long long>(result.plans.size());
+  nlohmann::json& metrics = result.metrics;
+  metrics["attempted"] = attempted;
+  metrics["succeeded"] = succeeded;
+  metrics["refused"] = refused;
+  metrics["failed"] = failed;
+  metrics["success_rate"] = Number(attempted > 0 ? double(succeeded) / attempted : kNaN);
+  metrics["by_start_kind"] = by_kind;
+  metrics["policy"] = options.policy;
+  metrics["samples_checked"] = samples;
+  metrics["spacing"] = planner.spacing();
+  metrics["start_tolerance"] = planner.start_tolerance();
+  metrics["margin"] = {{"plans_mean", Number(Mean(plan_margin))},
+                       {"plans_min", Number(Smallest(plan_margin))},
+                       {"demonstrations_mean", Number(Mean(demo_margin))},
+                       {"demonstrations_min", Number(Smallest(demo_margin))}};
+  metrics["margin_fraction"] = {{"plans_mean", Number(Mean(plan_fraction))},
+                                {"plans_min", Number(Smallest(plan_fraction))},
+                                {"demonstrations_mean", Number(Mean(demo_fraction))},
+                                {"demonstrations_min", Number(Smallest(demo_fraction))}};
+  metrics["path_length"] = {{"plans_mean", Number(Mean(plan_length))},
+                            {"demonstrations_mean", Number(Mean(demo_length))}};
+  metrics["max_acceleration"] = {{"plans_max", Number(Largest(plan_accel))},
+                                 {"plans_mean", Number(Mean(plan_accel))},
+                                 {"demonstrations_mean", Number(Mean(demo_accel))}};
+
+  std::string summary = "planned " + Count(succeeded) + " of " + Count(attempted) + " starts (" +
+                        Count(demos) + " demonstration" + (demos == 1 ? "" : "s") + ", " +
+                        Count(random) + " random safe cell" + (random == 1 ? "" : "s") + ")";
+  if (refused > 0) summary += ", " + Count(refused) + " refused";
+  if (failed > 0) summary += ", " + Count(failed) + " failed";
+  if (succeeded > 0) {
+    summary += "; joint-limit margin mean " + Num(Mean(plan_margin)) + " (demonstrations " +
+               Num(Mean(demo_margin)) + "), path length mean " + Num(Mean(plan_length)) +
+               " (demonstrations " + Num(Mean(demo_length)) + ")";
+  }
+  result.summary = summary;
+  reporter.Progress(1.0, "plans done");
+  return result;
+}
+
+}  // namespace demoplan

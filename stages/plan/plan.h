@@ -1,0 +1,126 @@
+#ifndef DEMOPLAN_STAGES_PLAN_PLAN_H_
+#define DEMOPLAN_STAGES_PLAN_PLAN_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "schemas/params.h"
+#include "schemas/plans.h"
+#include "schemas/regions.h"
+#include "schemas/reporter.h"
+#include "schemas/safeset.h"
+#include "schemas/trajectories.h"
+#include "stages/lift/lift.h"
+#include "stages/regions/regions.h"
+
+namespace demoplan {
+
+constexpr int kPlanStageVersion = 1;
+
+struct PlanOptions {
+  // The planning space (shared with lift, safeset and regions).
+  std::string planning_embedding = "stisomap";
+  // A start outside every region (Melchior & Simmons): "refuse" and ask for
+  // an operator, move toward the "nearest-region", or execute the action of
+  // the "nearest-safe" point. The choice is recorded in every plan.
+  std::string policy = "refuse";
+  // Distance between samples along the planning-space path (planning
+  // units); 0: half a grid cell.
+  double spacing = 0.0;
+  // Velocity limit (channel units / s) of a channel whose robot model gives
+  // none, and the fraction of the limits a plan may use.
+  double velocity_limit = 1.0;
+  double velocity_scale = 0.5;
+  // Largest acceleration along the joint-space path (channel units / s^2):
+  // plans start and stop at rest.
+  double acceleration_limit = 1.0;
+  // A start configuration counts as inside the demonstrated area only when
+  // the configuration lifted from its projection is this close to it
+  // (Euclidean, channel units); 0: 5% of the demonstrations' configuration
+  // extent.
+  double start_tolerance = 0.0;
+  // The pipeline's plans: one from every demonstration's start and from
+  // this many seeded random safe cells.
+  int random_starts = 20;
+  int seed = 1;
+
+  bool Check(std::string* error) const;
+};
+
+// Declares plan.* and the shared planning.embedding.
+const ParamTable<PlanOptions>& PlanParams();
+
+// Plans single starts against one decomposition and lift map. Immutable;
+// queries are const and safe to run from several threads.
+class Planner {
+ public:
+  // `trajectories` gives the channel limits (NaN: none) and velocity limits.
+  // Throws InputError when the regions, lift map and options disagree on the
+  // planning embedding or the channels.
+  Planner(const RegionMap& regions, const LiftMap& lift, const Trajectories& trajectories,
+          const PlanOptions& options);
+
+  // From a configuration: projected into the planning space, then planned.
+  // A start outside every region is handled by the policy; under "refuse"
+  // the plan's outcome is "refused" (nothing is thrown).
+  Plan FromConfiguration(const Eigen::VectorXd& q, const std::string& kind,
+                         const std::string& label) const;
+  // From a planning-space point.
+  Plan FromPoint(const Eigen::Vector2d& x, const std::string& kind,
+                 const std::string& label) const;
+
+  // One control step, as a robot's controller would run it: project q,
+  // find its region, choose the waypoint and lift it. nullopt when q is
+  // outside every region or already in the goal.
+  struct Step {
+    Eigen::Vector2d point;     // q's planning-space point
+    int region = -1;
+    Eigen::Vector2d waypoint;  // on the region's exit boundary
+    Eigen::VectorXd waypoint_q;
+  };
+  std::optional<Step> ControlStep(const Eigen::VectorXd& q) const;
+
+  double spacing() const { return spacing_; }
+  double start_tolerance() const { return start_tolerance_; }
+  const PlanOptions& options() const { return options_; }
+
+ private:
+  Plan Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
+            const std::string& label) const;
+  void Finish(Plan* plan) const;
+
+  const RegionMap& regions_;
+  const LiftMap& lift_;
+  PlanOptions options_;
+  Eigen::VectorXd lower_, upper_, velocity_limit_;
+  double spacing_ = 0.0;
+  double start_tolerance_ = 0.0;
+};
+
+// A refused or failed plan as the command line reports it: throws
+// PlanRefused with the plan's reason. Does nothing for a plan that succeeded.
+void ThrowIfNotSucceeded(const Plan& plan);
+
+// Joint-limit margin (smallest distance to a limit, channel units, and as a
+// fraction of the range) and joint-space path length of a sequence of
+// configurations; NaN margins when no channel has limits.
+struct PathMetrics {
+  double margin = 0.0;
+  double margin_fraction = 0.0;
+  double path_length = 0.0;
+};
+PathMetrics MeasurePath(const Eigen::MatrixXd& q, const Eigen::VectorXd& lower,
+                        const Eigen::VectorXd& upper);
+
+// The stage: plans from every demonstration's start configuration and from
+// `random_starts` seeded random safe cells, with summary metrics against
+// the demonstrations' own margins and lengths.
+Plans RunPlans(const Regions& regions, const LiftMapData& lift, const SafeSet& safe_set,
+               const Trajectories& trajectories, const PlanOptions& options, Reporter& reporter);
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_STAGES_PLAN_PLAN_H_

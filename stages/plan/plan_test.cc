@@ -1,0 +1,386 @@
+#include "stages/plan/plan.h"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+namespace {
+
+constexpr int kChannels = 7;
+
+// A curved 2-D sheet in 7-D: the configuration at planning point (x, y).
+Eigen::VectorXd Sheet(double x, double y) {
+  Eigen::VectorXd q(kChannels);
+  q << x, y, 0.3 * x * x, 0.2 * std::sin(2.0 * y), 0.5 * x - 0.1 * y, 0.1 * x * y,
+      0.05 * std::cos(x);
+  return q;
+}
+
+// Demonstrations that start spread along the bottom (y = -1) and converge
+// on a goal at (0, 1), each 120 samples at 100 Hz; planning coordinates are
+// (x, y) and configurations the sheet above them.
+struct World {
+  Embeddings embeddings;
+  Trajectories trajectories;
+  LiftMapData lift;
+  SafeSet safe_set;
+  Regions regions;
+};
+
+World MakeWorld() {
+  World w;
+  const int sessions = 8, samples = 120;
+  Eigen::MatrixXd coords(sessions * samples, 2);
+  for (int c = 0; c < kChannels; ++c) {
+    w.trajectories.channel_names.push_back("j" + std::to_string(c + 1));
+    w.trajectories.channel_units.push_back("rad");
+  }
+  w.trajectories.dataset_name = "converging";
+  for (int s = 0; s < sessions; ++s) {
+    Session session;
+    session.id = "s" + std::to_string(s + 1);
+    session.demonstrator = "d1";
+    session.time_s = Eigen::VectorXd::LinSpaced(samples, 0.0, 0.01 * (samples - 1));
+    session.q.resize(samples, kChannels);
+    const double x_start = -0.8 + 1.6 * s / (sessions - 1);
+    for (int i = 0; i < samples; ++i) {
+      const double t = double(i) / (samples - 1);
+      const double y = -1.0 + 2.0 * t;
+      const double x = x_start * (1.0 - t) * (1.0 - t) + 0.1 * std::sin(3.0 * t) * (1.0 - t);
+      coords.row(s * samples + i) << x, y;
+      session.q.row(i) = Sheet(x, y).transpose();
+    }
+    w.trajectories.sessions.push_back(session);
+  }
+  const Eigen::MatrixXd all = w.trajectories.Stacked();
+  w.trajectories.lower = all.colwise().minCoeff().transpose().array() - 0.5;
+  w.trajectories.upper = all.colwise().maxCoeff().transpose().array() + 0.5;
+  w.trajectories.velocity_limit = Eigen::VectorXd::Constant(kChannels, 2.0);
+
+  MethodEmbedding m;
+  m.coords = coords;
+  m.eigenvalues = Eigen::VectorXd::Ones(2);
+  for (Eigen::Index i = 0; i < coords.rows(); ++i) m.point_index.push_back(i);
+  w.embeddings.dmax = 2;
+  w.embeddings.methods["stisomap"] = m;
+
+  w.lift = BuildLiftMap(w.embeddings, w.trajectories, {}, SilentReporter());
+  const LiftMap lift(w.lift);
+
+  // Ball model by hand: cells within the radius of a demonstration point
+  // whose centre lifts.
+  SafeSet& safe = w.safe_set;
+  safe.embedding = "stisomap";
+  safe.model = "ball";
+  safe.radius = 0.12;
+  safe.grid.cell = 0.02;
+  safe.grid.origin = Eigen::Vector2d(-1.2, -1.2);
+  safe.grid.nx = 120;
+  safe.grid.ny = 120;
+  safe.safe.assign(safe.grid.cells(), 0);
+  safe.liftable.assign(safe.grid.cells(), 0);
+  for (int cell = 0; cell < safe.grid.cells(); ++cell) {
+    const Eigen::Vector2d c = safe.grid.Centre(cell);
+    safe.liftable[cell] = lift.Lift(c).has_value() ? 1 : 0;
+    if (!safe.liftable[cell]) continue;
+    for (Eigen::Index i = 0; i < coords.rows(); ++i) {
+      if ((coords.row(i).transpose() - c).norm() <= safe.radius) {
+        safe.safe[cell] = 1;
+        break;
+      }
+    }
+  }
+  for (int s = 0; s < sessions; ++s) {
+    safe.demos.session_ids.push_back(w.trajectories.sessions[s].id);
+    safe.demos.offsets.push_back((s + 1) * samples);
+  }
+  safe.demos.points = coords;
+  w.regions = DecomposeRegions(safe, RegionsOptions{}, SilentReporter());
+  return w;
+}
+
+const World& TheWorld() {
+  static const World world = MakeWorld();
+  return world;
+}
+
+struct Fixture {
+  LiftMap lift;
+  RegionMap regions;
+  Fixture() : lift(TheWorld().lift), regions(TheWorld().regions) {}
+};
+
+PlanOptions WithPolicy(const std::string& policy) {
+  PlanOptions options;
+  options.policy = policy;
+  return options;
+}
+
+void ExpectPlanIsSafe(const Plan& plan, const RegionMap& regions, const LiftMap& lift,
+                      const Trajectories& trajectories) {
+  ASSERT_TRUE(plan.succeeded()) << plan.start_label << ": " << plan.reason;
+  ASSERT_GT(plan.samples(), 1);
+  int lifted = 0;
+  for (int i = 0; i < plan.samples(); ++i) {
+    const Eigen::VectorXd q = plan.q.row(i).transpose();
+    EXPECT_TRUE(((q - trajectories.lower).array() >= 0.0).all()) << "sample " << i;
+    EXPECT_TRUE(((trajectories.upper - q).array() >= 0.0).all()) << "sample " << i;
+    if (i > 0) {
+      EXPECT_GT(plan.time_s(i), plan.time_s(i - 1));
+    }
+    if (!plan.lifted[i]) continue;
+    ++lifted;
+    const Eigen::Vector2d x = plan.planning.row(i).transpose();
+    EXPECT_TRUE(regions.IsSafe(x)) << "sample " << i << " at " << x.transpose();
+    const auto expected = lift.Lift(x);
+    ASSERT_TRUE(expected.has_value());
+    EXPECT_LT((*expected - q).norm(), 1e-12);
+  }
+  EXPECT_GT(lifted, 1);
+  EXPECT_EQ(plan.time_s(0), 0.0);
+  EXPECT_TRUE(regions.InGoal(plan.planning.row(plan.samples() - 1).transpose()));
+}
+
+TEST(Plan, EveryLiftedSampleOfEveryPipelinePlanIsSafeAndWithinLimits) {
+  const World& w = TheWorld();
+  const Fixture f;
+  PlanOptions options;
+  options.random_starts = 30;
+  const Plans plans = RunPlans(w.regions, w.lift, w.safe_set, w.trajectories, options,
+                               SilentReporter());
+  ASSERT_EQ(plans.plans.size(), 8u + 30u);
+  int succeeded = 0;
+  for (const Plan& plan : plans.plans) {
+    EXPECT_EQ(plan.policy, "refuse");
+    if (plan.start_kind == "demonstration") {
+      EXPECT_TRUE(plan.succeeded()) << plan.start_label << ": " << plan.reason;
+    }
+    if (!plan.succeeded()) continue;
+    ++succeeded;
+    ExpectPlanIsSafe(plan, f.regions, f.lift, w.trajectories);
+  }
+  EXPECT_GE(succeeded, 34);
+  EXPECT_EQ(plans.metrics["attempted"], 38);
+  EXPECT_EQ(plans.metrics["succeeded"], succeeded);
+  EXPECT_NEAR(plans.metrics["success_rate"].get<double>(), succeeded / 38.0, 1e-12);
+  EXPECT_TRUE(plans.metrics["margin"]["plans_mean"].is_number());
+  EXPECT_TRUE(plans.metrics["margin"]["demonstrations_min"].is_number());
+  EXPECT_TRUE(plans.metrics["path_length"]["demonstrations_mean"].is_number());
+  EXPECT_NE(plans.summary.find("of 38 starts"), std::string::npos) << plans.summary;
+}
+
+TEST(Plan, DemonstrationStartReachesTheGoalThroughRegionsNearerTheGoal) {
+  const World& w = TheWorld();
+  const Fixture f;
+  const Planner planner(f.regions, f.lift, w.trajectories, PlanOptions{});
+  const Plan plan =
+      planner.FromConfiguration(w.trajectories.sessions[2].q.row(0).transpose(), "query", "s3");
+  ExpectPlanIsSafe(plan, f.regions, f.lift, w.trajectories);
+  EXPECT_FALSE(plan.start_outside);
+  // The first sample is the start configuration itself.
+  EXPECT_LT((plan.q.row(0) - w.trajectories.sessions[2].q.row(0)).norm(), 1e-12);
+  ASSERT_FALSE(plan.regions_visited.empty());
+  EXPECT_EQ(plan.regions_visited.back(), RegionMap::kGoal);
+  EXPECT_GT(plan.path_length, 0.0);
+  EXPECT_GT(plan.duration_s, 0.0);
+}
+
+TEST(Plan, SamplesAreAtMostTheSpacingApart) {
+  const World& w = TheWorld();
+  const Fixture f;
+  PlanOptions options;
+  options.spacing = 0.013;
+  const Planner planner(f.regions, f.lift, w.trajectories, options);
+  const Plan plan = planner.FromPoint(Eigen::Vector2d(0.0, -0.95), "query", "point");
+  ASSERT_TRUE(plan.succeeded()) << plan.reason;
+  for (int i = 1; i < plan.samples(); ++i) {
+    EXPECT_LE((plan.planning.row(i) - plan.planning.row(i - 1)).norm(), 0.013 + 1e-12);
+  }
+}
+
+TEST(Plan, TimeLawKeepsEveryJointWithinItsScaledVelocityLimit) {
+  const World& w = TheWorld();
+  const Fixture f;
+  PlanOptions options;
+  options.velocity_scale = 0.25;
+  const Planner planner(f.regions, f.lift, w.trajectories, options);
+  const Plan plan = planner.FromPoint(Eigen::Vector2d(0.3, -0.9), "query", "point");
+  ASSERT_TRUE(plan.succeeded()) << plan.reason;
+  double fastest = 0.0;
+  for (int i = 1; i < plan.samples(); ++i) {
+    const double dt = plan.time_s(i) - plan.time_s(i - 1);
+    ASSERT_GT(dt, 0.0);
+    fastest = std::max(fastest, (plan.q.row(i) - plan.q.row(i - 1)).cwiseAbs().maxCoeff() / dt);
+  }
+  EXPECT_LE(fastest, 0.25 * 2.0 * (1.0 + 1e-9));
+  EXPECT_GT(fastest, 0.1);  // it does move at a useful fraction of the limit
+  EXPECT_TRUE(std::isfinite(plan.max_acceleration));
+}
+
+TEST(Plan, StartOutsideIsRefusedAndAsksForAnOperator) {
+  const World& w = TheWorld();
+  const Fixture f;
+  const Planner planner(f.regions, f.lift, w.trajectories, PlanOptions{});
+  // Far off the demonstrated sheet in configuration space.
+  Eigen::VectorXd q = Sheet(0.0, -0.5);
+  q(6) += 1.0;
+  const Plan plan = planner.FromConfiguration(q, "query", "--from");
+  EXPECT_EQ(plan.outcome, "refused");
+  EXPECT_EQ(plan.policy, "refuse");
+  EXPECT_TRUE(plan.start_outside);
+  EXPECT_NE(plan.reason.find("outside the demonstrated area"), std::string::npos) << plan.reason;
+  EXPECT_NE(plan.reason.find("operator must guide the arm"), std::string::npos) << plan.reason;
+  EXPECT_EQ(plan.samples(), 0);
+  try {
+    ThrowIfNotSucceeded(plan);
+    FAIL() << "not thrown";
+  } catch (const PlanRefused& e) {
+    EXPECT_NE(std::string(e.what()).find("operator"), std::string::npos);
+  }
+  // A planning-space point far outside is refused the same way.
+  EXPECT_EQ(planner.FromPoint(Eigen::Vector2d(1.1, -1.1), "query", "p").outcome, "refused");
+}
+
+TEST(Plan, NearestRegionPolicyApproachesInJointSpaceAndRecordsIt) {
+  const World& w = TheWorld();
+  const Fixture f;
+  const Planner planner(f.regions, f.lift, w.trajectories, WithPolicy("nearest-region"));
+  Eigen::VectorXd q = Sheet(0.0, -0.5);
+  q(6) += 0.5;
+  const Plan plan = planner.FromConfiguration(q, "query", "--from");
+  ASSERT_TRUE(plan.succeeded()) << plan.reason;
+  EXPECT_TRUE(plan.start_outside);
+  EXPECT_EQ(plan.policy, "nearest-region");
+  EXPECT_NE(plan.reason.find("nearest region"), std::string::npos) << plan.reason;
+  EXPECT_EQ(plan.lifted[0], 0);
+  EXPECT_LT((plan.q.row(0).transpose() - q).norm(), 1e-12);
+  for (int i = 0; i < plan.samples(); ++i) {
+    if (plan.lifted[i]) {
+      EXPECT_TRUE(f.regions.IsSafe(plan.planning.row(i).transpose()));
+    }
+  }
+  EXPECT_TRUE(f.regions.InGoal(plan.planning.row(plan.samples() - 1).transpose()));
+}
+
+TEST(Plan, NearestSafePolicyExecutesTheNearestSafePointsAction) {
+  const World& w = TheWorld();
+  const Fixture f;
+  const Planner planner(f.regions, f.lift, w.trajectories, WithPolicy("nearest-safe"));
+  // Inside the triangulation's hull but outside the safe area: between the
+  // outermost demonstrations and the hull edge near the bottom corners.
+  Eigen::Vector2d x(-0.75, -0.7);
+  ASSERT_LT(f.regions.Locate(x), 0);
+  const Plan plan = planner.FromPoint(x, "query", "p");
+  ASSERT_TRUE(plan.succeeded()) << plan.reason;
+  EXPECT_TRUE(plan.start_outside);
+  EXPECT_EQ(plan.policy, "nearest-safe");
+  EXPECT_NE(plan.reason.find("nearest safe point"), std::string::npos) << plan.reason;
+  EXPECT_TRUE(f.regions.InGoal(plan.planning.row(plan.samples() - 1).transpose()));
+}
+
+TEST(Plan, ControlStepLiftsTheWaypointOfTheStartsRegion) {
+  const World& w = TheWorld();
+  const Fixture f;
+  const Planner planner(f.regions, f.lift, w.trajectories, PlanOptions{});
+  const Eigen::VectorXd q = w.trajectories.sessions[0].q.row(5).transpose();
+  const auto step = planner.ControlStep(q);
+  ASSERT_TRUE(step.has_value());
+  EXPECT_GE(step->region, 0);
+  const auto expected = f.lift.Lift(step->waypoint);
+  ASSERT_TRUE(expected.has_value());
+  EXPECT_LT((*expected - step->waypoint_q).norm(), 1e-12);
+  Eigen::VectorXd far = q;
+  far(6) += 5.0;
+  EXPECT_FALSE(planner.ControlStep(far).has_value() &&
+               planner.FromConfiguration(far, "query", "x").succeeded());
+}
+
+TEST(Plan, TightJointLimitsFailThePlanWithAReason) {
+  World w = TheWorld();
+  const LiftMap lift(w.lift);
+  const RegionMap regions(w.regions);
+  // Channel j1 (= x) may not go below -0.2: starts on the left lift outside.
+  w.trajectories.lower(0) = -0.2;
+  const Planner planner(regions, lift, w.trajectories, PlanOptions{});
+  const Plan plan = planner.FromPoint(Eigen::Vector2d(-0.7, -0.95), "query", "p");
+  EXPECT_EQ(plan.outcome, "failed");
+  EXPECT_NE(plan.reason.find("limits of channel j1"), std::string::npos) << plan.reason;
+  EXPECT_THROW(ThrowIfNotSucceeded(plan), PlanRefused);
+}
+
+TEST(Plan, MeasurePathAgainstHandComputedValues) {
+  Eigen::MatrixXd q(3, 2);
+  q << 0.0, 0.0, 3.0, 4.0, 3.0, 5.0;
+  const Eigen::VectorXd lower = Eigen::Vector2d(-1.0, std::nan(""));
+  const Eigen::VectorXd upper = Eigen::Vector2d(4.0, 5.5);
+  const PathMetrics m = MeasurePath(q, lower, upper);
+  EXPECT_DOUBLE_EQ(m.path_length, 6.0);
+  EXPECT_DOUBLE_EQ(m.margin, 0.5);            // j2 at 5.0 below 5.5
+  EXPECT_DOUBLE_EQ(m.margin_fraction, 0.2);   // j1: min(1, 1) / 5
+  const PathMetrics none = MeasurePath(q, Eigen::Vector2d::Constant(std::nan("")),
+                                       Eigen::Vector2d::Constant(std::nan("")));
+  EXPECT_TRUE(std::isnan(none.margin));
+}
+
+TEST(Plan, PlansArtifactRoundTripsThroughAFile) {
+  const World& w = TheWorld();
+  PlanOptions options;
+  options.random_starts = 5;
+  const Plans plans = RunPlans(w.regions, w.lift, w.safe_set, w.trajectories, options,
+                               SilentReporter());
+  Artifact a = plans.ToArtifact();
+  const std::string path = ::testing::TempDir() + "/plans_roundtrip.h5";
+  WriteArtifactFile(a, path);
+  const Plans read = Plans::FromArtifact(ReadArtifactFile(path, {true, "plans"}));
+  std::remove(path.c_str());
+  ASSERT_EQ(read.plans.size(), plans.plans.size());
+  for (std::size_t i = 0; i < plans.plans.size(); ++i) {
+    EXPECT_EQ(read.plans[i].outcome, plans.plans[i].outcome);
+    EXPECT_EQ(read.plans[i].q, plans.plans[i].q);
+    EXPECT_EQ(read.plans[i].time_s, plans.plans[i].time_s);
+    EXPECT_EQ(read.plans[i].regions_visited, plans.plans[i].regions_visited);
+    EXPECT_EQ(read.plans[i].start_q.size(), plans.plans[i].start_q.size());
+  }
+  EXPECT_EQ(read.metrics, plans.metrics);
+}
+
+TEST(Plan, SameSeedGivesTheSameRandomStarts) {
+  const World& w = TheWorld();
+  PlanOptions options;
+  options.random_starts = 6;
+  const Plans a = RunPlans(w.regions, w.lift, w.safe_set, w.trajectories, options, SilentReporter());
+  const Plans b = RunPlans(w.regions, w.lift, w.safe_set, w.trajectories, options, SilentReporter());
+  options.seed = 2;
+  const Plans c = RunPlans(w.regions, w.lift, w.safe_set, w.trajectories, options, SilentReporter());
+  bool differs = false;
+  for (std::size_t i = 8; i < a.plans.size(); ++i) {
+    EXPECT_EQ(a.plans[i].start_label, b.plans[i].start_label);
+    differs = differs || a.plans[i].start_label != c.plans[i].start_label;
+  }
+  EXPECT_TRUE(differs);
+}
+
+TEST(Plan, OptionsCheckNamesTheParameter) {
+  PlanOptions options;
+  std::string error;
+  EXPECT_TRUE(options.Check(&error));
+  options.policy = "hope";
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("plan.policy"), std::string::npos);
+  bool declared = false;
+  for (const auto& d : PlanParams().Decls()) {
+    if (d.name == "plan.policy") {
+      declared = true;
+      EXPECT_EQ(d.default_value, "refuse");
+    }
+  }
+  EXPECT_TRUE(declared);
+}
+
+}  // namespace
+}  // namespace demoplan
