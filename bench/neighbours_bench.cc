@@ -13,6 +13,8 @@
 
 namespace {
 
+const char* const kJointNames[] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
+
 // Smooth demonstrations of one reaching task with per-session variation
 // and sensor noise, as kinesthetic 7-DOF logs look after denoising.
 demoplan::Trajectories Synthesize(int n, int sessions) {
@@ -21,7 +23,7 @@ demoplan::Trajectories Synthesize(int n, int sessions) {
   std::uniform_real_distribution<double> vary(-0.2, 0.2);
   demoplan::Trajectories t;
   for (int c = 0; c < 7; ++c) {
-    t.channel_names.push_back("j" + std::to_string(c + 1));
+    t.channel_names.push_back(kJointNames[c]);
     t.channel_units.push_back("rad");
   }
   for (int s = 0; s < sessions; ++s) {

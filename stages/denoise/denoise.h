@@ -17,11 +17,14 @@ constexpr int kDenoiseStageVersion = 1;
 // idle trimming, resampling, smoothing, duplicate removal.
 struct DenoiseOptions {
   // Hampel filter: a sample further than hampel_sigmas robust standard
-  // deviations (1.4826 MAD) from the median of its +-hampel_window samples
-  // is replaced by that median, per channel.
+  // deviations (1.4826 MAD) and further than hampel_min_deviation from the
+  // median of its +-hampel_window samples is replaced by that median, per
+  // channel. The floor keeps encoder steps in slow, quantised motion (where
+  // the MAD is 0) from counting as glitches.
   bool hampel = true;
-  int hampel_window = 5;
+  int hampel_window = 10;
   double hampel_sigmas = 3.0;
+  double hampel_min_deviation = 0.005;
 
   // An idle head (tail) - speed below idle_speed for longer than
   // idle_duration_s - is shortened to idle_duration_s. Speed: norm of the
@@ -59,9 +62,9 @@ const ParamTable<DenoiseOptions>& DenoiseParams();
 // `processing` and a one-line `summary`.
 Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, Reporter& reporter);
 
-// The steps, each on one session's samples (rows of q, times in time_s).
-// Each returns what it changed.
-int HampelFilter(Eigen::MatrixXd& q, int half_window, double sigmas);
+// The steps, each on one session's samples (rows of q, times in time_s),
+// each returning what it changed.
+int HampelFilter(Eigen::MatrixXd& q, int half_window, double sigmas, double min_deviation);  // samples changed
 struct IdleTrim {
   int head = 0;  // samples removed at the start
   int tail = 0;  // samples removed at the end
@@ -75,6 +78,8 @@ int DropDuplicates(Eigen::VectorXd& time_s, Eigen::MatrixXd& q, double tolerance
 Eigen::MatrixXd WhittakerSmooth(const Eigen::MatrixXd& y, double lambda, int order);
 // Savitzky-Golay smoothing of every column of y; the first and last
 // window/2 samples take the polynomial fitted to the first (last) window.
+// A session shorter than the window uses the largest odd window that fits
+// (no smoothing when that is not above the order).
 Eigen::MatrixXd SavitzkyGolaySmooth(const Eigen::MatrixXd& y, int window, int order);
 
 }  // namespace demoplan

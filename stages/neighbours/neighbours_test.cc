@@ -16,6 +16,8 @@
 namespace demoplan {
 namespace {
 
+const char* const kJointNames[] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
+
 // Edge (a < b) -> length, from the CSR, checking symmetry on the way.
 std::map<std::pair<int, int>, double> EdgeMap(const NeighbourGraph& g) {
   std::map<std::pair<int, int>, double> half, other;
@@ -47,7 +49,7 @@ Trajectories Demonstrations(int sessions, int samples, unsigned seed) {
   std::uniform_real_distribution<double> vary(-0.15, 0.15);
   Trajectories t;
   for (int c = 0; c < 7; ++c) {
-    t.channel_names.push_back("j" + std::to_string(c + 1));
+    t.channel_names.push_back(kJointNames[c]);
     t.channel_units.push_back("rad");
   }
   for (int s = 0; s < sessions; ++s) {
