@@ -131,7 +131,8 @@ void FixSigns(Eigen::MatrixXd* columns);
 // geodesic rows (count x V, float32) computed on the way.
 struct Landmarks {
   std::vector<int> vertices;
-  Eigen::MatrixXf distances;  // row k: geodesics from vertices[k]
+  // Row k: geodesics from vertices[k] (row-major, count x V).
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> distances;
 };
 Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter);
 

@@ -1,0 +1,345 @@
+#include "stages/embed/embed.h"
+
+#include <cmath>
+#include <algorithm>
+#include <limits>
+#include <random>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <gtest/gtest.h>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+namespace {
+
+Eigen::MatrixXd RandomPoints(int n, int dims, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd x(n, dims);
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < dims; ++c) x(i, c) = u(rng);
+  }
+  return x;
+}
+
+// Symmetric CSR from an edge list (a, b, length).
+NeighbourGraph FromEdges(int n, const std::vector<std::tuple<int, int, double>>& edges) {
+  std::vector<std::vector<std::pair<int, double>>> adj(n);
+  for (const auto& [a, b, w] : edges) {
+    adj[a].push_back({b, w});
+    adj[b].push_back({a, w});
+  }
+  NeighbourGraph g;
+  g.indptr.push_back(0);
+  for (int i = 0; i < n; ++i) {
+    for (const auto& [j, w] : adj[i]) {
+      g.indices.push_back(j);
+      g.weights.push_back(w);
+    }
+    g.indptr.push_back(static_cast<std::int64_t>(g.indices.size()));
+    g.point_index.push_back(i);
+  }
+  return g;
+}
+
+// Every pair joined by its Euclidean length: geodesics are Euclidean.
+NeighbourGraph CompleteGraph(const Eigen::MatrixXd& x) {
+  std::vector<std::tuple<int, int, double>> edges;
+  for (int i = 0; i < x.rows(); ++i) {
+    for (int j = i + 1; j < x.rows(); ++j) edges.push_back({i, j, (x.row(i) - x.row(j)).norm()});
+  }
+  return FromEdges(static_cast<int>(x.rows()), edges);
+}
+
+// Brute-force symmetric k-NN graph (an edge when either end lists the other).
+NeighbourGraph KnnGraph(const Eigen::MatrixXd& x, int k) {
+  const int n = static_cast<int>(x.rows());
+  std::vector<std::tuple<int, int, double>> edges;
+  std::set<std::pair<int, int>> seen;
+  for (int i = 0; i < n; ++i) {
+    std::vector<std::pair<double, int>> d;
+    for (int j = 0; j < n; ++j) {
+      if (j != i) d.push_back({(x.row(i) - x.row(j)).norm(), j});
+    }
+    std::partial_sort(d.begin(), d.begin() + k, d.end());
+    for (int m = 0; m < k; ++m) {
+      const int a = std::min(i, d[m].second), b = std::max(i, d[m].second);
+      if (seen.insert({a, b}).second) edges.push_back({a, b, d[m].first});
+    }
+  }
+  return FromEdges(n, edges);
+}
+
+Eigen::MatrixXd FloydWarshall(const NeighbourGraph& g) {
+  const int n = g.vertices();
+  Eigen::MatrixXd d = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < n; ++i) {
+    d(i, i) = 0;
+    for (auto e = g.indptr[i]; e < g.indptr[i + 1]; ++e) {
+      d(i, g.indices[e]) = std::min(d(i, g.indices[e]), g.weights[e]);
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) d(i, j) = std::min(d(i, j), d(i, k) + d(k, j));
+    }
+  }
+  return d;
+}
+
+// || A R - B || / || B || for the best rotation R (orthogonal Procrustes),
+// both centred.
+double ProcrustesResidual(Eigen::MatrixXd a, Eigen::MatrixXd b) {
+  a.rowwise() -= a.colwise().mean();
+  b.rowwise() -= b.colwise().mean();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a.transpose() * b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::MatrixXd r = svd.matrixU() * svd.matrixV().transpose();
+  return (a * r - b).norm() / b.norm();
+}
+
+TEST(Embed, ShortestPathsEqualFloydWarshall) {
+  const Eigen::MatrixXd x = RandomPoints(120, 3, 1);
+  const NeighbourGraph g = KnnGraph(x, 4);
+  const Eigen::MatrixXd expected = FloydWarshall(g);
+  ShortestPaths paths(g);
+  std::vector<double> row(g.vertices());
+  for (int s = 0; s < g.vertices(); s += 7) {
+    paths.From(s, row.data());
+    for (int j = 0; j < g.vertices(); ++j) {
+      if (std::isinf(expected(s, j))) {
+        EXPECT_TRUE(std::isinf(row[j]));
+      } else {
+        EXPECT_NEAR(row[j], expected(s, j), 1e-12 * (1 + expected(s, j)));
+      }
+    }
+  }
+}
+
+TEST(Embed, AllPairsGeodesicsAreSymmetricAndMatchBruteForce) {
+  const Eigen::MatrixXd x = RandomPoints(200, 3, 2);
+  const NeighbourGraph g = KnnGraph(x, 6);
+  const Eigen::MatrixXd expected = FloydWarshall(g);
+  const GeodesicMatrix d = AllPairsGeodesics(g, "isomap", SilentReporter());
+  ASSERT_EQ(d.size(), 200);
+  EXPECT_FALSE(d.single_precision());
+  for (int i = 0; i < 200; ++i) {
+    for (int j = 0; j < 200; ++j) {
+      ASSERT_NEAR(d(i, j), expected(i, j), 1e-12 * (1 + expected(i, j)));
+    }
+  }
+}
+
+TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {
+  // Two triangles, not joined.
+  const NeighbourGraph g = FromEdges(6, {{0, 1, 1}, {1, 2, 1}, {0, 2, 1}, {3, 4, 1}, {4, 5, 1}, {3, 5, 1}});
+  try {
+    EmbedGraph(g, EmbedOptions{}, SilentReporter(), "isomap");
+    FAIL() << "a disconnected graph was embedded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("disconnected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("vertex 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("neighbours.connect"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(AllPairsGeodesics(g, "isomap", SilentReporter()), InputError);
+  EmbedOptions landmark;
+  landmark.dims = 2;
+  landmark.landmarks = 3;
+  EXPECT_THROW(EmbedGraph(g, landmark, SilentReporter(), "stisomap"), InputError);
+}
+
+TEST(Embed, ClassicalMdsRecoversAPlanarConfiguration) {
+  for (int n : {80, 900}) {  // dense and Lanczos paths
+    Eigen::MatrixXd x = RandomPoints(n, 2, 3);
+    x.col(0) *= 3;  // distinct variances: distinct eigenvalues
+    const NeighbourGraph g = n <= 100 ? CompleteGraph(x) : KnnGraph(x, 8);
+    GeodesicMatrix d(n, false);
+    std::vector<double> row(n);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) row[j] = (x.row(i) - x.row(j)).norm();
+      d.SetRow(i, row.data());
+    }
+    const MdsResult mds = ClassicalMds(d, 3, SilentReporter());
+    EXPECT_EQ(mds.solver.rfind(n <= kDenseMdsLimit ? "dense" : "spectra", 0), 0u) << mds.solver;
+    EXPECT_LT(ProcrustesResidual(mds.coords.leftCols(2), x), 1e-9) << "n = " << n;
+    // The third eigenvalue of a planar configuration is zero.
+    EXPECT_NEAR(mds.eigenvalues[2], 0, 1e-8 * mds.eigenvalues[0]);
+    EXPECT_GT(mds.eigenvalues[0], mds.eigenvalues[1]);
+    // Column sums of squares are the eigenvalues.
+    EXPECT_NEAR(mds.coords.col(0).squaredNorm(), mds.eigenvalues[0], 1e-9 * mds.eigenvalues[0]);
+  }
+}
+
+TEST(Embed, LanczosAndDenseMdsAgree) {
+  const int n = 700;
+  const Eigen::MatrixXd x = RandomPoints(n, 3, 4);
+  const NeighbourGraph g = KnnGraph(x, 7);
+  const GeodesicMatrix d = AllPairsGeodesics(g, "isomap", SilentReporter());
+  const MdsResult lanczos = ClassicalMds(d, 4, SilentReporter());
+  ASSERT_EQ(lanczos.solver.rfind("spectra", 0), 0u);
+  // Reference: the full eigendecomposition of the explicitly centred matrix.
+  Eigen::MatrixXd b(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) b(i, j) = d(i, j) * d(i, j);
+  }
+  const Eigen::MatrixXd jm = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
+  b = -0.5 * jm * b * jm;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(lanczos.eigenvalues[i], eig.eigenvalues()[n - 1 - i], 1e-8 * eig.eigenvalues()[n - 1]);
+    const Eigen::VectorXd v = eig.eigenvectors().col(n - 1 - i);
+    const double cosine = std::abs(lanczos.coords.col(i).normalized().dot(v));
+    EXPECT_NEAR(cosine, 1.0, 1e-8) << "axis " << i;
+  }
+}
+
+TEST(Embed, SignConventionMakesTheLargestEntryPositive) {
+  Eigen::MatrixXd m(3, 2);
+  m << 1, -0.5, -3, 0.2, 2, 0.5;  // column 1: tie between -0.5 and 0.5, first wins
+  FixSigns(&m);
+  EXPECT_EQ(m(1, 0), 3);
+  EXPECT_EQ(m(0, 1), 0.5);
+  // Flipping the input gives the same output.
+  Eigen::MatrixXd flipped = -m;
+  FixSigns(&flipped);
+  EXPECT_EQ(flipped, m);
+}
+
+TEST(Embed, EmbeddingIsDeterministic) {
+  const Eigen::MatrixXd x = RandomPoints(700, 3, 5);
+  const NeighbourGraph g = KnnGraph(x, 7);
+  EmbedOptions o;
+  o.dims = 3;
+  const MethodEmbedding a = EmbedGraph(g, o, SilentReporter());
+  const MethodEmbedding b = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(a.coords, b.coords);
+  EXPECT_EQ(a.eigenvalues, b.eigenvalues);
+  EXPECT_EQ(a.info["mode"], "exact");
+}
+
+TEST(Embed, FarthestPointLandmarksOnAPathTakeTheEndsThenTheMiddle) {
+  std::vector<std::tuple<int, int, double>> edges;
+  for (int i = 0; i + 1 < 11; ++i) edges.push_back({i, i + 1, 1.0});
+  const NeighbourGraph g = FromEdges(11, edges);
+  const Landmarks l = FarthestPointLandmarks(g, 3, SilentReporter());
+  EXPECT_EQ(l.vertices, (std::vector<int>{10, 0, 5}));
+  EXPECT_FLOAT_EQ(l.distances(0, 0), 10);
+  EXPECT_FLOAT_EQ(l.distances(2, 7), 2);
+}
+
+TEST(Embed, LandmarkMdsIsExactForEuclideanDistances) {
+  Eigen::MatrixXd x = RandomPoints(300, 2, 6);
+  x.col(1) *= 0.5;
+  const NeighbourGraph g = CompleteGraph(x);
+  EmbedOptions o;
+  o.dims = 2;
+  o.landmarks = 12;
+  const MethodEmbedding e = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(e.info["mode"], "landmark");
+  EXPECT_EQ(e.landmarks.size(), 12u);
+  // Exact up to the float32 storage of the landmark rows.
+  EXPECT_LT(ProcrustesResidual(e.coords, x), 1e-6);
+  EXPECT_NEAR(e.coords.col(0).mean(), 0, 1e-9);
+  EXPECT_GT(e.eigenvalues[0], e.eigenvalues[1]);
+}
+
+TEST(Embed, LandmarkModeIsChosenAboveTheExactLimit) {
+  const Eigen::MatrixXd x = RandomPoints(400, 3, 7);
+  const NeighbourGraph g = KnnGraph(x, 6);
+  EmbedOptions o;
+  o.dims = 2;
+  o.exact_limit = 300;
+  o.auto_landmarks = 40;
+  const MethodEmbedding e = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(e.info["mode"], "landmark");
+  EXPECT_EQ(e.info["landmarks"], 40);
+  o.exact_limit = 400;
+  EXPECT_EQ(EmbedGraph(g, o, SilentReporter()).info["mode"], "exact");
+}
+
+TEST(Embed, SvdKeepsTheProjectionForNewPoints) {
+  Eigen::MatrixXd x = RandomPoints(500, 4, 8);
+  x.col(0) *= 5;
+  x.col(2) *= 2;
+  x.rowwise() += Eigen::RowVector4d(1, 2, 3, 4);
+  const MethodEmbedding e = EmbedSvd(x, 6);
+  ASSERT_EQ(e.coords.cols(), 6);
+  ASSERT_EQ(e.components.rows(), 6);
+  EXPECT_LT((e.mean - x.colwise().mean().transpose()).norm(), 1e-12);
+  // coords = (x - mean) components'
+  const Eigen::MatrixXd projected = (x.rowwise() - e.mean.transpose()) * e.components.transpose();
+  EXPECT_LT((projected - e.coords).norm(), 1e-9 * e.coords.norm());
+  // Eigenvalues are the coordinate variances, descending; axes beyond 4 are zero.
+  for (int d = 0; d < 4; ++d) {
+    EXPECT_NEAR(e.eigenvalues[d], e.coords.col(d).squaredNorm() / 499, 1e-9 * e.eigenvalues[0]);
+    if (d > 0) EXPECT_GE(e.eigenvalues[d - 1], e.eigenvalues[d]);
+  }
+  EXPECT_EQ(e.eigenvalues[4], 0);
+  EXPECT_EQ(e.coords.col(5).norm(), 0);
+  // Four axes reconstruct the data exactly.
+  const Eigen::MatrixXd back = (e.coords * e.components).rowwise() + e.mean.transpose();
+  EXPECT_LT((back - x).norm(), 1e-9 * x.norm());
+}
+
+Trajectories TwoSessions(const Eigen::MatrixXd& x) {
+  Trajectories t;
+  t.dataset_name = "test";
+  for (int c = 0; c < x.cols(); ++c) {
+    t.channel_names.push_back("c" + std::to_string(c));
+    t.channel_units.push_back("m");
+  }
+  const int half = static_cast<int>(x.rows()) / 2;
+  for (int s = 0; s < 2; ++s) {
+    Session session;
+    session.id = "s" + std::to_string(s);
+    const int rows = s == 0 ? half : static_cast<int>(x.rows()) - half;
+    session.q = x.middleRows(s * half, rows);
+    session.time_s = Eigen::VectorXd::LinSpaced(rows, 0, rows - 1);
+    t.sessions.push_back(session);
+  }
+  return t;
+}
+
+TEST(Embed, RunEmbedWritesEveryMethodAndReadsBack) {
+  const Eigen::MatrixXd x = RandomPoints(150, 3, 9);
+  Graphs graphs;
+  graphs.methods["isomap"] = KnnGraph(x, 6);
+  graphs.methods["stisomap"] = KnnGraph(x, 8);
+  EmbedOptions o;
+  o.dims = 3;
+  const Embeddings e = RunEmbed(TwoSessions(x), graphs, o, SilentReporter());
+  EXPECT_EQ(e.methods.size(), 3u);
+  EXPECT_NE(e.summary.find("isomap (exact, 150 points)"), std::string::npos) << e.summary;
+  const Embeddings back = Embeddings::FromArtifact(e.ToArtifact());
+  EXPECT_EQ(back.Method("isomap").coords, e.Method("isomap").coords);
+  EXPECT_EQ(back.Method("svd").components, e.Method("svd").components);
+  EXPECT_EQ(back.dmax, 3);
+
+  graphs.methods["isomap"].point_index[4] = 150;
+  EXPECT_THROW(RunEmbed(TwoSessions(x), graphs, o, SilentReporter()), InputError);
+}
+
+TEST(Embed, OptionsNameTheBadParameter) {
+  EmbedOptions o;
+  std::string error;
+  EXPECT_TRUE(o.Check(&error));
+  o.landmarks = 5;
+  o.dims = 10;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("embed.landmarks = 5"), std::string::npos) << error;
+  o = EmbedOptions{};
+  o.dims = 0;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("embed.dims"), std::string::npos);
+  const auto values = EmbedParams().ToJson(EmbedOptions{});
+  EXPECT_EQ(values["embed.landmarks"], "auto");
+  EXPECT_EQ(EmbedParams().Parse({{"embed.landmarks", "auto"}}).landmarks, kAutoLandmarks);
+  EXPECT_EQ(EmbedParams().Parse({{"embed.landmarks", 50}}).landmarks, 50);
+}
+
+}  // namespace
+}  // namespace demoplan
