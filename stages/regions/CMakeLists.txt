@@ -2,3 +2,6 @@ demoplan_library(regions
   SOURCES regions.cc region_map.cc region_polygons.cc grid_geometry.cc
   PUBLIC_LINK demoplan::schemas Eigen3::Eigen
   PRIVATE_LINK CGAL::CGAL)
+
+demoplan_test(regions regions_test SOURCES regions_test.cc regions_png.cc
+  LINK demoplan::regions demoplan::safeset opencv_core opencv_imgproc opencv_imgcodecs)

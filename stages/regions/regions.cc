@@ -67,7 +67,7 @@ const ParamTable<RegionsOptions>& RegionsParams() {
           .Double("band_cells", &RegionsOptions::band_cells, 1.5, 1000.0,
                   "width of one step of the planning frontier, in grid cells")
           .Int("min_branch_cells", &RegionsOptions::min_branch_cells, 1, 1000000,
-               "a frontier piece with fewer cells does not split a region into branches");
+               "a frontier piece with fewer cells does not split a region around a hole");
   return table;
 }
 
@@ -295,14 +295,19 @@ class Sweep {
         opening.push_back(static_cast<int>(i));
       }
     }
+    // Components of the unassigned cells, before this step assigns any.
+    bool labelled = false;
     for (const auto& [r, ids] : by_parent) {
-      int significant = 0;
-      for (int i : ids) {
-        significant += static_cast<int>(pieces[i].cells.size()) >= options_.min_branch_cells;
+      if (!labelled && SignificantPieces(pieces, ids).size() >= 2) {
+        LabelUnassigned();
+        labelled = true;
       }
-      if (significant >= 2) {
-        // The frontier splits (around a hole, or into branches): each part
-        // goes on as its own region.
+    }
+    for (const auto& [r, ids] : by_parent) {
+      if (labelled && AroundHole(pieces, ids)) {
+        // The frontier splits around a hole: each part goes on as its own
+        // region. (Pieces that part for good, at branches or in corners,
+        // stay in the region while they see its exit.)
         open_[r] = false;
         opening.insert(opening.end(), ids.begin(), ids.end());
         continue;
@@ -336,6 +341,54 @@ class Sweep {
       if (joined == 0) throw std::logic_error("a new region received no cell");
     }
     return deferred;
+  }
+
+  // Whether two of a region's frontier pieces (each of at least
+  // min_branch_cells) meet again through the cells not yet assigned: then
+  // a bounded piece of unsafe space, a hole, lies between them.
+  bool AroundHole(const std::vector<Piece>& pieces, const std::vector<int>& ids) const {
+    const std::vector<int> significant = SignificantPieces(pieces, ids);
+    if (significant.size() < 2) return false;
+    std::set<int> seen;
+    for (int i : significant) {
+      if (!seen.insert(unassigned_component_[pieces[i].cells.front()]).second) return true;
+    }
+    return false;
+  }
+
+  std::vector<int> SignificantPieces(const std::vector<Piece>& pieces,
+                                     const std::vector<int>& ids) const {
+    std::vector<int> significant;
+    for (int i : ids) {
+      if (static_cast<int>(pieces[i].cells.size()) >= options_.min_branch_cells) {
+        significant.push_back(i);
+      }
+    }
+    return significant;
+  }
+
+  // Connected components of the cells not yet in a region (this step's
+  // frontier and everything beyond it).
+  void LabelUnassigned() {
+    unassigned_component_.assign(grid_.cells(), -1);
+    int next = 0;
+    std::vector<int> stack;
+    for (int seed = 0; seed < grid_.cells(); ++seed) {
+      if (labels_[seed] != kUnassigned || unassigned_component_[seed] >= 0) continue;
+      unassigned_component_[seed] = next;
+      stack.assign(1, seed);
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        ForEachMove(grid_, c, [this](int n) { return Free(n); }, [&](int n, double) {
+          if (labels_[n] == kUnassigned && unassigned_component_[n] < 0) {
+            unassigned_component_[n] = next;
+            stack.push_back(n);
+          }
+        });
+      }
+      ++next;
+    }
   }
 
   bool AllSee(const std::vector<int>& cells, int r) {
@@ -382,6 +435,7 @@ class Sweep {
   std::vector<std::int32_t>& labels_;
   std::vector<int> witness_;
   std::vector<int> component_;
+  std::vector<int> unassigned_component_;
   std::vector<std::vector<int>> exits_;
   std::vector<bool> open_;
   long long tests_ = 0;

@@ -32,7 +32,8 @@ struct RegionsOptions {
   // Width of one frontier step, in grid cells (>= 1.5 keeps every level set
   // 8-connected across the free space).
   double band_cells = 2.0;
-  // A frontier piece smaller than this (cells) does not split a region.
+  // A frontier piece smaller than this (cells) does not split a region
+  // around a hole.
   int min_branch_cells = 6;
   bool Check(std::string* error) const;
 };
@@ -43,9 +44,12 @@ const ParamTable<RegionsOptions>& RegionsParams();
 // goal along level sets of the geodesic distance to the goal through safe
 // cells. A region grows while every cell of the frontier sees the region's
 // exit boundary along a straight segment through safe cells; when that
-// fails, or where the frontier splits (around a hole, into branches), each
-// frontier piece opens a new region whose exit boundary is the frontier it
-// came from. Throws InputError when no demonstration end point is safe.
+// fails, the failing frontier piece opens a new region whose exit boundary
+// is the frontier it came from. Where the frontier splits around a hole
+// (two pieces that meet again through the cells beyond the frontier), each
+// piece goes on as its own region; pieces that part for good (branches,
+// corners) stay in their region while they see its exit. Throws InputError
+// when no demonstration end point is safe.
 Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
                          Reporter& reporter);
 
