@@ -1,0 +1,4 @@
+demoplan_library(safeset
+  SOURCES safeset.cc robot_safe_area.cc
+  PUBLIC_LINK demoplan::schemas demoplan::lift demoplan::robot Eigen3::Eigen
+  PRIVATE_LINK fcl octomap::octomap)

@@ -1,0 +1,415 @@
+#include "stages/safeset/robot_safe_area.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <fcl/geometry/octree/octree.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <octomap/OcTree.h>
+
+#include "schemas/error.h"
+#include "stages/safeset/safeset.h"
+
+namespace demoplan {
+
+namespace {
+
+// 12345 -> "12,345".
+std::string WithCommas(long long n) {
+  const std::string digits = std::to_string(n < 0 ? -n : n);
+  std::string out = n < 0 ? "-" : "";
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+// Distance from a point (in the body's own frame) to a primitive body,
+// negative or zero inside. NaN for geometry without a closed form.
+double PrimitiveDistance(const fcl::CollisionGeometryd& g, const Eigen::Vector3d& p) {
+  switch (g.getNodeType()) {
+    case fcl::GEOM_SPHERE:
+      return p.norm() - static_cast<const fcl::Sphered&>(g).radius;
+    case fcl::GEOM_BOX: {
+      const Eigen::Vector3d half = 0.5 * static_cast<const fcl::Boxd&>(g).side;
+      const Eigen::Vector3d q = p.cwiseAbs() - half;
+      return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+    }
+    case fcl::GEOM_CAPSULE: {
+      const auto& c = static_cast<const fcl::Capsuled&>(g);
+      const double z = std::clamp(p.z(), -0.5 * c.lz, 0.5 * c.lz);
+      return (p - Eigen::Vector3d(0, 0, z)).norm() - c.radius;
+    }
+    case fcl::GEOM_CYLINDER: {
+      const auto& c = static_cast<const fcl::Cylinderd&>(g);
+      const double radial = std::hypot(p.x(), p.y()) - c.radius;
+      const double axial = std::abs(p.z()) - 0.5 * c.lz;
+      return std::hypot(std::max(radial, 0.0), std::max(axial, 0.0)) +
+             std::min(std::max(radial, axial), 0.0);
+    }
+    default:
+      return std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// The body's world-frame bounding box.
+void WorldBox(const fcl::CollisionGeometryd& g, const Eigen::Isometry3d& pose, Eigen::Vector3d* lo,
+              Eigen::Vector3d* hi) {
+  const Eigen::Vector3d centre = pose * g.aabb_local.center();
+  const Eigen::Vector3d half = 0.5 * (g.aabb_local.max_ - g.aabb_local.min_);
+  const Eigen::Vector3d reach = pose.linear().cwiseAbs() * half;
+  *lo = centre - reach;
+  *hi = centre + reach;
+}
+
+// The rotation angle between two orientations, rad.
+double Angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const double c = std::clamp(0.5 * ((a.transpose() * b).trace() - 1.0), -1.0, 1.0);
+  return std::acos(c);
+}
+
+}  // namespace
+
+struct SweptVolume::Fcl {
+  std::shared_ptr<fcl::OcTreed> tree;
+  std::unique_ptr<fcl::CollisionObjectd> tree_object;
+};
+
+SweptVolume::~SweptVolume() = default;
+SweptVolume::SweptVolume(SweptVolume&&) noexcept = default;
+
+SweptVolume::SweptVolume(const RobotModel& robot,
+                         const std::vector<Eigen::MatrixXd>& demonstrations, double resolution_m,
+                         double buffer_m, Reporter& reporter)
+    : robot_(&robot), resolution_(resolution_m) {
+  const auto& shapes = robot.collision_shapes();
+  if (shapes.empty()) {
+    throw InputError(robot.source(), "the robot model has no collision geometry, so it sweeps no "
+                                     "known-free space (use safeset.model = ball)");
+  }
+  // Dense samples: consecutive configurations interpolated so that no body
+  // moves more than one voxel between samples.
+  std::vector<Eigen::VectorXd> samples;
+  for (const Eigen::MatrixXd& demo : demonstrations) {
+    std::vector<Eigen::Isometry3d> previous;
+    for (Eigen::Index i = 0; i < demo.rows(); ++i) {
+      const Eigen::VectorXd q = demo.row(i).transpose();
+      const auto poses = robot.CollisionPoses(robot.LinkPoses(q));
+      if (i > 0) {
+        double travel = 0.0;
+        for (std::size_t s = 0; s < shapes.size(); ++s) {
+          const auto& g = *shapes[s].geometry;
+          const double moved =
+              (poses[s] * g.aabb_local.center() - previous[s] * g.aabb_local.center()).norm() +
+              g.aabb_radius * Angle(poses[s].linear(), previous[s].linear());
+          travel = std::max(travel, moved);
+        }
+        const int steps = static_cast<int>(std::ceil(travel / resolution_m));
+        const Eigen::VectorXd q0 = demo.row(i - 1).transpose();
+        for (int k = 1; k < steps; ++k) {
+          samples.push_back(q0 + (q - q0) * (static_cast<double>(k) / steps));
+        }
+      }
+      samples.push_back(q);
+      previous = poses;
+    }
+  }
+  sampled_ = static_cast<long long>(samples.size());
+  if (samples.empty()) throw InputError("safeset", "no demonstrated configurations to sweep");
+
+  // Workspace bounds: every body's box at every sample, widened by the
+  // buffer and two voxels, aligned to the octree's voxel grid.
+  const double reach = buffer_m + 0.5 * std::sqrt(3.0) * resolution_m;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  std::vector<std::vector<Eigen::Isometry3d>> all_poses;
+  all_poses.reserve(samples.size());
+  for (const auto& q : samples) {
+    all_poses.push_back(robot.CollisionPoses(robot.LinkPoses(q)));
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      Eigen::Vector3d a, b;
+      WorldBox(*shapes[s].geometry, all_poses.back()[s], &a, &b);
+      lo = lo.cwiseMin(a);
+      hi = hi.cwiseMax(b);
+    }
+  }
+  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(reach + 2.0 * resolution_m);
+  lower_ = ((lo - pad) / resolution_m).array().floor().matrix() * resolution_m;
+  upper_ = ((hi + pad) / resolution_m).array().ceil().matrix() * resolution_m;
+  dims_ = ((upper_ - lower_) / resolution_m).array().round().cast<int>().matrix();
+  const double voxels = static_cast<double>(dims_.x()) * dims_.y() * dims_.z();
+  if (voxels > 4e8) {
+    std::ostringstream text;
+    text << "a voxel size of " << resolution_m << " m gives " << dims_.x() << " x " << dims_.y()
+         << " x " << dims_.z() << " voxels over the workspace; choose a larger "
+         << "safeset.octree_resolution_m";
+    throw InputError("safeset.octree_resolution_m", text.str());
+  }
+  swept_.assign(static_cast<std::size_t>(voxels), 0);
+  const auto voxel_index = [this](int x, int y, int z) {
+    return (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x() + x;
+  };
+  const auto voxel_centre = [this](int x, int y, int z) {
+    return Eigen::Vector3d(lower_ + resolution_ * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5));
+  };
+
+  bool has_mesh = false;
+  fcl::CollisionRequestd request;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (k % 64 == 0) {
+      if (reporter.Cancelled()) throw Cancelled();
+      reporter.Progress(0.05 + 0.25 * k / samples.size(), "sweeping the robot's collision bodies");
+    }
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      const auto& g = *shapes[s].geometry;
+      const Eigen::Isometry3d& pose = all_poses[k][s];
+      const Eigen::Isometry3d inverse = pose.inverse();
+      Eigen::Vector3d a, b;
+      WorldBox(g, pose, &a, &b);
+      a -= Eigen::Vector3d::Constant(reach);
+      b += Eigen::Vector3d::Constant(reach);
+      const Eigen::Vector3i i0 =
+          ((a - lower_) / resolution_m).array().floor().cast<int>().max(0).matrix();
+      const Eigen::Vector3i i1 = ((b - lower_) / resolution_m)
+                                     .array()
+                                     .floor()
+                                     .cast<int>()
+                                     .min(dims_.array() - 1)
+                                     .matrix();
+      const bool primitive = !std::isnan(PrimitiveDistance(g, Eigen::Vector3d::Zero()));
+      has_mesh = has_mesh || !primitive;
+      // Meshes: a sphere of the reach at the voxel centre touching the
+      // surface (interiors are filled below).
+      auto probe = std::make_shared<fcl::Sphered>(reach);
+      fcl::CollisionObjectd body(shapes[s].geometry, pose);
+      for (int z = i0.z(); z <= i1.z(); ++z) {
+        for (int y = i0.y(); y <= i1.y(); ++y) {
+          for (int x = i0.x(); x <= i1.x(); ++x) {
+            const std::size_t v = voxel_index(x, y, z);
+            if (swept_[v]) continue;
+            const Eigen::Vector3d c = voxel_centre(x, y, z);
+            bool inside;
+            if (primitive) {
+              inside = PrimitiveDistance(g, inverse * c) <= reach;
+            } else {
+              fcl::Transform3d at = fcl::Transform3d::Identity();
+              at.translation() = c;
+              fcl::CollisionObjectd sphere(probe, at);
+              fcl::CollisionResultd result;
+              inside = fcl::collide(&sphere, &body, request, result) > 0;
+            }
+            if (inside) swept_[v] = 1;
+          }
+        }
+      }
+    }
+  }
+  if (has_mesh) {
+    // Mesh bodies were swept by their surfaces: unswept pockets that the
+    // workspace boundary cannot reach are their interiors.
+    std::vector<std::uint8_t> outside(swept_.size(), 0);
+    std::vector<std::size_t> stack;
+    const auto push = [&](int x, int y, int z) {
+      const std::size_t v = voxel_index(x, y, z);
+      if (!swept_[v] && !outside[v]) {
+        outside[v] = 1;
+        stack.push_back(v);
+      }
+    };
+    for (int z = 0; z < dims_.z(); ++z) {
+      for (int y = 0; y < dims_.y(); ++y) {
+        for (int x = 0; x < dims_.x(); ++x) {
+          if (x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 ||
+              z == dims_.z() - 1) {
+            push(x, y, z);
+          }
+        }
+      }
+    }
+    while (!stack.empty()) {
+      const std::size_t v = stack.back();
+      stack.pop_back();
+      const int x = static_cast<int>(v % dims_.x());
+      const int y = static_cast<int>((v / dims_.x()) % dims_.y());
+      const int z = static_cast<int>(v / (static_cast<std::size_t>(dims_.x()) * dims_.y()));
+      if (x > 0) push(x - 1, y, z);
+      if (x + 1 < dims_.x()) push(x + 1, y, z);
+      if (y > 0) push(x, y - 1, z);
+      if (y + 1 < dims_.y()) push(x, y + 1, z);
+      if (z > 0) push(x, y, z - 1);
+      if (z + 1 < dims_.z()) push(x, y, z + 1);
+    }
+    for (std::size_t v = 0; v < swept_.size(); ++v) {
+      if (!outside[v]) swept_[v] = 1;
+    }
+  }
+
+  reporter.Progress(0.3, "building the octree of the unswept workspace");
+  octree_ = std::make_shared<octomap::OcTree>(resolution_m);
+  for (int z = 0; z < dims_.z(); ++z) {
+    for (int y = 0; y < dims_.y(); ++y) {
+      for (int x = 0; x < dims_.x(); ++x) {
+        if (swept_[voxel_index(x, y, z)]) {
+          ++swept_voxels_;
+          continue;
+        }
+        ++complement_voxels_;
+        const Eigen::Vector3d c = voxel_centre(x, y, z);
+        octree_->updateNode(octomap::point3d(c.x(), c.y(), c.z()), true, true);
+      }
+    }
+  }
+  octree_->updateInnerOccupancy();
+  octree_->prune();
+  fcl_ = std::make_unique<Fcl>();
+  fcl_->tree = std::make_shared<fcl::OcTreed>(
+      std::static_pointer_cast<const octomap::OcTree>(octree_));
+  fcl_->tree_object = std::make_unique<fcl::CollisionObjectd>(fcl_->tree);
+  fcl_->tree_object->computeAABB();
+}
+
+std::size_t SweptVolume::octree_nodes() const { return octree_->size(); }
+
+bool SweptVolume::Swept(const Eigen::Vector3d& point) const {
+  const Eigen::Vector3d v = (point - lower_) / resolution_;
+  if ((v.array() < 0).any()) return false;
+  const Eigen::Vector3i i = v.array().floor().cast<int>().matrix();
+  if ((i.array() >= dims_.array()).any()) return false;
+  return swept_[(static_cast<std::size_t>(i.z()) * dims_.y() + i.y()) * dims_.x() + i.x()] != 0;
+}
+
+bool SweptVolume::BodiesInside(const Eigen::VectorXd& q) const {
+  const auto& shapes = robot_->collision_shapes();
+  const auto poses = robot_->CollisionPoses(robot_->LinkPoses(q));
+  fcl::CollisionRequestd request;
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    Eigen::Vector3d a, b;
+    WorldBox(*shapes[s].geometry, poses[s], &a, &b);
+    // Beyond the workspace bounds nothing is known to be free.
+    if ((a.array() < lower_.array()).any() || (b.array() > upper_.array()).any()) return false;
+    fcl::CollisionObjectd body(shapes[s].geometry, poses[s]);
+    fcl::CollisionResultd result;
+    ++queries_;
+    if (fcl::collide(&body, fcl_->tree_object.get(), request, result) > 0) return false;
+  }
+  return true;
+}
+
+std::vector<int> JointChannels(const RobotModel& robot, const Trajectories& trajectories) {
+  std::vector<int> channel(robot.dof(), -1);
+  bool by_name = true;
+  for (int j = 0; j < robot.dof(); ++j) {
+    const auto& names = trajectories.channel_names;
+    const auto it = std::find(names.begin(), names.end(), robot.joint_names()[j]);
+    if (it == names.end()) {
+      by_name = false;
+      break;
+    }
+    channel[j] = static_cast<int>(it - names.begin());
+  }
+  if (by_name) return channel;
+  if (trajectories.channels() == robot.dof()) {
+    for (int j = 0; j < robot.dof(); ++j) channel[j] = j;
+    return channel;
+  }
+  throw InputError(robot.source(), "the robot has " + std::to_string(robot.dof()) +
+                                       " joints and the dataset " +
+                                       std::to_string(trajectories.channels()) +
+                                       " channels, and not every joint name is a channel name");
+}
+
+RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::uint8_t>& liftable,
+                             const LiftMap& lift, const Trajectories& trajectories,
+                             const SafeSetOptions& options, Reporter& reporter) {
+  const RobotModel robot = RobotModel::Load(trajectories.robot_urdf);
+  return RobotSafeCells(grid, liftable, lift, trajectories, robot, options, reporter);
+}
+
+RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::uint8_t>& liftable,
+                             const LiftMap& lift, const Trajectories& trajectories,
+                             const RobotModel& robot, const SafeSetOptions& options,
+                             Reporter& reporter) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<int> channel = JointChannels(robot, trajectories);
+  const auto to_robot = [&](const Eigen::VectorXd& values) {
+    Eigen::VectorXd q(robot.dof());
+    for (int j = 0; j < robot.dof(); ++j) q[j] = values[channel[j]];
+    return q;
+  };
+  std::vector<Eigen::MatrixXd> demos;
+  for (const auto& session : trajectories.sessions) {
+    Eigen::MatrixXd q(session.q.rows(), robot.dof());
+    for (Eigen::Index i = 0; i < session.q.rows(); ++i) {
+      q.row(i) = to_robot(session.q.row(i).transpose()).transpose();
+    }
+    demos.push_back(std::move(q));
+  }
+  reporter.Progress(0.05, "sweeping the robot's collision bodies");
+  const SweptVolume volume(robot, demos, options.octree_resolution_m, options.buffer_m, reporter);
+  const double sweep_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  RobotSafeArea area;
+  area.safe.assign(grid.cells(), 0);
+  long long outside = 0, beyond_limits = 0, collides = 0, checked = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (c % 256 == 0) {
+      if (reporter.Cancelled()) throw Cancelled();
+      reporter.Progress(0.35 + 0.65 * c / grid.cells(), "checking lifted configurations");
+    }
+    if (!liftable[c]) {
+      ++outside;
+      continue;
+    }
+    const auto lifted = lift.Lift(grid.Centre(c));
+    if (!lifted) {
+      ++outside;
+      continue;
+    }
+    ++checked;
+    const Eigen::VectorXd q = to_robot(*lifted);
+    if (!robot.WithinLimits(q, options.joint_limit_tolerance)) {
+      ++beyond_limits;
+      continue;
+    }
+    if (!volume.BodiesInside(q)) {
+      ++collides;
+      continue;
+    }
+    area.safe[c] = 1;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  area.cost = {{"sweep_seconds", sweep_seconds},
+               {"check_seconds", seconds - sweep_seconds},
+               {"configurations_swept", volume.configurations_sampled()},
+               {"voxel_m", options.octree_resolution_m},
+               {"buffer_m", options.buffer_m},
+               {"swept_voxels", volume.swept_voxels()},
+               {"unswept_voxels", volume.complement_voxels()},
+               {"octree_nodes", volume.octree_nodes()},
+               {"cells_checked", checked},
+               {"collision_queries", volume.collision_queries()},
+               {"rejected_outside_triangulation", outside},
+               {"rejected_joint_limits", beyond_limits},
+               {"rejected_leaves_swept_volume", collides}};
+  std::ostringstream brief;
+  brief << "swept " << WithCommas(volume.swept_voxels()) << " voxels of "
+        << options.octree_resolution_m << " m over "
+        << WithCommas(volume.configurations_sampled()) << " configurations; rejected "
+        << WithCommas(outside) << " outside the triangulation, " << WithCommas(beyond_limits)
+        << " beyond joint limits, " << WithCommas(collides) << " leaving the swept volume ("
+        << WithCommas(volume.collision_queries()) << " collision queries, " << seconds << " s)";
+  area.brief = brief.str();
+  return area;
+}
+
+}  // namespace demoplan

@@ -1,0 +1,296 @@
+#include "stages/safeset/safeset.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "schemas/error.h"
+#include "stages/safeset/robot_safe_area.h"
+
+namespace demoplan {
+
+bool SafeSetOptions::Check(std::string* error) const {
+  const auto fail = [error](const std::string& message) {
+    *error = message;
+    return false;
+  };
+  if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
+    return fail("planning.embedding = '" + embedding + "': must be svd, isomap or stisomap");
+  }
+  if (model != "ball" && model != "robot") {
+    return fail("safeset.model = '" + model + "': must be ball or robot");
+  }
+  if (!(radius >= 0.0)) return fail("safeset.radius = " + std::to_string(radius) + ": must be >= 0");
+  if (!(resolution >= 0.0)) {
+    return fail("safeset.resolution = " + std::to_string(resolution) + ": must be >= 0");
+  }
+  if (!(margin >= 0.0)) return fail("safeset.margin = " + std::to_string(margin) + ": must be >= 0");
+  if (max_cells < 1) return fail("safeset.max_cells = " + std::to_string(max_cells) + ": must be >= 1");
+  if (!(octree_resolution_m > 0.0)) {
+    return fail("safeset.octree_resolution_m = " + std::to_string(octree_resolution_m) +
+                ": must be > 0");
+  }
+  if (!(buffer_m >= 0.0)) {
+    return fail("safeset.buffer_m = " + std::to_string(buffer_m) + ": must be >= 0");
+  }
+  if (!(joint_limit_tolerance >= 0.0)) {
+    return fail("safeset.joint_limit_tolerance = " + std::to_string(joint_limit_tolerance) +
+                ": must be >= 0");
+  }
+  return true;
+}
+
+const ParamTable<SafeSetOptions>& SafeSetParams() {
+  static const ParamTable<SafeSetOptions> table =
+      ParamTable<SafeSetOptions>("safeset")
+          .Choice("planning.embedding", &SafeSetOptions::embedding,
+                  {"svd", "isomap", "stisomap"},
+                  "the embedding whose first two coordinates are the planning space")
+          .Choice("model", &SafeSetOptions::model, {"ball", "robot"},
+                  "robot: a cell is safe when the configuration lifted from it keeps the "
+                  "robot inside the workspace swept during the demonstrations and inside its "
+                  "joint limits; ball: within safeset.radius of a demonstration (datasets "
+                  "without a robot model always use ball)")
+          .Double("radius", &SafeSetOptions::radius, 0.0, 1e9,
+                  "ball radius, planning units; 0: 4% of the embedding's larger extent")
+          .Double("resolution", &SafeSetOptions::resolution, 0.0, 1e9,
+                  "grid cell size, planning units; 0: 1/160 of the embedding's larger extent")
+          .Bool("segments", &SafeSetOptions::segments,
+                "ball model: also safe near the segments between consecutive points of a "
+                "demonstration")
+          .Bool("within_triangulation", &SafeSetOptions::within_triangulation,
+                "ball model: cells outside the lift triangulation are unsafe (the robot "
+                "model always requires it)")
+          .Double("margin", &SafeSetOptions::margin, 0.0, 1e9,
+                  "grid bounds: the embedding's bounding box widened by this (planning "
+                  "units); 0: the radius plus two cells")
+          .Int("max_cells", &SafeSetOptions::max_cells, 1, 100000000,
+               "refuse grids with more cells than this")
+          .Double("octree_resolution_m", &SafeSetOptions::octree_resolution_m, 1e-4, 1.0,
+                  "robot model: voxel size of the swept-volume octree, m")
+          .Double("buffer_m", &SafeSetOptions::buffer_m, 0.0, 1.0,
+                  "robot model: known-free space is the swept volume dilated by this, m")
+          .Double("joint_limit_tolerance", &SafeSetOptions::joint_limit_tolerance, 0.0, 1.0,
+                  "robot model: how far (rad or m) a lifted configuration may pass a joint "
+                  "limit");
+  return table;
+}
+
+namespace {
+
+// 12345 -> "12,345".
+std::string WithCommas(long long n) {
+  const std::string digits = std::to_string(n < 0 ? -n : n);
+  std::string out = n < 0 ? "-" : "";
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+PlanningDemos PlanningDemonstrations(const Embeddings& embeddings, const Trajectories& trajectories,
+                                     const std::string& embedding) {
+  auto it = embeddings.methods.find(embedding);
+  if (it == embeddings.methods.end()) {
+    throw InputError("planning.embedding",
+                     "the embedding artifact has no '" + embedding + "' embedding");
+  }
+  const MethodEmbedding& method = it->second;
+  if (method.coords.cols() < 2) {
+    throw InputError("planning.embedding",
+                     "the '" + embedding + "' embedding has " +
+                         std::to_string(method.coords.cols()) +
+                         " dimension(s); planning needs 2 (embed.dims >= 2)");
+  }
+  if (!method.coords.leftCols(2).allFinite()) {
+    throw InputError("planning.embedding",
+                     "the '" + embedding + "' embedding has non-finite coordinates");
+  }
+  const std::vector<int> offsets = trajectories.SessionOffsets();
+  const int samples = offsets.back();
+  // Stacked row -> embedded point (rows dropped by connectivity repair
+  // have none).
+  std::vector<int> point_of_row(samples, -1);
+  for (std::size_t i = 0; i < method.point_index.size(); ++i) {
+    const auto row = method.point_index[i];
+    if (row < 0 || row >= samples) {
+      throw InputError("planning.embedding",
+                       "embedded point " + std::to_string(i) + " refers to trajectory row " +
+                           std::to_string(row) + ", but the trajectories have " +
+                           std::to_string(samples) + " samples");
+    }
+    point_of_row[row] = static_cast<int>(i);
+  }
+  PlanningDemos demos;
+  std::vector<Eigen::Vector2d> points;
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
+    const std::size_t before = points.size();
+    for (int row = offsets[s]; row < offsets[s + 1]; ++row) {
+      const int p = point_of_row[row];
+      if (p >= 0) points.emplace_back(method.coords(p, 0), method.coords(p, 1));
+    }
+    if (points.size() == before) continue;  // a session left out of the embedding
+    demos.offsets.push_back(static_cast<std::int64_t>(points.size()));
+    demos.session_ids.push_back(trajectories.sessions[s].id);
+  }
+  if (points.empty()) {
+    throw InputError("planning.embedding", "the '" + embedding + "' embedding has no points");
+  }
+  demos.points.resize(static_cast<Eigen::Index>(points.size()), 2);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    demos.points.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
+  }
+  return demos;
+}
+
+PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double margin,
+                        int max_cells) {
+  const Eigen::Vector2d lo = points.colwise().minCoeff().transpose();
+  const Eigen::Vector2d hi = points.colwise().maxCoeff().transpose();
+  PlanningGrid grid;
+  grid.cell = cell;
+  const Eigen::Vector2d span = hi - lo + Eigen::Vector2d::Constant(2.0 * margin);
+  const double nx = std::max(1.0, std::ceil(span.x() / cell));
+  const double ny = std::max(1.0, std::ceil(span.y() / cell));
+  if (nx * ny > max_cells) {
+    std::ostringstream text;
+    text << "a cell size of " << cell << " gives a " << nx << " x " << ny
+         << " grid, more than safeset.max_cells = " << max_cells
+         << " cells; choose a larger safeset.resolution";
+    throw InputError("safeset.resolution", text.str());
+  }
+  grid.nx = static_cast<int>(nx);
+  grid.ny = static_cast<int>(ny);
+  // Centre the box in the grid.
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  grid.origin = centre - 0.5 * cell * Eigen::Vector2d(grid.nx, grid.ny);
+  return grid;
+}
+
+std::vector<std::uint8_t> BallSafeCells(const PlanningGrid& grid, const PlanningDemos& demos,
+                                        double radius, bool segments) {
+  std::vector<std::uint8_t> safe(grid.cells(), 0);
+  const double r2 = radius * radius;
+  // Marks the cells whose centre lies within the radius of segment a-b
+  // (a point when a == b), visiting only the segment's widened bounding box.
+  const auto mark = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d lo = a.cwiseMin(b) - Eigen::Vector2d::Constant(radius);
+    const Eigen::Vector2d hi = a.cwiseMax(b) + Eigen::Vector2d::Constant(radius);
+    const int x0 = std::max(0, static_cast<int>(std::floor((lo.x() - grid.origin.x()) / grid.cell)));
+    const int y0 = std::max(0, static_cast<int>(std::floor((lo.y() - grid.origin.y()) / grid.cell)));
+    const int x1 = std::min(grid.nx - 1,
+                            static_cast<int>(std::floor((hi.x() - grid.origin.x()) / grid.cell)));
+    const int y1 = std::min(grid.ny - 1,
+                            static_cast<int>(std::floor((hi.y() - grid.origin.y()) / grid.cell)));
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        const int c = grid.Index(x, y);
+        if (safe[c]) continue;
+        const Eigen::Vector2d p = grid.Centre(c);
+        const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+        if ((a + t * ab - p).squaredNorm() <= r2) safe[c] = 1;
+      }
+    }
+  };
+  for (int s = 0; s < demos.demos(); ++s) {
+    for (auto i = demos.offsets[s]; i < demos.offsets[s + 1]; ++i) {
+      const Eigen::Vector2d p = demos.points.row(i).transpose();
+      if (segments && i + 1 < demos.offsets[s + 1]) {
+        mark(p, demos.points.row(i + 1).transpose());
+      } else {
+        mark(p, p);
+      }
+    }
+  }
+  return safe;
+}
+
+SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
+                       const Trajectories& trajectories, const SafeSetOptions& options,
+                       Reporter& reporter) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("safeset parameters", error);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (lift.data().embedding != options.embedding) {
+    throw InputError("planning.embedding",
+                     "the lift map was built on the '" + lift.data().embedding +
+                         "' embedding, not '" + options.embedding + "'");
+  }
+  SafeSet result;
+  result.embedding = options.embedding;
+  result.demos = PlanningDemonstrations(embeddings, trajectories, options.embedding);
+  const Eigen::MatrixX2d& points = result.demos.points;
+  const Eigen::Vector2d extent = points.colwise().maxCoeff() - points.colwise().minCoeff();
+  const double larger = std::max(extent.maxCoeff(), 1e-12);
+  const double cell = options.resolution > 0 ? options.resolution : larger / 160.0;
+  const double radius = options.radius > 0 ? options.radius : 0.04 * larger;
+  const double margin = options.margin > 0 ? options.margin : radius + 2.0 * cell;
+  result.grid = GridAround(points, cell, margin, options.max_cells);
+  const PlanningGrid& grid = result.grid;
+
+  reporter.Progress(0.02, "locating grid cells in the lift triangulation");
+  result.liftable.assign(grid.cells(), 0);
+  long long liftable = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    result.liftable[c] = lift.Locate(grid.Centre(c)).has_value() ? 1 : 0;
+    liftable += result.liftable[c];
+  }
+
+  std::string model = options.model;
+  if (model == "robot" && trajectories.robot_urdf.empty()) {
+    model = "ball";
+    result.model_note = "the dataset has no robot model: ball model used";
+    reporter.Warn("safeset: " + result.model_note);
+  }
+  result.model = model;
+  std::ostringstream summary;
+  if (model == "ball") {
+    result.radius = radius;
+    result.safe = BallSafeCells(grid, result.demos, radius, options.segments);
+    long long ball = 0, outside = 0;
+    for (int c = 0; c < grid.cells(); ++c) {
+      if (!result.safe[c]) continue;
+      ++ball;
+      if (options.within_triangulation && !result.liftable[c]) {
+        result.safe[c] = 0;
+        ++outside;
+      }
+    }
+    result.cost = {{"seconds", Seconds(t0)},
+                   {"cells", grid.cells()},
+                   {"cells_in_triangulation", liftable},
+                   {"cells_within_radius", ball},
+                   {"rejected_outside_triangulation", outside}};
+    summary << "ball model (radius " << radius << (options.segments ? ", segments" : "")
+            << "): " << WithCommas(result.SafeCount()) << " of " << WithCommas(grid.cells())
+            << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << cell << ")";
+    if (outside > 0) summary << "; " << WithCommas(outside) << " outside the triangulation";
+  } else {
+    RobotSafeArea area = RobotSafeCells(grid, result.liftable, lift, trajectories, options,
+                                        reporter);
+    result.safe = std::move(area.safe);
+    result.cost = std::move(area.cost);
+    result.cost["cells"] = grid.cells();
+    result.cost["cells_in_triangulation"] = liftable;
+    result.cost["seconds"] = Seconds(t0);
+    summary << "robot model: " << WithCommas(result.SafeCount()) << " of "
+            << WithCommas(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
+            << ", cell " << cell << "); " << area.brief;
+  }
+  if (!result.model_note.empty()) summary << "; " << result.model_note;
+  result.summary = summary.str();
+  reporter.Progress(1.0, "safe set done");
+  return result;
+}
+
+}  // namespace demoplan
