@@ -1,6 +1,7 @@
 #ifndef DEMOPLAN_STAGES_RESIDUAL_RESIDUAL_H_
 #define DEMOPLAN_STAGES_RESIDUAL_RESIDUAL_H_
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -50,12 +51,15 @@ class ReferenceDistances {
 // Geodesic distances through a neighbour graph (Dijkstra per row).
 class GraphGeodesics : public ReferenceDistances {
  public:
-  explicit GraphGeodesics(const NeighbourGraph& graph) : graph_(graph) {}
+  explicit GraphGeodesics(const NeighbourGraph& graph);
+  ~GraphGeodesics() override;
   int size() const override { return graph_.vertices(); }
   void Row(int source, double* dist) const override;
 
  private:
+  struct Workspaces;  // one ShortestPaths per thread
   const NeighbourGraph& graph_;
+  std::unique_ptr<Workspaces> workspaces_;
 };
 
 // Rows of a geodesic matrix already computed.

@@ -1,0 +1,444 @@
+#include "stages/residual/residual.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+namespace {
+
+constexpr int kJackknifeGroups = 20;
+
+// Centred moments of (x, y) pairs, merged pairwise (Chan, Golub & LeVeque
+// 1979) so that sums over many rows keep their precision.
+struct Moments {
+  double n = 0, mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
+
+  void Merge(const Moments& o) {
+    if (o.n == 0) return;
+    if (n == 0) {
+      *this = o;
+      return;
+    }
+    const double total = n + o.n;
+    const double dx = o.mx - mx;
+    const double dy = o.my - my;
+    const double w = n * o.n / total;
+    sxx += o.sxx + dx * dx * w;
+    syy += o.syy + dy * dy * w;
+    sxy += o.sxy + dx * dy * w;
+    mx += dx * o.n / total;
+    my += dy * o.n / total;
+    n = total;
+  }
+  // 1 - rho^2; 1 when either variable is constant (nothing is explained).
+  double Residual() const {
+    if (n < 2 || sxx <= 0 || syy <= 0) return 1.0;
+    const double rho = sxy / std::sqrt(sxx * syy);
+    return 1.0 - rho * rho;
+  }
+};
+
+// Raw sums of one row, turned into centred moments once the row is done.
+struct RowSums {
+  double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  Moments ToMoments() const {
+    Moments m;
+    if (n == 0) return m;
+    m.n = n;
+    m.mx = sx / n;
+    m.my = sy / n;
+    m.sxx = std::max(0.0, sxx - sx * m.mx);
+    m.syy = std::max(0.0, syy - sy * m.my);
+    m.sxy = sxy - sx * m.my;
+    return m;
+  }
+};
+
+// A uniform integer in [0, bound) from 64 random bits (multiply-shift), so
+// that the draw is the same with every standard library.
+std::uint64_t Below(std::mt19937_64& rng, std::uint64_t bound) {
+  return static_cast<std::uint64_t>((static_cast<unsigned __int128>(rng()) * bound) >> 64);
+}
+
+// One source row of one point set: which positions of the set it pairs with.
+struct SourceTask {
+  int set = 0;
+  int position = 0;  // in the set
+  int block = 0;     // jackknife group (sampled mode)
+};
+
+std::string Fixed(double x, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+}  // namespace
+
+bool ResidualOptions::Check(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (pair_limit < 1) return fail("residual.pair_limit = " + std::to_string(pair_limit) + ": must be >= 1");
+  if (sources < 2 * kJackknifeGroups) {
+    return fail("residual.sources = " + std::to_string(sources) + ": must be >= " +
+                std::to_string(2 * kJackknifeGroups) + " (the standard error uses " +
+                std::to_string(kJackknifeGroups) + " groups of sources)");
+  }
+  if (!(elbow_drop > 0 && elbow_drop < 1)) {
+    return fail("residual.elbow_drop = " + std::to_string(elbow_drop) + ": must be in (0, 1)");
+  }
+  return true;
+}
+
+const ParamTable<ResidualOptions>& ResidualParams() {
+  static const ParamTable<ResidualOptions> table =
+      ParamTable<ResidualOptions>("residual")
+          .Int("pair_limit", &ResidualOptions::pair_limit, 1, 2'000'000'000,
+               "every pair is used while a point set has at most this many pairs; above, "
+               "pairs are sampled by source")
+          .Int("sources", &ResidualOptions::sources, 2 * kJackknifeGroups, 1'000'000,
+               "sampled mode: source points drawn, each paired with every other point")
+          .Int("seed", &ResidualOptions::seed, 0, 2'147'483'647, "seed of the sampled sources")
+          .Double("elbow_drop", &ResidualOptions::elbow_drop, 1e-6, 0.999999,
+                  "elbow: the smallest d with R(d) - R(d+1) below this");
+  return table;
+}
+
+struct GraphGeodesics::Workspaces {
+  explicit Workspaces(const NeighbourGraph& graph)
+      : paths([&graph] { return ShortestPaths(graph); }) {}
+  tbb::enumerable_thread_specific<ShortestPaths> paths;
+};
+
+GraphGeodesics::GraphGeodesics(const NeighbourGraph& graph)
+    : graph_(graph), workspaces_(std::make_unique<Workspaces>(graph)) {}
+
+GraphGeodesics::~GraphGeodesics() = default;
+
+void GraphGeodesics::Row(int source, double* dist) const {
+  workspaces_->paths.local().From(source, dist);
+}
+
+void MatrixDistances::Row(int source, double* dist) const {
+  for (int j = 0; j < matrix_.size(); ++j) dist[j] = matrix_(source, j);
+}
+
+void EuclideanDistances::Row(int source, double* dist) const {
+  const Eigen::Index n = points_.rows();
+  for (Eigen::Index j = 0; j < n; ++j) dist[j] = (points_.row(j) - points_.row(source)).norm();
+}
+
+int ElbowDimension(const std::vector<double>& r, double drop) {
+  const int dmax = static_cast<int>(r.size());
+  for (int d = 1; d < dmax; ++d) {
+    if (r[d - 1] - r[d] < drop) return d;
+  }
+  return dmax;
+}
+
+std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& reference,
+                                                  const Eigen::MatrixXd& coords,
+                                                  const std::vector<std::vector<int>>& point_sets,
+                                                  const ResidualOptions& options,
+                                                  Reporter& reporter) {
+  const int n = reference.size();
+  const int dmax = static_cast<int>(coords.cols());
+  if (coords.rows() != n) {
+    throw std::logic_error("ResidualVarianceCurves: coordinates and reference disagree in size");
+  }
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> y = coords;
+
+  // Which rows each set needs, and in which mode.
+  const int sets = static_cast<int>(point_sets.size());
+  std::vector<ResidualCurve> curves(sets);
+  std::map<int, std::vector<SourceTask>> by_source;  // point -> tasks, in point order
+  for (int s = 0; s < sets; ++s) {
+    const auto& set = point_sets[s];
+    const std::int64_t m = static_cast<std::int64_t>(set.size());
+    if (m < 3) throw std::logic_error("ResidualVarianceCurves: a point set needs 3 points");
+    for (int p : set) {
+      if (p < 0 || p >= n) throw std::logic_error("ResidualVarianceCurves: point out of range");
+    }
+    ResidualCurve& curve = curves[s];
+    curve.points = m;
+    const std::int64_t all_pairs = m * (m - 1) / 2;
+    if (all_pairs <= options.pair_limit || m <= options.sources) {
+      curve.pairs = all_pairs;
+      for (int a = 0; a + 1 < m; ++a) by_source[set[a]].push_back({s, a, 0});
+    } else {
+      curve.sampled = true;
+      std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + s);
+      std::vector<int> order(m);
+      for (int a = 0; a < m; ++a) order[a] = a;
+      for (int k = 0; k < options.sources; ++k) {
+        const int pick = k + static_cast<int>(Below(rng, static_cast<std::uint64_t>(m - k)));
+        std::swap(order[k], order[pick]);
+        by_source[set[order[k]]].push_back({s, order[k], k % kJackknifeGroups});
+      }
+      curve.pairs = static_cast<std::int64_t>(options.sources) * (m - 1);
+    }
+  }
+
+  // Rows in parallel; each task's moments kept apart and merged in a fixed
+  // order afterwards, so that the result does not depend on the threads.
+  std::vector<int> sources;
+  std::vector<std::size_t> first_task;
+  std::vector<SourceTask> tasks;
+  for (const auto& [point, list] : by_source) {
+    sources.push_back(point);
+    first_task.push_back(tasks.size());
+    tasks.insert(tasks.end(), list.begin(), list.end());
+  }
+  first_task.push_back(tasks.size());
+  std::vector<Moments> task_moments(tasks.size() * dmax);
+  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  tbb::enumerable_thread_specific<std::vector<RowSums>> sums([dmax] { return std::vector<RowSums>(dmax); });
+  const int count = static_cast<int>(sources.size());
+  const int chunk = std::max(64, count / 50);
+  for (int begin = 0; begin < count; begin += chunk) {
+    if (reporter.Cancelled()) throw Cancelled();
+    const int end = std::min(count, begin + chunk);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 2), [&](const tbb::blocked_range<int>& r) {
+      std::vector<double>& row = rows.local();
+      std::vector<RowSums>& acc = sums.local();
+      for (int k = r.begin(); k < r.end(); ++k) {
+        const int i = sources[k];
+        reference.Row(i, row.data());
+        const double* yi = y.row(i).data();
+        for (std::size_t t = first_task[k]; t < first_task[k + 1]; ++t) {
+          const SourceTask& task = tasks[t];
+          const auto& set = point_sets[task.set];
+          std::fill(acc.begin(), acc.end(), RowSums{});
+          const bool sampled = curves[task.set].sampled;
+          const int m = static_cast<int>(set.size());
+          for (int b = sampled ? 0 : task.position + 1; b < m; ++b) {
+            if (b == task.position) continue;
+            const int j = set[b];
+            const double x = row[j];
+            if (!std::isfinite(x)) {
+              throw InputError("residual", "point " + std::to_string(j) +
+                                               " cannot be reached from point " +
+                                               std::to_string(i) + " (disconnected graph)");
+            }
+            const double* yj = y.row(j).data();
+            double squared = 0;
+            for (int d = 0; d < dmax; ++d) {
+              const double diff = yi[d] - yj[d];
+              squared += diff * diff;
+              const double e = std::sqrt(squared);
+              RowSums& s = acc[d];
+              s.n += 1;
+              s.sx += x;
+              s.sy += e;
+              s.sxx += x * x;
+              s.syy += e * e;
+              s.sxy += x * e;
+            }
+          }
+          for (int d = 0; d < dmax; ++d) task_moments[t * dmax + d] = acc[d].ToMoments();
+        }
+      }
+    });
+    reporter.Progress(static_cast<double>(end) / count, "residual variance");
+  }
+
+  // Merge: per set, per jackknife group, in task order.
+  std::vector<std::vector<Moments>> blocks(
+      sets, std::vector<Moments>(static_cast<std::size_t>(kJackknifeGroups) * dmax));
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    for (int d = 0; d < dmax; ++d) {
+      blocks[tasks[t].set][tasks[t].block * dmax + d].Merge(task_moments[t * dmax + d]);
+    }
+  }
+  for (int s = 0; s < sets; ++s) {
+    ResidualCurve& curve = curves[s];
+    curve.r.assign(dmax, 1.0);
+    curve.standard_error.assign(dmax, 0.0);
+    for (int d = 0; d < dmax; ++d) {
+      Moments total;
+      for (int g = 0; g < kJackknifeGroups; ++g) total.Merge(blocks[s][g * dmax + d]);
+      curve.r[d] = total.Residual();
+      if (!curve.sampled) continue;
+      // Delete-a-group jackknife over the source groups.
+      std::vector<double> leave_out(kJackknifeGroups);
+      double mean = 0;
+      for (int g = 0; g < kJackknifeGroups; ++g) {
+        Moments rest;
+        for (int h = 0; h < kJackknifeGroups; ++h) {
+          if (h != g) rest.Merge(blocks[s][h * dmax + d]);
+        }
+        leave_out[g] = rest.Residual();
+        mean += leave_out[g] / kJackknifeGroups;
+      }
+      double ss = 0;
+      for (double v : leave_out) ss += (v - mean) * (v - mean);
+      curve.standard_error[d] = std::sqrt(ss * (kJackknifeGroups - 1) / kJackknifeGroups);
+    }
+    curve.elbow = ElbowDimension(curve.r, options.elbow_drop);
+  }
+  return curves;
+}
+
+ResidualCurve ResidualVariance(const ReferenceDistances& reference, const Eigen::MatrixXd& coords,
+                               const ResidualOptions& options, Reporter& reporter) {
+  std::vector<int> all(reference.size());
+  for (int i = 0; i < reference.size(); ++i) all[i] = i;
+  return ResidualVarianceCurves(reference, coords, {all}, options, reporter).front();
+}
+
+ResidualCurve GraphResidualVariance(const NeighbourGraph& graph, const MethodEmbedding& embedding,
+                                    const ResidualOptions& options, Reporter& reporter) {
+  if (embedding.coords.rows() != graph.vertices()) {
+    throw InputError("embedding", "has " + std::to_string(embedding.coords.rows()) +
+                                      " points but its graph has " +
+                                      std::to_string(graph.vertices()) + " vertices");
+  }
+  RequireConnected(graph, "residual");
+  return ResidualVariance(GraphGeodesics(graph), embedding.coords, options, reporter);
+}
+
+ResidualCurve SvdResidualVariance(const Eigen::MatrixXd& points, const MethodEmbedding& embedding,
+                                  const ResidualOptions& options, Reporter& reporter) {
+  if (embedding.coords.rows() != points.rows()) {
+    throw InputError("embedding", "svd has " + std::to_string(embedding.coords.rows()) +
+                                      " points, the trajectories " +
+                                      std::to_string(points.rows()));
+  }
+  return ResidualVariance(EuclideanDistances(points), embedding.coords, options, reporter);
+}
+
+Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
+                      const Embeddings& embeddings, const ResidualOptions& options,
+                      Reporter& reporter) {
+  const Eigen::MatrixXd stacked = trajectories.Stacked();
+  const std::vector<int> session_of = trajectories.SessionOfSample();
+  std::set<std::string> labels;
+  for (const auto& s : trajectories.sessions) {
+    if (!s.skill.empty()) labels.insert(s.skill);
+  }
+
+  Residuals result;
+  result.dmax = embeddings.dmax;
+  std::vector<std::string> small_groups;
+  int method_index = 0;
+  for (const auto& [method, e] : embeddings.methods) {
+    ++method_index;
+    const Eigen::Index n = e.coords.rows();
+    if (e.coords.cols() != embeddings.dmax) {
+      throw InputError("embedding", "'" + method + "' has " + std::to_string(e.coords.cols()) +
+                                        " dimensions, dmax is " + std::to_string(embeddings.dmax));
+    }
+    if (n < 3) throw InputError("embedding", "'" + method + "' has fewer than 3 points");
+    for (std::int64_t row : e.point_index) {
+      if (row < 0 || row >= stacked.rows()) {
+        throw InputError("embedding", "'" + method + "' refers to trajectory row " +
+                                          std::to_string(row) + ", but the trajectories have " +
+                                          std::to_string(stacked.rows()));
+      }
+    }
+    // Point sets: every point, then each skill label's.
+    std::vector<std::vector<int>> point_sets(1);
+    for (int i = 0; i < n; ++i) point_sets[0].push_back(i);
+    std::vector<std::string> set_labels;
+    for (const auto& label : labels) {
+      std::vector<int> members;
+      for (int i = 0; i < n; ++i) {
+        if (trajectories.sessions[session_of[e.point_index[i]]].skill == label) members.push_back(i);
+      }
+      if (members.size() < 3) {
+        small_groups.push_back(label);
+        continue;
+      }
+      set_labels.push_back(label);
+      point_sets.push_back(std::move(members));
+    }
+
+    std::vector<ResidualCurve> curves;
+    if (method == "svd") {
+      Eigen::MatrixXd original(n, stacked.cols());
+      for (int i = 0; i < n; ++i) original.row(i) = stacked.row(e.point_index[i]);
+      curves = ResidualVarianceCurves(EuclideanDistances(original), e.coords, point_sets, options,
+                                      reporter);
+    } else {
+      auto g = graphs.methods.find(method);
+      if (g == graphs.methods.end()) {
+        throw InputError("graph", "has no '" + method + "' graph for the '" + method +
+                                      "' embedding");
+      }
+      if (g->second.point_index != e.point_index) {
+        throw InputError("embedding", "'" + method + "' was not computed from this '" + method +
+                                          "' graph (its points differ)");
+      }
+      RequireConnected(g->second, method);
+      curves = ResidualVarianceCurves(GraphGeodesics(g->second), e.coords, point_sets, options,
+                                      reporter);
+    }
+    MethodResidual res;
+    res.overall = curves[0];
+    for (std::size_t k = 0; k < set_labels.size(); ++k) res.by_group[set_labels[k]] = curves[k + 1];
+    result.methods[method] = std::move(res);
+    reporter.Progress(static_cast<double>(method_index) / embeddings.methods.size(),
+                      "residual variance: " + method);
+  }
+  // A label with too few points in some method is left out everywhere, so
+  // that every method has the same groups.
+  for (const auto& label : labels) {
+    if (std::find(small_groups.begin(), small_groups.end(), label) == small_groups.end()) {
+      result.groups.push_back(label);
+    }
+  }
+  for (auto& [method, res] : result.methods) {
+    for (const auto& label : small_groups) res.by_group.erase(label);
+  }
+
+  result.info = {
+      {"elbow_rule", "the smallest d with R(d) - R(d+1) < residual.elbow_drop = " +
+                         Fixed(options.elbow_drop, 3) + "; dmax when none"},
+      {"pairs", "distinct pairs {i, j}, i != j, of the point set"},
+      {"svd", "d-dimensional coordinates reprojected into the original space against the "
+              "original Euclidean distances"},
+      {"isomap_variants", "geodesic distances of the method's graph against Euclidean distances "
+                          "of the d-dimensional embedding"},
+      {"groups", "points of the sessions with that skill label, within the common embedding"},
+      {"sampling", "above residual.pair_limit pairs: residual.sources sources drawn without "
+                   "replacement, each paired with every other point; standard error by the "
+                   "delete-a-group jackknife over 20 groups of sources"},
+      {"pair_limit", options.pair_limit},
+      {"sources", options.sources},
+      {"seed", options.seed},
+      {"groups_left_out", small_groups}};
+
+  std::ostringstream summary;
+  summary << "residual variance at d = " << std::min(2, result.dmax) << ":";
+  bool first = true;
+  for (const auto& [method, res] : result.methods) {
+    summary << (first ? " " : ", ") << method << " "
+            << Fixed(res.overall.r[std::min(2, result.dmax) - 1], 3);
+    first = false;
+  }
+  summary << "; elbow";
+  first = true;
+  for (const auto& [method, res] : result.methods) {
+    summary << (first ? " " : ", ") << method << " " << res.overall.elbow;
+    first = false;
+  }
+  summary << "; " << result.groups.size() << (result.groups.size() == 1 ? " group" : " groups");
+  result.summary = summary.str();
+  return result;
+}
+
+}  // namespace demoplan

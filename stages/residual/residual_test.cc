@@ -1,0 +1,264 @@
+#include "stages/residual/residual.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "schemas/error.h"
+
+namespace demoplan {
+namespace {
+
+Eigen::MatrixXd RandomPoints(int n, int dims, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd x(n, dims);
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < dims; ++c) x(i, c) = u(rng);
+  }
+  return x;
+}
+
+NeighbourGraph KnnGraph(const Eigen::MatrixXd& x, int k) {
+  const int n = static_cast<int>(x.rows());
+  std::vector<std::vector<std::pair<int, double>>> adj(n);
+  std::set<std::pair<int, int>> seen;
+  for (int i = 0; i < n; ++i) {
+    std::vector<std::pair<double, int>> d;
+    for (int j = 0; j < n; ++j) {
+      if (j != i) d.push_back({(x.row(i) - x.row(j)).norm(), j});
+    }
+    std::partial_sort(d.begin(), d.begin() + k, d.end());
+    for (int m = 0; m < k; ++m) {
+      const int a = std::min(i, d[m].second), b = std::max(i, d[m].second);
+      if (seen.insert({a, b}).second) {
+        adj[a].push_back({b, d[m].first});
+        adj[b].push_back({a, d[m].first});
+      }
+    }
+  }
+  NeighbourGraph g;
+  g.indptr.push_back(0);
+  for (int i = 0; i < n; ++i) {
+    for (const auto& [j, w] : adj[i]) {
+      g.indices.push_back(j);
+      g.weights.push_back(w);
+    }
+    g.indptr.push_back(static_cast<std::int64_t>(g.indices.size()));
+    g.point_index.push_back(i);
+  }
+  return g;
+}
+
+// 1 - rho^2 over the pairs i < j of `members`, straight from the formula.
+double DirectResidual(const GeodesicMatrix& reference, const Eigen::MatrixXd& y, int d,
+                      const std::vector<int>& members) {
+  std::vector<double> a, b;
+  for (std::size_t p = 0; p < members.size(); ++p) {
+    for (std::size_t q = p + 1; q < members.size(); ++q) {
+      const int i = members[p], j = members[q];
+      a.push_back(reference(i, j));
+      b.push_back((y.row(i).head(d) - y.row(j).head(d)).norm());
+    }
+  }
+  const double n = static_cast<double>(a.size());
+  double ma = 0, mb = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ma += a[k] / n;
+    mb += b[k] / n;
+  }
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    sab += (a[k] - ma) * (b[k] - mb);
+    saa += (a[k] - ma) * (a[k] - ma);
+    sbb += (b[k] - mb) * (b[k] - mb);
+  }
+  const double rho = sab / std::sqrt(saa * sbb);
+  return 1 - rho * rho;
+}
+
+std::vector<int> Range(int n) {
+  std::vector<int> v(n);
+  for (int i = 0; i < n; ++i) v[i] = i;
+  return v;
+}
+
+struct World {
+  Eigen::MatrixXd x;
+  NeighbourGraph graph;
+  MethodEmbedding embedding;
+  GeodesicMatrix geodesics;
+};
+
+World MakeWorld(int n, unsigned seed) {
+  World w;
+  w.x = RandomPoints(n, 3, seed);
+  w.x.col(2) *= 0.2;
+  w.graph = KnnGraph(w.x, 8);
+  EmbedOptions o;
+  o.dims = 4;
+  o.landmarks = 0;
+  w.embedding = EmbedGraph(w.graph, o, SilentReporter());
+  w.geodesics = AllPairsGeodesics(w.graph, "isomap", SilentReporter());
+  return w;
+}
+
+TEST(Residual, AllPairsEqualThePearsonFormula) {
+  const World w = MakeWorld(300, 1);
+  const ResidualCurve c =
+      GraphResidualVariance(w.graph, w.embedding, ResidualOptions{}, SilentReporter());
+  ASSERT_EQ(c.r.size(), 4u);
+  EXPECT_FALSE(c.sampled);
+  EXPECT_EQ(c.pairs, 300 * 299 / 2);
+  for (int d = 1; d <= 4; ++d) {
+    EXPECT_NEAR(c.r[d - 1], DirectResidual(w.geodesics, w.embedding.coords, d, Range(300)), 1e-12);
+    EXPECT_EQ(c.standard_error[d - 1], 0);
+  }
+  EXPECT_GT(c.r[0], c.r[1]);
+  // The same from the matrix of geodesics.
+  const ResidualCurve m =
+      ResidualVariance(MatrixDistances(w.geodesics), w.embedding.coords, {}, SilentReporter());
+  for (int d = 0; d < 4; ++d) EXPECT_NEAR(m.r[d], c.r[d], 1e-13);
+}
+
+TEST(Residual, SampledPairsAreSeededAndWithinTheirStandardError) {
+  const World w = MakeWorld(900, 2);
+  const ResidualCurve exact =
+      GraphResidualVariance(w.graph, w.embedding, ResidualOptions{}, SilentReporter());
+  ResidualOptions o;
+  o.pair_limit = 1000;
+  o.sources = 100;
+  o.seed = 7;
+  const ResidualCurve a = GraphResidualVariance(w.graph, w.embedding, o, SilentReporter());
+  const ResidualCurve b = GraphResidualVariance(w.graph, w.embedding, o, SilentReporter());
+  EXPECT_TRUE(a.sampled);
+  EXPECT_EQ(a.pairs, 100 * 899);
+  EXPECT_EQ(a.r, b.r);  // same seed, same estimate
+  o.seed = 8;
+  const ResidualCurve c = GraphResidualVariance(w.graph, w.embedding, o, SilentReporter());
+  EXPECT_NE(a.r, c.r);
+  for (int d = 0; d < 4; ++d) {
+    EXPECT_GT(a.standard_error[d], 0);
+    EXPECT_LT(std::abs(a.r[d] - exact.r[d]), 5 * a.standard_error[d] + 1e-4) << "d = " << d + 1;
+  }
+}
+
+TEST(Residual, SvdResidualIsTheReprojectionResidual) {
+  Eigen::MatrixXd x = RandomPoints(250, 5, 3);
+  x.col(0) *= 4;
+  x.col(1) *= 2;
+  const MethodEmbedding e = EmbedSvd(x, 5);
+  const ResidualCurve c = SvdResidualVariance(x, e, ResidualOptions{}, SilentReporter());
+  // The paper's recipe, literally: reproject, then compare Euclidean
+  // distances in the original space.
+  GeodesicMatrix original(250, false);
+  std::vector<double> row(250);
+  for (int i = 0; i < 250; ++i) {
+    for (int j = 0; j < 250; ++j) row[j] = (x.row(i) - x.row(j)).norm();
+    original.SetRow(i, row.data());
+  }
+  for (int d = 1; d <= 5; ++d) {
+    const Eigen::MatrixXd reprojected =
+        (e.coords.leftCols(d) * e.components.topRows(d)).rowwise() + e.mean.transpose();
+    EXPECT_NEAR(c.r[d - 1], DirectResidual(original, reprojected, 5, Range(250)), 1e-10);
+  }
+  EXPECT_NEAR(c.r[4], 0, 1e-12);  // five axes reproduce five channels
+}
+
+TEST(Residual, ElbowIsWhereTheCurveFlattens) {
+  EXPECT_EQ(ElbowDimension({0.5, 0.1, 0.08, 0.07}, 0.05), 2);
+  EXPECT_EQ(ElbowDimension({0.5, 0.3, 0.1, 0.0}, 0.05), 4);
+  EXPECT_EQ(ElbowDimension({0.01, 0.005, 0.0}, 0.05), 1);
+  EXPECT_EQ(ElbowDimension({0.4}, 0.05), 1);
+}
+
+TEST(Residual, DisconnectedGraphIsAnInputError) {
+  World w = MakeWorld(200, 4);
+  // Cut vertex 0 loose.
+  NeighbourGraph cut = w.graph;
+  std::vector<std::int32_t> indices;
+  std::vector<double> weights;
+  std::vector<std::int64_t> indptr{0};
+  for (int i = 0; i < cut.vertices(); ++i) {
+    for (auto e = cut.indptr[i]; e < cut.indptr[i + 1]; ++e) {
+      if (i == 0 || cut.indices[e] == 0) continue;
+      indices.push_back(cut.indices[e]);
+      weights.push_back(cut.weights[e]);
+    }
+    indptr.push_back(static_cast<std::int64_t>(indices.size()));
+  }
+  cut.indices = indices;
+  cut.weights = weights;
+  cut.indptr = indptr;
+  EXPECT_THROW(GraphResidualVariance(cut, w.embedding, ResidualOptions{}, SilentReporter()),
+               InputError);
+}
+
+Trajectories Sessions(const Eigen::MatrixXd& x, const std::vector<std::string>& skills) {
+  Trajectories t;
+  t.dataset_name = "test";
+  for (int c = 0; c < x.cols(); ++c) {
+    t.channel_names.push_back("c" + std::to_string(c));
+    t.channel_units.push_back("rad");
+  }
+  const int per = static_cast<int>(x.rows() / skills.size());
+  for (std::size_t s = 0; s < skills.size(); ++s) {
+    Session session;
+    session.id = "s" + std::to_string(s);
+    session.skill = skills[s];
+    const int rows = s + 1 == skills.size() ? static_cast<int>(x.rows()) - per * static_cast<int>(s) : per;
+    session.q = x.middleRows(per * s, rows);
+    session.time_s = Eigen::VectorXd::LinSpaced(rows, 0, rows - 1);
+    t.sessions.push_back(session);
+  }
+  return t;
+}
+
+TEST(Residual, StageReportsEveryMethodPerGroupAndReadsBack) {
+  const World w = MakeWorld(240, 5);
+  const Trajectories t = Sessions(w.x, {"expert", "novice", "expert", ""});
+  Graphs graphs;
+  graphs.methods["isomap"] = w.graph;
+  EmbedOptions eo;
+  eo.dims = 4;
+  const Embeddings e = RunEmbed(t, graphs, eo, SilentReporter());
+  const Residuals r = RunResidual(t, graphs, e, ResidualOptions{}, SilentReporter());
+  EXPECT_EQ(r.groups, (std::vector<std::string>{"expert", "novice"}));
+  ASSERT_EQ(r.methods.size(), 2u);
+  // The expert group: sessions 0 and 2, rows 0-59 and 120-179.
+  std::vector<int> expert;
+  for (int i = 0; i < 60; ++i) expert.push_back(i);
+  for (int i = 120; i < 180; ++i) expert.push_back(i);
+  const ResidualCurve& g = r.methods.at("isomap").by_group.at("expert");
+  EXPECT_EQ(g.points, 120);
+  for (int d = 1; d <= 4; ++d) {
+    EXPECT_NEAR(g.r[d - 1], DirectResidual(w.geodesics, e.Method("isomap").coords, d, expert), 1e-12);
+  }
+  EXPECT_EQ(r.methods.at("isomap").overall.points, 240);
+  EXPECT_NE(r.summary.find("residual variance at d = 2"), std::string::npos) << r.summary;
+
+  const Artifact a = r.ToArtifact();
+  EXPECT_EQ(a.meta()["residual_variance"]["isomap"].size(), 4u);
+  EXPECT_EQ(a.meta()["residual_variance_by_group"]["novice"]["svd"].size(), 4u);
+  const Residuals back = Residuals::FromArtifact(a);
+  EXPECT_EQ(back.groups, r.groups);
+  EXPECT_EQ(back.methods.at("svd").by_group.at("novice").r, r.methods.at("svd").by_group.at("novice").r);
+  EXPECT_EQ(back.methods.at("isomap").overall.elbow, r.methods.at("isomap").overall.elbow);
+}
+
+TEST(Residual, OptionsNameTheBadParameter) {
+  ResidualOptions o;
+  std::string error;
+  EXPECT_TRUE(o.Check(&error));
+  o.sources = 3;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("residual.sources = 3"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace demoplan
