@@ -4,10 +4,12 @@
 set(DEMOPLAN_STAGE_REGISTRATIONS
   register_ingest.cc
   register_lift.cc
+  register_plan.cc
 )
 set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::ingest
   demoplan::lift
+  demoplan::plan
 )
 
 demoplan_library(pipeline
@@ -18,7 +20,7 @@ demoplan_library(pipeline
 
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
-  SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc
+  SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc
   PUBLIC_LINK demoplan::pipeline CLI11::CLI11)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,226 @@
+// `demoplan plan`: plan from a start configuration with the newest run's
+// regions and lift map, and write the timed joint-space trajectory.
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pipeline/cli.h"
+#include "pipeline/cli_common.h"
+#include "pipeline/store.h"
+#include "schemas/error.h"
+#include "schemas/liftmap.h"
+#include "schemas/regions.h"
+#include "schemas/trajectories.h"
+#include "stages/lift/lift.h"
+#include "stages/plan/plan.h"
+#include "stages/regions/regions.h"
+
+namespace demoplan {
+
+namespace {
+
+std::string Trim(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t\r\n");
+  if (begin == std::string::npos) return "";
+  return s.substr(begin, s.find_last_not_of(" \t\r\n") - begin + 1);
+}
+
+std::vector<std::string> SplitCommas(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  if (!line.empty() && line.back() == ',') fields.push_back("");
+  return fields;
+}
+
+bool ParseNumber(const std::string& text, double* value) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  *value = std::strtod(text.c_str(), &end);
+  return errno == 0 && end == text.c_str() + text.size() && std::isfinite(*value);
+}
+
+// `--from`: comma-separated channel values in the dataset's channel order.
+Eigen::VectorXd ParseStart(const std::string& text, const std::vector<std::string>& channels) {
+  const auto fields = SplitCommas(text);
+  if (fields.size() != channels.size()) {
+    throw InputError("--from", "has " + std::to_string(fields.size()) + " values, expected " +
+                                   std::to_string(channels.size()) + " (one per channel: " +
+                                   [&] {
+                                     std::string names;
+                                     for (const auto& c : channels) names += (names.empty() ? "" : ",") + c;
+                                     return names;
+                                   }() + ")");
+  }
+  Eigen::VectorXd q(static_cast<Eigen::Index>(fields.size()));
+  for (std::size_t j = 0; j < fields.size(); ++j) {
+    if (!ParseNumber(fields[j], &q(static_cast<Eigen::Index>(j)))) {
+      throw InputError("--from", "value " + std::to_string(j + 1) + " ('" + fields[j] +
+                                     "', channel " + channels[j] + ") is not a finite number");
+    }
+  }
+  return q;
+}
+
+// `--from-file`: one start configuration per row, in channel order; an
+// optional header row (channel names); a leading `time` column is ignored.
+std::vector<Eigen::VectorXd> ReadStarts(const std::string& path,
+                                        const std::vector<std::string>& channels) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "cannot be read");
+  std::vector<Eigen::VectorXd> starts;
+  std::string line;
+  long row = 0;
+  bool skip_time = false;
+  const auto c = channels.size();
+  while (std::getline(in, line)) {
+    ++row;
+    if (Trim(line).empty()) continue;
+    auto fields = SplitCommas(line);
+    double probe = 0.0;
+    if (starts.empty() && row == 1 && !ParseNumber(fields.front(), &probe)) {
+      // A header: channel names, perhaps after a time column.
+      std::string first = fields.front();
+      for (auto& ch : first) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      skip_time = first == "time" || first == "t" || first == "time_s";
+      const auto named = fields.size() - (skip_time ? 1 : 0);
+      if (named != c) {
+        throw InputError(Place(path, row), "the header has " + std::to_string(named) +
+                                               " channel columns, expected " + std::to_string(c));
+      }
+      continue;
+    }
+    if (row == 1 && fields.size() == c + 1) skip_time = true;
+    const std::size_t offset = skip_time ? 1 : 0;
+    if (fields.size() != c + offset) {
+      throw InputError(Place(path, row), "has " + std::to_string(fields.size()) +
+                                             " columns, expected " + std::to_string(c + offset));
+    }
+    Eigen::VectorXd q(static_cast<Eigen::Index>(c));
+    for (std::size_t j = 0; j < c; ++j) {
+      if (!ParseNumber(fields[j + offset], &q(static_cast<Eigen::Index>(j)))) {
+        throw InputError(Place(path, row, static_cast<long>(j + offset + 1)),
+                         "'" + fields[j + offset] + "' is not a finite number");
+      }
+    }
+    starts.push_back(q);
+  }
+  if (starts.empty()) throw InputError(path, "holds no start configuration");
+  return starts;
+}
+
+std::string Format(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.10g", x);
+  return buffer;
+}
+
+}  // namespace
+
+std::function<int()> SetupPlan(CLI::App& app) {
+  struct Args {
+    std::string workdir = kDefaultWorkdir;
+    std::string from;
+    std::string from_file;
+    std::string policy;
+    std::string out;
+  };
+  auto args = std::make_shared<Args>();
+  app.add_option("--workdir", args->workdir, "the workdir of a finished `demoplan run`")
+      ->capture_default_str();
+  auto* from = app.add_option("--from", args->from,
+                              "start configuration: comma-separated channel values in the "
+                              "dataset's channel order (e.g. seven joint angles, rad)");
+  auto* from_file = app.add_option("--from-file", args->from_file,
+                                   "CSV of start configurations, one per row (optional header, "
+                                   "optional leading time column)");
+  from->excludes(from_file);
+  app.add_option("--policy", args->policy,
+                 "a start outside every region: refuse (default: the run's plan.policy), "
+                 "nearest-region or nearest-safe")
+      ->check(CLI::IsMember({"refuse", "nearest-region", "nearest-safe"}));
+  app.add_option("--out", args->out, "write the trajectory CSV here (default: standard output)");
+
+  return [args]() -> int {
+    if (args->from.empty() && args->from_file.empty()) {
+      throw InputError("demoplan plan", "give a start with --from Q or --from-file CSV");
+    }
+    const Regions regions = Regions::FromArtifact(LatestStageArtifact(args->workdir, "regions"));
+    const LiftMap lift = LiftMap::FromArtifact(LatestStageArtifact(args->workdir, "lift"));
+    const Trajectories trajectories =
+        Trajectories::FromArtifact(LatestStageArtifact(args->workdir, "denoise"));
+
+    // The run's own plan parameters, then --policy.
+    nlohmann::json resolved = nlohmann::json::object();
+    if (const auto record = Store(args->workdir).LatestRunRecord()) {
+      resolved = record->value("params", nlohmann::json::object());
+    }
+    PlanOptions options = PlanParams().Parse(resolved);
+    options.planning_embedding = lift.data().embedding;
+    if (!args->policy.empty()) options.policy = args->policy;
+    std::string error;
+    if (!options.Check(&error)) throw InputError("plan parameters", error);
+
+    std::vector<Eigen::VectorXd> starts;
+    if (!args->from.empty()) {
+      starts.push_back(ParseStart(args->from, trajectories.channel_names));
+    } else {
+      starts = ReadStarts(args->from_file, trajectories.channel_names);
+    }
+
+    const RegionMap region_map(regions);
+    const Planner planner(region_map, lift, trajectories, options);
+    std::vector<Plan> plans;
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+      plans.push_back(planner.FromConfiguration(
+          starts[i], "query", starts.size() == 1 ? "--from" : "row " + std::to_string(i + 1)));
+      if (!plans.back().succeeded() && starts.size() > 1) {
+        throw PlanRefused("start " + std::to_string(i + 1) + " of " + args->from_file + ": " +
+                          plans.back().reason);
+      }
+      ThrowIfNotSucceeded(plans.back());
+    }
+
+    std::string csv = starts.size() > 1 ? "plan,time" : "time";
+    for (const auto& name : trajectories.channel_names) csv += "," + name;
+    csv += "\n";
+    for (std::size_t p = 0; p < plans.size(); ++p) {
+      const Plan& plan = plans[p];
+      for (int i = 0; i < plan.samples(); ++i) {
+        if (plans.size() > 1) csv += std::to_string(p + 1) + ",";
+        csv += Format(plan.time_s(i));
+        for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Format(plan.q(i, j));
+        csv += "\n";
+      }
+    }
+    if (args->out.empty()) {
+      std::cout << csv;
+    } else {
+      WriteFileAtomically(args->out, csv);
+    }
+    for (std::size_t p = 0; p < plans.size(); ++p) {
+      const Plan& plan = plans[p];
+      std::string route;
+      for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
+      std::cerr << "plan" << (plans.size() > 1 ? " " + std::to_string(p + 1) : "") << ": "
+                << plan.samples() << " samples, " << Format(plan.duration_s)
+                << " s, joint-space length " << Format(plan.path_length)
+                << ", joint-limit margin " << Format(plan.margin) << ", regions " << route
+                << " (policy " << plan.policy << ")"
+                << (plan.reason.empty() ? "" : "; " + plan.reason) << "\n";
+    }
+    if (!args->out.empty()) std::cerr << "wrote " << args->out << "\n";
+    return 0;
+  };
+}
+
+}  // namespace demoplan
