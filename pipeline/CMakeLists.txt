@@ -4,11 +4,15 @@
 set(DEMOPLAN_STAGE_REGISTRATIONS
   register_ingest.cc
   register_lift.cc
+  register_safeset.cc
+  register_regions.cc
   register_plan.cc
 )
 set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::ingest
   demoplan::lift
+  demoplan::safeset
+  demoplan::regions
   demoplan::plan
 )
 
