@@ -7,6 +7,8 @@ set(DEMOPLAN_SCHEMA_DEFS
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/plans.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/safeset.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/regions.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/assessment.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/report.v1.json
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cc)
 add_custom_command(
@@ -18,6 +20,7 @@ add_custom_command(
 
 demoplan_library(schemas
   SOURCES artifact.cc hash.cc params.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc safeset.cc regions.cc
+          assessment.cc report.cc
           ${embedded}
   PUBLIC_LINK Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_LINK HDF5::C OpenSSL::Crypto)
