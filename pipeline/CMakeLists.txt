@@ -3,6 +3,8 @@
 # here once it builds.
 set(DEMOPLAN_STAGE_REGISTRATIONS
   register_ingest.cc
+  register_embed.cc
+  register_residual.cc
   register_lift.cc
   register_safeset.cc
   register_regions.cc
@@ -10,6 +12,8 @@ set(DEMOPLAN_STAGE_REGISTRATIONS
 )
 set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::ingest
+  demoplan::embed
+  demoplan::residual
   demoplan::lift
   demoplan::safeset
   demoplan::regions
