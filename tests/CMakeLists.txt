@@ -1,1 +1,2 @@
 # Filled in as the module arrives.
+add_subdirectory(oracle)

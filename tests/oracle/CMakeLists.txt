@@ -1,0 +1,3 @@
+# Embedding and residual variance against scikit-learn and brute force.
+demoplan_test(oracle isomap_oracle_test SOURCES isomap_oracle_test.cc
+  LINK demoplan::embed demoplan::residual demoplan::neighbours)
