@@ -1,7 +1,7 @@
 # The report: a small plotting library over OpenCV, the figures, the HTML
 # page, and the report stage.
 demoplan_library(reports
-  SOURCES plot.cc figures.cc
+  SOURCES plot.cc figures.cc html.cc report.cc
   PUBLIC_LINK demoplan::schemas opencv_core
   PRIVATE_LINK opencv_imgproc opencv_imgcodecs)
 target_include_directories(demoplan_reports SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -14,3 +14,5 @@ demoplan_test(reports plot_test SOURCES plot_test.cc
   LINK demoplan::reports opencv_imgproc opencv_imgcodecs)
 demoplan_test(reports figures_test SOURCES figures_test.cc
   LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
+demoplan_test(reports report_test SOURCES report_test.cc
+  LINK demoplan::reports_testing opencv_imgcodecs)

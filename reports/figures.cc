@@ -237,9 +237,7 @@ cv::Mat TriangulationFigure(const LiftMapData& lift, const SessionPaths& session
               "Delaunay edges (" + std::to_string(lift.triangles.size()) + " triangles)");
   for (int s = 0; s < sessions.size(); ++s) {
     const Eigen::MatrixX2d& p = sessions.paths[s];
-    Style line = plot::LineStyle(plot::Palette(s), 1.2);
-    line.alpha = 0.9;
-    ax.Plot(Column(p, 0), Column(p, 1), line);
+    ax.Plot(Column(p, 0), Column(p, 1), plot::LineStyle(plot::Palette(s), 1.2));
   }
   if (lift.vertices() > 0) {
     Style dot = plot::MarkerStyle({30, 30, 30}, Marker::kCircle, 2.2);
@@ -308,12 +306,22 @@ cv::Mat RegionsFigure(const RegionsFigureData& data) {
     ys.push_back(ys.front());
     ax.Plot(xs, ys, plot::LineStyle({70, 70, 70}, 0.8));
   }
-  // The demonstrations, thin, under the plan.
-  for (int s = 0; s < data.sessions.size(); ++s) {
-    const Eigen::MatrixX2d& p = data.sessions.paths[s];
+  // The demonstrations, thin, under the plan: one polyline broken between
+  // sessions, drawn translucent once.
+  {
+    std::vector<double> xs, ys;
+    for (int s = 0; s < data.sessions.size(); ++s) {
+      const Eigen::MatrixX2d& p = data.sessions.paths[s];
+      for (Eigen::Index r = 0; r < p.rows(); ++r) {
+        xs.push_back(p(r, 0));
+        ys.push_back(p(r, 1));
+      }
+      xs.push_back(kNaN);
+      ys.push_back(kNaN);
+    }
     Style line = plot::LineStyle({40, 40, 90}, 0.8);
     line.alpha = 0.55;
-    ax.Plot(Column(p, 0), Column(p, 1), line, "demonstrations");
+    if (!xs.empty()) ax.Plot(xs, ys, line, "demonstrations");
   }
   if (regions.goal_points.rows() > 0) {
     ax.Scatter(Column(regions.goal_points, 0), Column(regions.goal_points, 1),
@@ -486,8 +494,8 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
     for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
       const TimedPath& p = data.demonstrations[s];
       if (p.q.cols() <= c) continue;
-      Style line = plot::LineStyle(plot::Palette(static_cast<int>(s)), 1.0);
-      line.alpha = 0.7;
+      // Lightened rather than translucent: one opaque stroke per session.
+      const Style line = plot::LineStyle(plot::Mix(plot::Palette(static_cast<int>(s)), plot::kWhite, 0.25), 1.0);
       ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
               std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
     }

@@ -694,23 +694,32 @@ void Renderer::DrawItem(const Axes::Item& item, cv::Mat& area, const Mapping& ma
       return;
     }
     case Kind::kRaster: {
-      // Image pixel (c, r) -> area pixel, row 0 at y1.
+      // Image pixel (c, r) -> area pixel, row 0 at y1; only the part of the
+      // area the image covers is warped and blended.
       const cv::Point2d tl = map(item.x0, item.y1);
       const cv::Point2d br = map(item.x1, item.y0);
+      const cv::Rect covered =
+          cv::Rect(cv::Point(static_cast<int>(std::floor(tl.x)), static_cast<int>(std::floor(tl.y))),
+                   cv::Point(static_cast<int>(std::ceil(br.x)), static_cast<int>(std::ceil(br.y)))) &
+          cv::Rect(0, 0, area.cols, area.rows);
+      if (covered.empty()) return;
       const double sx = (br.x - tl.x) / item.image.cols;
       const double sy = (br.y - tl.y) / item.image.rows;
-      cv::Mat transform = (cv::Mat_<double>(2, 3) << sx, 0, tl.x, 0, sy, tl.y);
+      cv::Mat transform =
+          (cv::Mat_<double>(2, 3) << sx, 0, tl.x - covered.x, 0, sy, tl.y - covered.y);
       cv::Mat warped;
-      cv::warpAffine(item.image, warped, transform, area.size(), cv::INTER_NEAREST,
+      cv::warpAffine(item.image, warped, transform, covered.size(), cv::INTER_NEAREST,
                      cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0, 0));
-      for (int r = 0; r < area.rows; ++r) {
+      cv::Mat target = area(covered);
+      const int opacity = static_cast<int>(std::lround(std::clamp(item.alpha, 0.0, 1.0) * 256));
+      for (int r = 0; r < target.rows; ++r) {
         const cv::Vec4b* src = warped.ptr<cv::Vec4b>(r);
-        cv::Vec3b* dst = area.ptr<cv::Vec3b>(r);
-        for (int c = 0; c < area.cols; ++c) {
-          const double a = src[c][3] / 255.0 * item.alpha;
-          if (a <= 0) continue;
+        cv::Vec3b* dst = target.ptr<cv::Vec3b>(r);
+        for (int c = 0; c < target.cols; ++c) {
+          const int a = src[c][3] * opacity / 255;  // 0..256
+          if (a == 0) continue;
           for (int k = 0; k < 3; ++k) {
-            dst[c][k] = static_cast<std::uint8_t>(dst[c][k] * (1 - a) + src[c][k] * a);
+            dst[c][k] = static_cast<std::uint8_t>((dst[c][k] * (256 - a) + src[c][k] * a) >> 8);
           }
         }
       }

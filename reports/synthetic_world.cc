@@ -1,6 +1,7 @@
 #include "reports/synthetic_world.h"
 
 #include <cmath>
+#include <algorithm>
 #include <random>
 
 #include <Eigen/SVD>
@@ -134,6 +135,17 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
     safe.radius = 0.15;
     safe.safe.assign(grid.cells(), 0);
     safe.liftable.assign(grid.cells(), 1);
+    int total = 0;
+    for (const auto& path : w.planning_paths.paths) total += static_cast<int>(path.rows());
+    safe.demos.points.resize(total, 2);
+    int at = 0;
+    for (int s = 0; s < sessions; ++s) {
+      const auto& path = w.planning_paths.paths[s];
+      safe.demos.points.middleRows(at, path.rows()) = path;
+      at += static_cast<int>(path.rows());
+      safe.demos.offsets.push_back(at);
+      safe.demos.session_ids.push_back(traj.sessions[s].id);
+    }
     for (int c = 0; c < grid.cells(); ++c) {
       const Eigen::Vector2d p = grid.Centre(c);
       for (const auto& path : w.planning_paths.paths) {
@@ -215,6 +227,16 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
     r.ring_offsets = {0, 4};
     r.ring_region = {0};
     r.ring_hole = {0};
+    int safe_cells = 0, unreachable = 0;
+    for (int c = 0; c < grid.cells(); ++c) {
+      safe_cells += safe.safe[c];
+      unreachable += r.labels[c] == Regions::kUnreachable ? 1 : 0;
+    }
+    r.invariants = {{"regions", count},
+                    {"safe_cells", safe_cells},
+                    {"unreachable_cells", unreachable},
+                    {"coverage", 1.0},
+                    {"violations", 0}};
   }
 
   // Residual curves: ST-Isomap lowest, the inexperienced group higher.
@@ -253,6 +275,95 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
     plan.time_s = Eigen::VectorXd::LinSpaced(plan_n, 0.0, 2.0);
     plan.q = plan_q;
     lifted.plans.push_back(plan);
+  }
+  // As artifacts: embeddings (identity point_index), the ST-Isomap
+  // correspondences, one plan, an assessment.
+  {
+    const int n = static_cast<int>(stacked.rows());
+    auto method = [&](const SessionPaths& paths) {
+      MethodEmbedding e;
+      e.coords = Eigen::MatrixXd::Zero(n, 3);
+      int row = 0;
+      for (const auto& p : paths.paths) {
+        e.coords.block(row, 0, p.rows(), 2) = p;
+        row += static_cast<int>(p.rows());
+      }
+      e.eigenvalues = Eigen::VectorXd::Ones(3);
+      for (int i = 0; i < n; ++i) e.point_index.push_back(i);
+      return e;
+    };
+    w.embeddings.dmax = 3;
+    w.embeddings.methods["svd"] = method(w.svd_paths);
+    w.embeddings.methods["svd"].mean = mean.transpose();
+    Eigen::MatrixXd components = Eigen::MatrixXd::Zero(3, channels);
+    components.topRows(2) = axes.transpose();
+    w.embeddings.methods["svd"].components = components;
+    w.embeddings.methods["isomap"] = method(w.isomap_paths);
+    w.embeddings.methods["stisomap"] = method(w.planning_paths);
+    NeighbourGraph g;
+    g.indptr.assign(n + 1, 0);
+    for (int i = 0; i < n; ++i) g.point_index.push_back(i);
+    for (int s = 0; s + 1 < sessions; ++s) {
+      const int a = offsets[s], na = offsets[s + 1] - a, b = offsets[s + 1], nb = offsets[s + 2] - b;
+      for (int i = 0; i < na; i += 3) g.correspondences.push_back({a + i, b + i * (nb - 1) / (na - 1)});
+    }
+    w.graphs.methods["stisomap"] = g;
+    Plan plan;
+    plan.start_kind = "demonstration";
+    plan.start_label = traj.sessions[0].id;
+    plan.policy = "refuse";
+    plan.outcome = "succeeded";
+    plan.planning = w.plan_planning;
+    plan.q = plan_q;
+    plan.time_s = w.lifted.plans[0].time_s;
+    plan.margin = 0.4;
+    plan.margin_fraction = 0.12;
+    plan.path_length = 3.2;
+    plan.duration_s = 2.0;
+    Plan refused;
+    refused.start_kind = "query";
+    refused.start_label = "outside";
+    refused.outcome = "refused";
+    refused.reason = "the start is outside every region";
+    refused.margin = refused.margin_fraction = refused.path_length = std::nan("");
+    w.plans.embedding = "stisomap";
+    w.plans.channel_names = traj.channel_names;
+    w.plans.plans = {plan, refused};
+    w.plans.metrics = {{"attempted", 2},
+                       {"succeeded", 1},
+                       {"refused", 1},
+                       {"failed", 0},
+                       {"success_rate", 0.5},
+                       {"policy", "refuse"},
+                       {"margin", {{"plans_mean", 0.4}, {"plans_min", 0.4}, {"demonstrations_mean", 0.3},
+                                   {"demonstrations_min", 0.1}}},
+                       {"path_length", {{"plans_mean", 3.2}, {"demonstrations_mean", 3.5}}}};
+    Assessment& a = w.assessment;
+    a.dmax = 3;
+    a.embedding = "stisomap";
+    a.positive_label = "experienced";
+    a.auc = 1.0;
+    a.accuracy = 1.0;
+    a.folds = 3;
+    a.score_rule = "score = -(0.50 log10 R + 0.50 log10 spread)";
+    for (int d = 0; d < (sessions + 1) / 2; ++d) {
+      DemonstratorSkill skill;
+      skill.demonstrator = "d" + std::to_string(d + 1);
+      skill.label = traj.sessions[2 * d].skill;
+      for (int s = 2 * d; s < std::min(sessions, 2 * d + 2); ++s) skill.sessions.push_back(traj.sessions[s].id);
+      const double level = skill.label == "experienced" ? 0.03 : 0.2;
+      skill.residual = {0.4 + level, level * 1.5, level};
+      skill.residual_2d = skill.residual[1];
+      skill.retained = (skill.residual[1] + skill.residual[2]) / 2;
+      skill.spread = level;
+      skill.score = -std::log10(level);
+      skill.level = skill.label;
+      a.demonstrators.push_back(skill);
+    }
+    std::sort(a.demonstrators.begin(), a.demonstrators.end(),
+              [](const DemonstratorSkill& x, const DemonstratorSkill& y) { return x.score > y.score; });
+    for (std::size_t i = 0; i < a.demonstrators.size(); ++i) a.demonstrators[i].rank = static_cast<int>(i + 1);
+    a.summary = "assessed demonstrators";
   }
   return w;
 }

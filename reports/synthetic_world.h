@@ -4,7 +4,11 @@
 #include <vector>
 
 #include "reports/figures.h"
+#include "schemas/assessment.h"
+#include "schemas/embedding.h"
+#include "schemas/graph.h"
 #include "schemas/liftmap.h"
+#include "schemas/plans.h"
 #include "schemas/regions.h"
 #include "schemas/residual.h"
 #include "schemas/safeset.h"
@@ -26,6 +30,11 @@ struct SyntheticWorld {
   Regions regions;
   Residuals residuals;
   LiftedPlanFigureData lifted;
+  // The same as the artifacts the report stage reads.
+  Embeddings embeddings;
+  Graphs graphs;
+  Plans plans;
+  Assessment assessment;
 };
 
 SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed = 1);

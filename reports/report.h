@@ -1,0 +1,77 @@
+#ifndef DEMOPLAN_REPORTS_REPORT_H_
+#define DEMOPLAN_REPORTS_REPORT_H_
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "schemas/artifact.h"
+#include "schemas/assessment.h"
+#include "schemas/embedding.h"
+#include "schemas/graph.h"
+#include "schemas/liftmap.h"
+#include "schemas/params.h"
+#include "schemas/plans.h"
+#include "schemas/regions.h"
+#include "schemas/report.h"
+#include "schemas/reporter.h"
+#include "schemas/residual.h"
+#include "schemas/safeset.h"
+#include "schemas/trajectories.h"
+
+namespace demoplan {
+
+constexpr int kReportStageVersion = 1;
+
+struct ReportOptions {
+  // Plans drawn in the figures (the first that succeeded); the tables list
+  // every plan.
+  int plans_shown = 3;
+  // ST-Isomap correspondences drawn in figure 4, evenly thinned beyond
+  // this many so that the demonstrations stay visible.
+  int links_shown = 4000;
+
+  bool Check(std::string* error) const;
+};
+
+const ParamTable<ReportOptions>& ReportParams();
+
+// Where an input artifact came from, as its header says.
+struct InputProvenance {
+  std::string stage;  // upstream stage name
+  std::string type;
+  int schema_version = 0;
+  ArtifactHeader header;
+  std::string key;  // the cache key (the stored file's name), "" when unknown
+  std::string summary;
+};
+InputProvenance ProvenanceOf(const std::string& stage, const Artifact& artifact);
+
+// What the report is drawn from. Any pointer may be null: the figures and
+// tables that need it are left out and the page says which.
+struct ReportInputs {
+  const Trajectories* trajectories = nullptr;  // denoised
+  const Graphs* graphs = nullptr;
+  const Embeddings* embeddings = nullptr;
+  const Residuals* residuals = nullptr;
+  const Assessment* assessment = nullptr;
+  const LiftMapData* lift = nullptr;
+  const SafeSet* safeset = nullptr;
+  const Regions* regions = nullptr;
+  const Plans* plans = nullptr;
+  std::vector<InputProvenance> provenance;
+};
+
+// summary.json without the driver's `stages` section (DESIGN section 4):
+// residual_variance, residual_variance_by_group, elbow, regions, plans,
+// assessment.
+nlohmann::json SummaryJson(const ReportInputs& inputs);
+
+// The report stage: the figures (PNG), index.html naming them, and
+// summary.json's content. Figures are rendered in parallel.
+Report RunReport(const ReportInputs& inputs, const ReportOptions& options, Reporter& reporter);
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_REPORTS_REPORT_H_

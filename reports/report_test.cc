@@ -1,0 +1,166 @@
+#include "reports/report.h"
+
+#include <chrono>
+#include <ctime>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "reports/synthetic_world.h"
+#include "schemas/schema.h"
+
+namespace demoplan {
+namespace {
+
+ReportInputs InputsOf(const SyntheticWorld& w) {
+  ReportInputs in;
+  in.trajectories = &w.trajectories;
+  in.graphs = &w.graphs;
+  in.embeddings = &w.embeddings;
+  in.residuals = &w.residuals;
+  in.assessment = &w.assessment;
+  in.lift = &w.lift;
+  in.safeset = &w.safeset;
+  in.regions = &w.regions;
+  in.plans = &w.plans;
+  InputProvenance p;
+  p.stage = "neighbours";
+  p.type = "graph";
+  p.schema_version = 1;
+  p.key = "0123456789abcdef";
+  p.header.content_hash = "feedfacefeedfacefeedface";
+  p.header.stage_version = 1;
+  p.header.demoplan_version = "0.1.0";
+  p.header.params = {{"neighbours.k", 8}, {"neighbours.connect", "connect"}};
+  p.summary = "two graphs";
+  in.provenance.push_back(p);
+  return in;
+}
+
+// The files index.html names as images.
+std::vector<std::string> ImagesOf(const std::string& html) {
+  std::vector<std::string> files;
+  const std::regex src(R"(<img src="([^"]+)\")");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), src); it != std::sregex_iterator(); ++it) {
+    files.push_back((*it)[1]);
+  }
+  return files;
+}
+
+void WriteOut(const Report& report, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  for (const auto& [path, bytes] : report.files) {
+    std::ofstream(dir + "/" + path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  std::ofstream(dir + "/summary.json") << report.summary_json.dump(2) << "\n";
+}
+
+TEST(Report, EveryFigureThePageNamesIsAValidPngOfSensibleSize) {
+  const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  ASSERT_TRUE(report.files.count("index.html"));
+  const auto& bytes = report.files.at("index.html");
+  const std::string html(bytes.begin(), bytes.end());
+  const auto images = ImagesOf(html);
+  const std::vector<std::string> expected = {"fig5_embeddings.png", "fig4_projection.png",
+                                             "fig8_residual_variance.png", "fig7_regions.png",
+                                             "fig6_triangulation.png", "lifted_plan.png", "assessment.png"};
+  EXPECT_EQ(images, expected);
+  for (const auto& file : images) {
+    ASSERT_TRUE(report.files.count(file)) << file;
+    const auto& png = report.files.at(file);
+    ASSERT_GT(png.size(), 8u);
+    EXPECT_EQ(std::string(png.begin() + 1, png.begin() + 4), "PNG") << file;
+    const cv::Mat image = cv::imdecode(png, cv::IMREAD_COLOR);
+    ASSERT_FALSE(image.empty()) << file;
+    EXPECT_GE(image.cols, 600) << file;
+    EXPECT_GE(image.rows, 380) << file;
+    EXPECT_LE(image.cols, 2400) << file;
+    EXPECT_LE(image.rows, 2000) << file;
+    // The page shows it at its own size.
+    EXPECT_NE(html.find("src=\"" + file + "\" width=\"" + std::to_string(image.cols) + "\" height=\"" +
+                        std::to_string(image.rows) + "\""),
+              std::string::npos)
+        << file;
+  }
+  EXPECT_NE(html.find("neighbours.k"), std::string::npos);
+  EXPECT_NE(html.find("feedfacefeed"), std::string::npos);
+  EXPECT_NE(html.find("0123456789abcdef"), std::string::npos);
+  const char* dir = std::getenv("DEMOPLAN_FIGURE_DIR");
+  WriteOut(report, std::string(dir != nullptr ? dir : testing::TempDir().c_str()) + "/report");
+}
+
+TEST(Report, SummaryJsonHoldsTheContractKeys) {
+  const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  const nlohmann::json j = SummaryJson(InputsOf(world));
+  ASSERT_TRUE(j["residual_variance"].contains("stisomap"));
+  EXPECT_EQ(j["residual_variance"]["stisomap"].size(), 8u);
+  EXPECT_EQ(j["residual_variance_by_group"]["inexperienced"]["svd"].size(), 8u);
+  EXPECT_EQ(j["elbow"]["isomap"], 2);
+  EXPECT_EQ(j["regions"]["count"], world.regions.count());
+  EXPECT_EQ(j["regions"]["coverage"], 1.0);
+  EXPECT_EQ(j["regions"]["invariant_violations"], 0);
+  EXPECT_EQ(j["plans"]["attempted"], 2);
+  EXPECT_EQ(j["plans"]["succeeded"], 1);
+  EXPECT_EQ(j["plans"]["margins"]["plans"].size(), 1u);
+  EXPECT_EQ(j["plans"]["lengths"]["plans"].size(), 1u);
+  ASSERT_EQ(j["assessment"].size(), world.assessment.demonstrators.size());
+  for (const auto& row : j["assessment"]) {
+    for (const char* key : {"demonstrator", "sessions", "label", "score", "level"}) {
+      EXPECT_TRUE(row.contains(key)) << key;
+    }
+  }
+}
+
+TEST(Report, ArtifactRoundTripsAndValidates) {
+  const SyntheticWorld world = MakeSyntheticWorld(4, 7);
+  const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  const Artifact a = report.ToArtifact();
+  ValidateArtifact(a, "report");
+  const Report back = Report::FromArtifact(a);
+  EXPECT_EQ(back.files, report.files);
+  EXPECT_EQ(back.summary_json, report.summary_json);
+}
+
+TEST(Report, SameInputsGiveTheSameBytes) {
+  const SyntheticWorld world = MakeSyntheticWorld(4, 7);
+  const Report a = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  const Report b = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  EXPECT_EQ(a.ToArtifact().ComputeContentHash(), b.ToArtifact().ComputeContentHash());
+}
+
+TEST(Report, MissingInputsLeaveTheirPartsOutAndSaySo) {
+  const SyntheticWorld world = MakeSyntheticWorld(4, 7);
+  ReportInputs in;
+  in.trajectories = &world.trajectories;
+  in.residuals = &world.residuals;
+  const Report report = RunReport(in, ReportOptions{}, SilentReporter());
+  const auto& bytes = report.files.at("index.html");
+  const std::string html(bytes.begin(), bytes.end());
+  EXPECT_EQ(ImagesOf(html), std::vector<std::string>{"fig8_residual_variance.png"});
+  EXPECT_NE(html.find("Not shown"), std::string::npos);
+  EXPECT_EQ(report.summary_json["plans"]["attempted"], 0);
+  EXPECT_TRUE(report.summary_json["assessment"].is_array());
+}
+
+TEST(Report, RendersWellUnderASecond) {
+  const SyntheticWorld world = MakeSyntheticWorld(12, 7);
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  std::printf("report with %zu files in %.3f s (%.3f s of processor time)\n", report.files.size(),
+              seconds, cpu);
+  // Processor time, so that a busy machine does not fail the test; the
+  // figures are drawn on every core there is, so wall time is less.
+  EXPECT_LT(cpu, 1.0);
+}
+
+}  // namespace
+}  // namespace demoplan
