@@ -3,6 +3,8 @@
 # here once it builds.
 set(DEMOPLAN_STAGE_REGISTRATIONS
   register_ingest.cc
+  register_denoise.cc
+  register_neighbours.cc
   register_embed.cc
   register_residual.cc
   register_lift.cc
@@ -12,6 +14,8 @@ set(DEMOPLAN_STAGE_REGISTRATIONS
 )
 set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::ingest
+  demoplan::denoise
+  demoplan::neighbours
   demoplan::embed
   demoplan::residual
   demoplan::lift

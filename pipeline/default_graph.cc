@@ -7,6 +7,8 @@ StageGraph DefaultStageGraph() {
   std::vector<StageDef> stages;
   // One line per stage; the graph orders them by their inputs.
   stages.push_back(IngestStage());
+  stages.push_back(DenoiseStage());
+  stages.push_back(NeighboursStage());
   return StageGraph(std::move(stages));
 }
 
