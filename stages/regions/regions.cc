@@ -41,6 +41,10 @@ bool RegionsOptions::Check(std::string* error) const {
              ": must be >= 1.5 (narrower level sets break apart between grid cells)";
     return false;
   }
+  if (!(merge_fraction >= 0.0 && merge_fraction <= 1.0)) {
+    *error = "regions.merge_fraction = " + std::to_string(merge_fraction) + ": must be in [0, 1]";
+    return false;
+  }
   if (min_branch_cells < 1) {
     *error = "regions.min_branch_cells = " + std::to_string(min_branch_cells) + ": must be >= 1";
     return false;
@@ -67,7 +71,11 @@ const ParamTable<RegionsOptions>& RegionsParams() {
           .Double("band_cells", &RegionsOptions::band_cells, 1.5, 1000.0,
                   "width of one step of the planning frontier, in grid cells")
           .Int("min_branch_cells", &RegionsOptions::min_branch_cells, 1, 1000000,
-               "a frontier piece with fewer cells does not split a region around a hole");
+               "a frontier piece with fewer cells does not split a region around a hole")
+          .Double("merge_fraction", &RegionsOptions::merge_fraction, 0.0, 1.0,
+                  "regions with fewer cells than this fraction of the safe area are merged "
+                  "into a neighbour where every cell still sees the merged region's exit; "
+                  "0: keep every region the sweep formed");
   return table;
 }
 
@@ -441,6 +449,93 @@ class Sweep {
   long long tests_ = 0;
 };
 
+// Whether every cell of `cells` sees some cell of `exit` along a straight
+// segment through safe cells.
+bool AllSeeExit(const PlanningGrid& grid, const std::vector<std::uint8_t>& safe,
+                const std::vector<int>& cells, const std::vector<int>& exit, long long* tests) {
+  for (int c : cells) {
+    const Eigen::Vector2d from = grid.Centre(c);
+    bool seen = false;
+    for (int e : exit) {
+      ++*tests;
+      if (SegmentFree(grid, safe, from, grid.Centre(e))) {
+        seen = true;
+        break;
+      }
+    }
+    if (!seen) return false;
+  }
+  return true;
+}
+
+// Absorbs regions with fewer than `min_cells` cells (slivers the sweep
+// leaves where a frontier runs along a jagged boundary) into a neighbour
+// along the successor graph, wherever the merged region keeps the
+// visibility invariant: into its successor (when it has one) if all its
+// cells see the successor's exit, else it absorbs a predecessor whose exit
+// lies wholly in it if all the predecessor's cells see its own exit. Ids
+// keep their order, so exits stay in regions nearer the goal. Returns the
+// regions merged away.
+int MergeSmallRegions(const PlanningGrid& grid, const std::vector<std::uint8_t>& safe,
+                      int min_cells, std::vector<std::int32_t>* labels,
+                      std::vector<std::vector<int>>* exits, long long* tests) {
+  const int count = static_cast<int>(exits->size());
+  std::vector<std::vector<int>> cells(count);
+  for (int c = 0; c < grid.cells(); ++c) {
+    if ((*labels)[c] >= 0) cells[(*labels)[c]].push_back(c);
+  }
+  std::vector<bool> alive(count, true);
+  const auto successors = [&](int r) {
+    std::set<int> out;
+    for (int e : (*exits)[r]) out.insert((*labels)[e]);
+    return out;
+  };
+  const auto absorb = [&](int into, int from) {
+    for (int c : cells[from]) (*labels)[c] = into;
+    cells[into].insert(cells[into].end(), cells[from].begin(), cells[from].end());
+    cells[from].clear();
+    alive[from] = false;
+  };
+  int merged = 0;
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int s = 1; s < count; ++s) {
+      if (!alive[s] || static_cast<int>(cells[s].size()) >= min_cells) continue;
+      const std::set<int> next = successors(s);
+      if (next.size() == 1 && *next.begin() > 0 &&
+          AllSeeExit(grid, safe, cells[s], (*exits)[*next.begin()], tests)) {
+        absorb(*next.begin(), s);
+        ++merged;
+        changed = true;
+        continue;
+      }
+      for (int t = s + 1; t < count; ++t) {
+        if (!alive[t]) continue;
+        const std::set<int> of_t = successors(t);
+        if (of_t.size() != 1 || *of_t.begin() != s) continue;
+        if (!AllSeeExit(grid, safe, cells[t], (*exits)[s], tests)) continue;
+        absorb(s, t);
+        ++merged;
+        changed = true;
+        break;
+      }
+    }
+  }
+  // Renumber the survivors in order.
+  std::vector<int> id(count, -1);
+  std::vector<std::vector<int>> kept;
+  for (int r = 0; r < count; ++r) {
+    if (!alive[r]) continue;
+    id[r] = static_cast<int>(kept.size());
+    kept.push_back(std::move((*exits)[r]));
+  }
+  for (auto& label : *labels) {
+    if (label >= 0) label = id[label];
+  }
+  *exits = std::move(kept);
+  return merged;
+}
+
 }  // namespace
 
 Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
@@ -497,7 +592,17 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   Sweep sweep(safe_set, options, dist, parent, &labels);
   sweep.AddGoal();
   sweep.Run(reporter);
-  const auto& exits = sweep.exits();
+  std::vector<std::vector<int>> exits = sweep.exits();
+  const int swept_count = static_cast<int>(exits.size());
+  long long merge_tests = 0;
+  int merged = 0;
+  if (options.merge_fraction > 0) {
+    reporter.Progress(0.8, "merging slivers");
+    long long reachable = 0;
+    for (auto label : labels) reachable += label >= 0;
+    const int min_cells = static_cast<int>(std::ceil(options.merge_fraction * reachable));
+    merged = MergeSmallRegions(grid, safe_set.safe, min_cells, &labels, &exits, &merge_tests);
+  }
   const int count = static_cast<int>(exits.size());
 
   regions.distance.assign(grid.cells(), std::numeric_limits<double>::quiet_NaN());
@@ -572,7 +677,9 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   regions.cost = {{"seconds", seconds},
-                  {"visibility_tests", sweep.visibility_tests()},
+                  {"visibility_tests", sweep.visibility_tests() + merge_tests},
+                  {"regions_swept", swept_count},
+                  {"regions_merged", merged},
                   {"cells", grid.cells()}};
   const long long in_regions = std::accumulate(regions.cell_count.begin(),
                                                regions.cell_count.end(), 0LL);
@@ -580,6 +687,7 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   summary << count << " regions (goal included) over " << WithCommas(in_regions) << " of "
           << WithCommas(in_regions + unreachable) << " safe cells";
   if (unreachable > 0) summary << " (" << WithCommas(unreachable) << " not connected to the goal)";
+  if (merged > 0) summary << "; " << merged << " slivers merged into neighbours";
   summary << "; goal of " << WithCommas(regions.cell_count[0]) << " cells around "
           << safe_set.demos.demos() << " end points; "
           << regions.invariants.value("violations", 0) << " invariant violations";

@@ -35,6 +35,10 @@ struct RegionsOptions {
   // A frontier piece smaller than this (cells) does not split a region
   // around a hole.
   int min_branch_cells = 6;
+  // Regions with fewer cells than this fraction of the safe area (slivers
+  // along jagged boundaries) are merged into a neighbour along the
+  // successor graph where every cell still sees the merged region's exit.
+  double merge_fraction = 0.01;
   bool Check(std::string* error) const;
 };
 
@@ -48,8 +52,9 @@ const ParamTable<RegionsOptions>& RegionsParams();
 // is the frontier it came from. Where the frontier splits around a hole
 // (two pieces that meet again through the cells beyond the frontier), each
 // piece goes on as its own region; pieces that part for good (branches,
-// corners) stay in their region while they see its exit. Throws InputError
-// when no demonstration end point is safe.
+// corners) stay in their region while they see its exit. Small regions are
+// then merged into neighbours where the invariant allows (merge_fraction).
+// Throws InputError when no demonstration end point is safe.
 Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
                          Reporter& reporter);
 
