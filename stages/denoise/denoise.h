@@ -37,7 +37,7 @@ struct DenoiseOptions {
   // Uniform rate after resampling (Hz); 0 keeps the logged times. When
   // downsampling, each new sample is the mean of the logged samples within
   // half a period of it (anti-aliasing); otherwise linear interpolation.
-  double resample_hz = 30.0;
+  double resample_hz = 25.0;
 
   // "none", "whittaker" (Whittaker-Eilers penalised least squares:
   // (I + lambda D'D) z = y with D the order-th difference matrix) or

@@ -65,6 +65,7 @@ TEST_P(KnownSignal, IsRecoveredWithinTolerance) {
   const Trajectories raw = OneSession(Logged(8.0, 500.0, 0.01, 1));
   DenoiseOptions o;
   o.smoother = GetParam();
+  o.resample_hz = 30;
   o.trim_idle = false;
   const Trajectories out = Denoise(raw, o, SilentReporter());
   ASSERT_EQ(out.sessions.size(), 1u);
@@ -235,7 +236,7 @@ TEST(Denoise, SummaryAndProcessingSayWhatChanged) {
   EXPECT_EQ(out.processing["samples_in"], s.q.rows());
   EXPECT_EQ(out.processing["samples_out"], out.sessions[0].q.rows());
   EXPECT_GT(out.processing["idle_samples"].get<int>(), 600);
-  EXPECT_NE(out.summary.find("samples at 30 Hz from 4,001 logged"), std::string::npos) << out.summary;
+  EXPECT_NE(out.summary.find("samples at 25 Hz from 4,001 logged"), std::string::npos) << out.summary;
   EXPECT_NE(out.summary.find("idle"), std::string::npos);
   EXPECT_NE(out.summary.find("duplicates"), std::string::npos);
   EXPECT_EQ(out.processing["sessions"].size(), 1u);

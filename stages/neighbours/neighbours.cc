@@ -116,12 +116,12 @@ class UnionFind {
 
 std::string FormatCount(std::int64_t n) {
   std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out;
+  std::string out = n < 0 ? "-" : "";
   for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
+    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
+    out.push_back(digits[i]);
   }
-  return n < 0 ? "-" + out : out;
+  return out;
 }
 
 std::string SizesText(const std::vector<int>& sizes) {
@@ -464,6 +464,41 @@ struct StChoice {
   bool certified = false;
 };
 
+// nanoflann result set: the `capacity` nearest rows outside the excluded
+// interval [lo, hi] (a point's own trivial window, masked anyway), sorted.
+class KnnOutside {
+ public:
+  KnnOutside(std::size_t capacity, int lo, int hi) : capacity_(capacity), lo_(lo), hi_(hi) {
+    rows_.reserve(capacity);
+    dist2_.reserve(capacity);
+  }
+  std::size_t size() const { return rows_.size(); }
+  bool full() const { return rows_.size() == capacity_; }
+  double worstDist() const {
+    return full() ? dist2_.back() : std::numeric_limits<double>::max();
+  }
+  bool addPoint(double dist2, std::uint32_t row) {
+    if (static_cast<int>(row) >= lo_ && static_cast<int>(row) <= hi_) return true;
+    if (full() && dist2 >= dist2_.back()) return true;
+    const auto at = std::upper_bound(dist2_.begin(), dist2_.end(), dist2) - dist2_.begin();
+    if (full()) {
+      rows_.pop_back();
+      dist2_.pop_back();
+    }
+    rows_.insert(rows_.begin() + at, row);
+    dist2_.insert(dist2_.begin() + at, dist2);
+    return true;
+  }
+  const std::vector<std::uint32_t>& rows() const { return rows_; }
+  const std::vector<double>& dist2() const { return dist2_; }
+
+ private:
+  std::size_t capacity_;
+  int lo_, hi_;
+  std::vector<std::uint32_t> rows_;
+  std::vector<double> dist2_;
+};
+
 class StSearch {
  public:
   StSearch(const Eigen::MatrixXd& points, const std::vector<int>& offsets,
@@ -493,16 +528,16 @@ class StSearch {
     cloud_ = std::make_unique<RowCloud>(stacked_);
     tree_ = MakeTree(*cloud_, static_cast<int>(stacked_.cols()));
     examine_heads_ = options.st_exact || static_cast<int>(heads_.size()) <= kHeadRowsAlwaysExamined;
-    const int tv = options.st_trivial_window;
-    const int automatic = (2 * tv + 1) + 8 * (options.st_K - 1) +
-                          (options.st_spatial_edges ? options.k : 0);
-    initial_candidates_ = std::clamp(options.st_candidates > 0 ? options.st_candidates : automatic,
-                                     1, std::max(1, n_ - 1));
+    // Each pick masks up to 2 tvwin + 1 rows of its session, of which about
+    // half lie ahead of the next session's nearest row in the list.
+    const int automatic = (options.st_K - 1) * (options.st_trivial_window + 1) + 8;
+    pick_candidates_ = std::max(1, options.st_candidates > 0 ? options.st_candidates : automatic);
+    spatial_candidates_ = 2 * options.k + 8;
   }
 
   const RowMatrix& stacked() const { return stacked_; }
   const KdTree& tree() const { return *tree_; }
-  int initial_candidates() const { return initial_candidates_; }
+  int initial_candidates() const { return pick_candidates_; }
   bool examine_heads() const { return examine_heads_; }
 
   double Distance(int i, int j) const {
@@ -512,59 +547,69 @@ class StSearch {
     return sum / m;
   }
 
-  // The choice for point i, retrying with longer candidate lists while it
-  // is incomplete (or, with st_exact, uncertified). `retries` counts them.
+  // The choice for point i, retrying with lists twice as long while it is
+  // incomplete (or, with st_exact, uncertified). `retries` counts them.
   StChoice Choose(int i, int* retries) const {
-    int candidates = initial_candidates_;
-    for (;;) {
-      bool complete = false;
-      StChoice choice = ChooseAmong(i, candidates, &complete);
-      const bool exhaustive = candidates >= n_ - 1;
+    for (int scale = 1;; scale *= 2) {
+      bool complete = false, exhaustive = false;
+      StChoice choice = ChooseAmong(i, scale, &complete, &exhaustive);
       if (exhaustive || (complete && (choice.certified || !options_.st_exact))) return choice;
       ++*retries;
-      candidates = std::min(n_ - 1, 2 * candidates);
     }
   }
 
  private:
   bool IsHead(int r) const { return r - start_[r] < options_.st_window - 1; }
 
-  StChoice ChooseAmong(int i, int candidates, bool* complete) const {
+  StChoice ChooseAmong(int i, int scale, bool* complete, bool* exhaustive) const {
     const int wanted = options_.st_K - 1;
+    const bool spatial = options_.st_spatial_edges;
     const int tv = options_.st_trivial_window;
+    const int own_lo = std::max(start_[i], i - tv), own_hi = std::min(end_[i] - 1, i + tv);
+    const int outside_own = n_ - (own_hi - own_lo + 1);
+    const double inv_sqrt_w = 1.0 / std::sqrt(static_cast<double>(options_.st_window));
+    const long pick_list = static_cast<long>(pick_candidates_) * scale;
+    const long spatial_list = static_cast<long>(spatial_candidates_) * scale;
+
     std::vector<std::pair<double, int>> scored;  // (windowed distance, row)
-    double bound = std::numeric_limits<double>::infinity();
-    const bool brute = candidates >= n_ - 1 || (IsHead(i) && examine_heads_);
-    if (brute) {
+    double pick_bound = std::numeric_limits<double>::infinity();
+    double spatial_bound = std::numeric_limits<double>::infinity();
+    *exhaustive = (IsHead(i) && examine_heads_) || (wanted > 0 && pick_list >= outside_own) ||
+                  (spatial && spatial_list >= n_ - 1);
+    if (*exhaustive) {
       scored.reserve(n_ - 1);
       for (int j = 0; j < n_; ++j) {
         if (j != i) scored.push_back({Distance(i, j), j});
       }
     } else {
-      const std::size_t want = static_cast<std::size_t>(candidates) + 1;
-      std::vector<std::uint32_t> idx(want);
-      std::vector<double> d2(want);
-      const auto got = tree_->knnSearch(stacked_.row(i).data(), want, idx.data(), d2.data());
-      scored.reserve(got + (examine_heads_ ? heads_.size() : 0));
-      for (std::size_t t = 0; t < got; ++t) {
-        const int j = static_cast<int>(idx[t]);
-        if (j != i) scored.push_back({Distance(i, j), j});
+      std::vector<int> rows;
+      if (wanted > 0) {
+        // Rows of the own trivial window are masked: leave them out of the
+        // list so that it holds only rows that can be picked.
+        KnnOutside result(static_cast<std::size_t>(pick_list), own_lo, own_hi);
+        tree_->findNeighbors(result, stacked_.row(i).data(), nanoflann::SearchParams());
+        rows.insert(rows.end(), result.rows().begin(), result.rows().end());
+        if (result.full()) pick_bound = std::sqrt(result.dist2().back()) * inv_sqrt_w;
       }
-      if (got == want) bound = std::sqrt(d2[got - 1]) / std::sqrt(static_cast<double>(options_.st_window));
-      if (examine_heads_) {
-        const auto listed = idx.begin() + static_cast<std::ptrdiff_t>(got);
-        for (int j : heads_) {
-          if (j != i && std::find(idx.begin(), listed, static_cast<std::uint32_t>(j)) == listed) {
-            scored.push_back({Distance(i, j), j});
-          }
-        }
+      if (spatial) {
+        KnnOutside result(static_cast<std::size_t>(spatial_list) + 1, i, i);
+        tree_->findNeighbors(result, stacked_.row(i).data(), nanoflann::SearchParams());
+        rows.insert(rows.end(), result.rows().begin(), result.rows().end());
+        if (result.full()) spatial_bound = std::sqrt(result.dist2().back()) * inv_sqrt_w;
+      }
+      if (examine_heads_) rows.insert(rows.end(), heads_.begin(), heads_.end());
+      std::sort(rows.begin(), rows.end());
+      rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+      scored.reserve(rows.size());
+      for (int j : rows) {
+        if (j != i) scored.push_back({Distance(i, j), j});
       }
     }
     std::sort(scored.begin(), scored.end());
 
     StChoice choice;
-    // Masked rows are unions of intervals [lo, hi] of stacked rows.
-    std::vector<std::pair<int, int>> masked{{std::max(start_[i], i - tv), std::min(end_[i] - 1, i + tv)}};
+    // Masked rows: a union of intervals [lo, hi] of stacked rows.
+    std::vector<std::pair<int, int>> masked{{own_lo, own_hi}};
     for (const auto& [d, j] : scored) {
       if (static_cast<int>(choice.picks.size()) >= wanted) break;
       const bool is_masked = std::any_of(masked.begin(), masked.end(),
@@ -573,28 +618,24 @@ class StSearch {
       choice.picks.push_back({j, d});
       masked.push_back({std::max(start_[j], j - tv), std::min(end_[j] - 1, j + tv)});
     }
-    if (options_.st_spatial_edges) {
+    if (spatial) {
       for (std::size_t t = 0; t < scored.size() && static_cast<int>(t) < options_.k; ++t) {
         choice.spatial.push_back({scored[t].second, scored[t].first});
       }
     }
-    // Complete: the picks are all there are, or the list ran deep enough.
-    const int available_unmasked_bound = n_ - 1;
-    *complete = brute || static_cast<int>(choice.picks.size()) >= wanted ||
-                static_cast<int>(scored.size()) >= available_unmasked_bound;
-    if (brute) {
+    // Complete: K-1 picks, or every row that could be picked was listed.
+    *complete = *exhaustive || static_cast<int>(choice.picks.size()) >= wanted ||
+                pick_bound == std::numeric_limits<double>::infinity();
+    if (*exhaustive) {
       choice.certified = true;
-    } else {
-      // Rows outside the list have D >= bound, except session-start rows,
-      // which are only covered when examined explicitly.
-      bool ok = !IsHead(i) && examine_heads_ && static_cast<int>(choice.picks.size()) >= wanted;
-      for (const auto& p : choice.picks) ok = ok && p.second < bound;
-      if (options_.st_spatial_edges) {
-        ok = ok && static_cast<int>(choice.spatial.size()) >= std::min(options_.k, n_ - 1);
-        for (const auto& p : choice.spatial) ok = ok && p.second < bound;
-      }
-      choice.certified = ok;
+      return choice;
     }
+    // A row outside a list has D >= its bound (R / sqrt(w) <= D), except a
+    // session-start row, which is covered only when examined explicitly.
+    bool ok = *complete && !IsHead(i) && examine_heads_;
+    for (const auto& p : choice.picks) ok = ok && p.second < pick_bound;
+    for (const auto& p : choice.spatial) ok = ok && p.second < spatial_bound;
+    choice.certified = ok;
     return choice;
   }
 
@@ -606,7 +647,8 @@ class StSearch {
   std::unique_ptr<RowCloud> cloud_;
   std::unique_ptr<KdTree> tree_;
   bool examine_heads_ = false;
-  int initial_candidates_ = 1;
+  int pick_candidates_ = 1;
+  int spatial_candidates_ = 1;
 };
 
 }  // namespace

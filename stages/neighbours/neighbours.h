@@ -44,9 +44,9 @@ struct NeighboursOptions {
   double st_c_atn = 1.0;
   // Add the k nearest neighbours (by windowed distance) as plain edges too.
   bool st_spatial_edges = false;
-  // Candidates per point taken from the k-d tree over window-stacked
-  // vectors before exact windowed distances are computed; 0 chooses
-  // (2 tvwin + 1) + 8 (K - 1) (+ k with spatial edges).
+  // Candidates per point (outside its own trivial window) taken from the
+  // k-d tree over window-stacked vectors before exact windowed distances
+  // are computed; 0 chooses (K - 1)(tvwin + 1) + 8.
   int st_candidates = 0;
   // Grow a point's candidate list until the choice is provably the one an
   // exhaustive search makes (see BuildStGraph).
@@ -84,22 +84,25 @@ double WindowedDistance(const Eigen::MatrixXd& points, const std::vector<int>& s
 // connectivity policy. The chosen correspondences (i picked j, in pick
 // order) are stored in `correspondences`.
 //
-// Search: no N x N matrix. Each point's candidates are its nearest rows in
-// a k-d tree over window-stacked vectors z_i = [x_i, ..., x_{i-w+1}] / sqrt(w)
-// (a session's first sample repeated before its start), whose distance is
-// the root mean square R of the w aligned distances, an upper bound of the
-// windowed (mean) distance D: R / sqrt(w) <= D <= R. The choice among the
-// candidates uses exact windowed distances. It can miss a true nearest
-// non-trivial neighbour j when j is not among the candidates although it is
-// nearer than a chosen one: when the aligned distances over the window are
-// very uneven (trajectories that cross rather than run alongside), when more
-// masked points than expected crowd the candidate list, or when i or j lies
-// within w-1 samples of its session start (padding). A point whose list runs
-// out before K-1 picks is searched again with a doubled list. With st_exact
-// every pick is certified: the list grows until each pick's D is below
-// R_last / sqrt(w) (R_last: the last candidate's stacked distance), with
-// session-start rows always examined exactly. connectivity["st_certified"]
-// reports the fraction of points whose picks are certified either way.
+// Search: no N x N matrix. Each point's candidates are its nearest rows
+// outside its own trivial window in a k-d tree over window-stacked vectors
+// z_i = [x_i, ..., x_{i-w+1}] / sqrt(w) (a session's first sample repeated
+// before its start), whose distance is the root mean square R of the w
+// aligned distances, bounding the windowed (mean) distance D:
+// R / sqrt(w) <= D <= R. The choice among the candidates uses exact windowed
+// distances (spatial edges take a second list, own window included). It can
+// miss a true nearest non-trivial neighbour j when j is not among the
+// candidates although it is nearer than a chosen one: when the aligned
+// distances over the window are very uneven (trajectories that cross rather
+// than run alongside), when the rows masked by earlier picks crowd the list,
+// or when i or j lies within w-1 samples of its session start (padding; such
+// rows are examined exhaustively when there are at most 128 of them). A point
+// whose list runs out before K-1 picks is searched again with a list twice as
+// long. With st_exact every choice is certified: the lists grow until each
+// chosen D is below R_last / sqrt(w) (R_last: the last listed row's stacked
+// distance), with session-start rows always examined exhaustively.
+// connectivity["st_certified"] reports the fraction of points whose choice
+// is certified either way.
 NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int>& session_offsets,
                             const NeighboursOptions& options, Reporter& reporter);
 
