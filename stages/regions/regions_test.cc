@@ -324,8 +324,7 @@ TEST(Regions, WaypointPoliciesPickCentreNearestAndBetween) {
       {Vector2d(0.5, 0.9)});
   RegionsOptions options;
   options.band_cells = 1.5;
-  Regions regions = DecomposeRegions(s, options, SilentReporter());
-  const RegionMap map(regions);
+  const RegionMap map(DecomposeRegions(s, options, SilentReporter()));
   const Vector2d x(0.15, 0.5);
   const int r = map.Locate(x);
   ASSERT_GT(r, 0);
@@ -346,16 +345,14 @@ TEST(Regions, WaypointPoliciesPickCentreNearestAndBetween) {
 }
 
 TEST(Regions, NarrowBoundariesPullTheCompromiseTowardTheCentre) {
-  SafeSet s = SlotSafeSet(0, false);
-  Regions narrow = DecomposeRegions(s, RegionsOptions{}, SilentReporter());
+  const SafeSet s = SlotSafeSet(0, false);
   RegionsOptions wide_options;
   wide_options.compromise_width = 1e-6;  // every boundary counts as wide
-  Regions wide = DecomposeRegions(s, wide_options, SilentReporter());
+  const Regions wide = DecomposeRegions(s, wide_options, SilentReporter());
   RegionsOptions centre_options;
   centre_options.compromise_width = 1e6;  // every boundary counts as narrow
-  Regions centred = DecomposeRegions(s, centre_options, SilentReporter());
+  const Regions centred = DecomposeRegions(s, centre_options, SilentReporter());
   const RegionMap a(wide), b(centred);
-  const RegionMap defaults(narrow);
   int compared = 0;
   for (int c = 0; c < wide.grid.cells(); c += 37) {
     if (wide.labels[c] <= 0) continue;
@@ -370,7 +367,6 @@ TEST(Regions, NarrowBoundariesPullTheCompromiseTowardTheCentre) {
     ++compared;
   }
   EXPECT_GT(compared, 50);
-  (void)defaults;
 }
 
 TEST(Regions, PolygonsHaveTheAreaOfTheirCells) {
@@ -475,6 +471,25 @@ TEST(Regions, DecompositionIsDeterministic) {
   const Regions b = DecomposeRegions(s, RegionsOptions{}, SilentReporter());
   EXPECT_EQ(a.labels, b.labels);
   EXPECT_EQ(a.exit_cells, b.exit_cells);
+}
+
+TEST(Regions, MergingSliversKeepsTheInvariantsAndNeverAddsRegions) {
+  for (int style = 0; style < 2; ++style) {
+    const SafeSet s = SlotSafeSet(style, style == 1);
+    RegionsOptions unmerged;
+    unmerged.merge_fraction = 0.0;
+    RegionsOptions coarse;
+    coarse.merge_fraction = 0.05;
+    const Regions a = DecomposeRegions(s, unmerged, SilentReporter());
+    const Regions b = DecomposeRegions(s, RegionsOptions{}, SilentReporter());
+    const Regions c = DecomposeRegions(s, coarse, SilentReporter());
+    EXPECT_LE(b.count(), a.count());
+    EXPECT_LE(c.count(), b.count());
+    EXPECT_EQ(a.cost["regions_merged"], 0);
+    EXPECT_EQ(c.cost["regions_swept"], a.count());
+    ExpectNoViolations(b, s);
+    ExpectNoViolations(c, s);
+  }
 }
 
 TEST(Regions, OptionsCheckNamesTheParameter) {
