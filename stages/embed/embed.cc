@@ -191,45 +191,35 @@ ShortestPaths::ShortestPaths(const NeighbourGraph& graph)
   heap_.reserve(graph.vertices());
 }
 
-void ShortestPaths::SiftUp(int at, const double* dist) {
-  const std::int32_t v = heap_[at];
-  const double key = dist[v];
+void ShortestPaths::SiftUp(int at, Entry entry) {
   while (at > 0) {
     const int parent = (at - 1) / 4;
-    const std::int32_t p = heap_[parent];
-    if (dist[p] <= key) break;
-    heap_[at] = p;
-    position_[p] = at;
+    if (heap_[parent].key <= entry.key) break;
+    heap_[at] = heap_[parent];
+    position_[heap_[at].vertex] = at;
     at = parent;
   }
-  heap_[at] = v;
-  position_[v] = at;
+  heap_[at] = entry;
+  position_[entry.vertex] = at;
 }
 
-void ShortestPaths::SiftDown(int at, const double* dist) {
+void ShortestPaths::SiftDown(int at, Entry entry) {
   const int n = static_cast<int>(heap_.size());
-  const std::int32_t v = heap_[at];
-  const double key = dist[v];
   for (;;) {
     const int first = 4 * at + 1;
     if (first >= n) break;
     int best = first;
-    double best_key = dist[heap_[first]];
     const int last = std::min(first + 4, n);
     for (int c = first + 1; c < last; ++c) {
-      const double k = dist[heap_[c]];
-      if (k < best_key) {
-        best_key = k;
-        best = c;
-      }
+      if (heap_[c].key < heap_[best].key) best = c;
     }
-    if (best_key >= key) break;
+    if (heap_[best].key >= entry.key) break;
     heap_[at] = heap_[best];
-    position_[heap_[at]] = at;
+    position_[heap_[at].vertex] = at;
     at = best;
   }
-  heap_[at] = v;
-  position_[v] = at;
+  heap_[at] = entry;
+  position_[entry.vertex] = at;
 }
 
 void ShortestPaths::From(int source, double* dist) {
@@ -242,33 +232,79 @@ void ShortestPaths::From(int source, double* dist) {
   const std::int32_t* indices = graph_.indices.data();
   const double* weights = graph_.weights.data();
   dist[source] = 0.0;
-  heap_.push_back(source);
+  heap_.push_back({0.0, source});
   position_[source] = 0;
   while (!heap_.empty()) {
-    const std::int32_t u = heap_[0];
+    const std::int32_t u = heap_[0].vertex;
+    const double du = heap_[0].key;
     position_[u] = kSettled;
-    const std::int32_t last = heap_.back();
+    const Entry last = heap_.back();
     heap_.pop_back();
-    if (!heap_.empty()) {
-      heap_[0] = last;
-      position_[last] = 0;
-      SiftDown(0, dist);
-    }
-    const double du = dist[u];
+    if (!heap_.empty()) SiftDown(0, last);
     for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
       const std::int32_t v = indices[e];
       const double candidate = du + weights[e];
       if (candidate < dist[v]) {
         dist[v] = candidate;
         if (position_[v] == kUnseen) {
-          heap_.push_back(v);
-          SiftUp(static_cast<int>(heap_.size()) - 1, dist);
+          heap_.push_back({candidate, v});
+          SiftUp(static_cast<int>(heap_.size()) - 1, {candidate, v});
         } else {
-          SiftUp(position_[v], dist);
+          SiftUp(position_[v], {candidate, v});
         }
       }
     }
   }
+}
+
+NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* order) {
+  const int n = graph.vertices();
+  // Breadth-first order; each component started from its lowest vertex,
+  // the first from the vertex a breadth-first search from 0 reaches last.
+  auto bfs = [&graph, n](int start, std::vector<int>& out, std::vector<int>& rank) {
+    std::size_t head = out.size();
+    rank[start] = static_cast<int>(out.size());
+    out.push_back(start);
+    while (head < out.size()) {
+      const int u = out[head++];
+      for (std::int64_t e = graph.indptr[u]; e < graph.indptr[u + 1]; ++e) {
+        const int v = CheckedVertex(graph.indices[e], n);
+        if (rank[v] < 0) {
+          rank[v] = static_cast<int>(out.size());
+          out.push_back(v);
+        }
+      }
+    }
+  };
+  std::vector<int> rank(n, -1), probe;
+  int start = 0;
+  if (n > 0) {
+    bfs(0, probe, rank);
+    start = probe.back();
+    std::fill(rank.begin(), rank.end(), -1);
+  }
+  order->clear();
+  order->reserve(n);
+  if (n > 0) bfs(start, *order, rank);
+  for (int v = 0; v < n; ++v) {
+    if (rank[v] < 0) bfs(v, *order, rank);
+  }
+  NeighbourGraph out;
+  out.indptr.reserve(n + 1);
+  out.indices.reserve(graph.indices.size());
+  out.weights.reserve(graph.weights.size());
+  out.point_index.reserve(n);
+  out.indptr.push_back(0);
+  for (int i = 0; i < n; ++i) {
+    const int old = (*order)[i];
+    for (std::int64_t e = graph.indptr[old]; e < graph.indptr[old + 1]; ++e) {
+      out.indices.push_back(rank[graph.indices[e]]);
+      out.weights.push_back(graph.weights[e]);
+    }
+    out.indptr.push_back(static_cast<std::int64_t>(out.indices.size()));
+    out.point_index.push_back(old < static_cast<int>(graph.point_index.size()) ? graph.point_index[old] : old);
+  }
+  return out;
 }
 
 void RequireConnected(const NeighbourGraph& graph, const std::string& method) {
@@ -325,9 +361,17 @@ GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string&
                                  Reporter& reporter) {
   RequireConnected(graph, method);
   const int n = graph.vertices();
+  std::vector<int> order;
+  const NeighbourGraph local = LocalityOrdered(graph, &order);
   GeodesicMatrix matrix(n, n > kDoublePrecisionGeodesicLimit);
-  ForEachSource(graph, n, reporter, method + ": geodesic distances",
-                [&matrix](int s, const double* row) { matrix.SetRow(s, row); });
+  tbb::enumerable_thread_specific<std::vector<double>> scattered(
+      [n] { return std::vector<double>(n); });
+  ForEachSource(local, n, reporter, method + ": geodesic distances",
+                [&](int s, const double* row) {
+                  std::vector<double>& out = scattered.local();
+                  for (int j = 0; j < n; ++j) out[order[j]] = row[j];
+                  matrix.SetRow(order[s], out.data());
+                });
   return matrix;
 }
 
@@ -373,21 +417,33 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
   count = std::min(count, n);
   Landmarks result;
   result.distances.resize(count, n);
+  // Work in the locality order; ties are broken by the original index.
+  std::vector<int> order;
+  const NeighbourGraph local = LocalityOrdered(graph, &order);
+  std::vector<int> rank(n);
+  for (int i = 0; i < n; ++i) rank[order[i]] = i;
   std::vector<double> row(n);
   std::vector<double> nearest(n, kInf);
-  ShortestPaths paths(graph);
-  paths.From(0, row.data());
-  int next = static_cast<int>(std::max_element(row.begin(), row.end()) - row.begin());
+  ShortestPaths paths(local);
+  auto farthest = [&order, n](const std::vector<double>& d) {
+    int best = 0;
+    for (int i = 1; i < n; ++i) {
+      if (d[i] > d[best] || (d[i] == d[best] && order[i] < order[best])) best = i;
+    }
+    return best;
+  };
+  paths.From(rank[0], row.data());
+  int next = farthest(row);
   for (int k = 0; k < count; ++k) {
     ThrowIfCancelled(reporter);
-    result.vertices.push_back(next);
+    result.vertices.push_back(order[next]);
     paths.From(next, row.data());
     float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
     for (int j = 0; j < n; ++j) {
-      out[j] = static_cast<float>(row[j]);
+      out[order[j]] = static_cast<float>(row[j]);
       nearest[j] = std::min(nearest[j], row[j]);
     }
-    next = static_cast<int>(std::max_element(nearest.begin(), nearest.end()) - nearest.begin());
+    next = farthest(nearest);
     if ((k + 1) % 16 == 0 || k + 1 == count) {
       reporter.Progress(static_cast<double>(k + 1) / count, "farthest-point landmarks");
     }

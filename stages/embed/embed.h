@@ -53,15 +53,25 @@ class ShortestPaths {
   void From(int source, double* dist);
 
  private:
-  void SiftUp(int at, const double* dist);
-  void SiftDown(int at, const double* dist);
+  struct Entry {
+    double key;
+    std::int32_t vertex;
+  };
+  void SiftUp(int at, Entry entry);
+  void SiftDown(int at, Entry entry);
 
   const NeighbourGraph& graph_;
-  // An indexed 4-ary min-heap of vertices keyed by their tentative
-  // distance; position_[v] is v's slot, kUnseen or kSettled.
-  std::vector<std::int32_t> heap_;
+  // An indexed 4-ary min-heap of (tentative distance, vertex), keys stored
+  // in the heap so that a node's children share a cache line;
+  // position_[v] is v's slot, kUnseen or kSettled.
+  std::vector<Entry> heap_;
   std::vector<std::int32_t> position_;
 };
+
+// The graph with its vertices renumbered in breadth-first order from a
+// peripheral vertex, so that neighbours are near each other in memory;
+// order[new] = old. Shortest paths over it are several times faster.
+NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* order);
 
 // Throws InputError naming the method and the first unreachable vertex (and
 // its trajectory row) when the graph has more than one connected component.
