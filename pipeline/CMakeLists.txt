@@ -11,6 +11,8 @@ set(DEMOPLAN_STAGE_REGISTRATIONS
   register_safeset.cc
   register_regions.cc
   register_plan.cc
+  register_assess.cc
+  register_report.cc
 )
 set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::ingest
@@ -22,6 +24,8 @@ set(DEMOPLAN_STAGE_LIBRARIES
   demoplan::safeset
   demoplan::regions
   demoplan::plan
+  demoplan::assess
+  demoplan::reports
 )
 
 demoplan_library(pipeline
@@ -32,7 +36,7 @@ demoplan_library(pipeline
 
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
-  SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc
+  SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc cli_assess.cc
   PUBLIC_LINK demoplan::pipeline CLI11::CLI11)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

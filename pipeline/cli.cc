@@ -16,6 +16,7 @@ std::vector<CommandDef> Commands() {
       {"inspect", "print an artifact's header and datasets", SetupInspect},
       {"verify", "re-hash every artifact in the store", SetupVerify},
       {"stage", "run one stage on artifact files, outside the driver", SetupStage},
+      {"assess", "print the skill assessment of the newest run's demonstrators", SetupAssess},
   };
 }
 

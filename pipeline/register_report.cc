@@ -1,0 +1,51 @@
+#include "pipeline/stages.h"
+#include "reports/report.h"
+#include "schemas/assessment.h"
+#include "schemas/embedding.h"
+#include "schemas/graph.h"
+#include "schemas/liftmap.h"
+#include "schemas/plans.h"
+#include "schemas/regions.h"
+#include "schemas/report.h"
+#include "schemas/residual.h"
+#include "schemas/safeset.h"
+#include "schemas/trajectories.h"
+
+namespace demoplan {
+
+StageDef ReportStage() {
+  static const std::vector<std::string> kInputs = {"denoise", "neighbours", "embed",
+                                                   "residual", "assess",     "lift",
+                                                   "safeset",  "regions",    "plan"};
+  return MakeStage<ReportOptions>(
+      "report", kReportStageVersion, kInputs, Report::kType, ReportParams(),
+      [](const StageInputs& in, const ReportOptions& options, Reporter& reporter) {
+        const Trajectories trajectories = Trajectories::FromArtifact(in.at(0));
+        const Graphs graphs = Graphs::FromArtifact(in.at(1));
+        const Embeddings embeddings = Embeddings::FromArtifact(in.at(2));
+        const Residuals residuals = Residuals::FromArtifact(in.at(3));
+        const Assessment assessment = Assessment::FromArtifact(in.at(4));
+        const LiftMapData lift = LiftMapData::FromArtifact(in.at(5));
+        const SafeSet safeset = SafeSet::FromArtifact(in.at(6));
+        const Regions regions = Regions::FromArtifact(in.at(7));
+        const Plans plans = Plans::FromArtifact(in.at(8));
+        ReportInputs inputs;
+        inputs.trajectories = &trajectories;
+        inputs.graphs = &graphs;
+        inputs.embeddings = &embeddings;
+        inputs.residuals = &residuals;
+        inputs.assessment = &assessment;
+        inputs.lift = &lift;
+        inputs.safeset = &safeset;
+        inputs.regions = &regions;
+        inputs.plans = &plans;
+        for (std::size_t i = 0; i < kInputs.size(); ++i) {
+          inputs.provenance.push_back(ProvenanceOf(kInputs[i], in.at(i)));
+        }
+        return RunReport(inputs, options, reporter).ToArtifact();
+      },
+      "figures comparing SVD, Isomap and ST-Isomap, residual variance, regions, plans and the "
+      "skill assessment; index.html and summary.json");
+}
+
+}  // namespace demoplan
