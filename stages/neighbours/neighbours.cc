@@ -529,8 +529,8 @@ class StSearch {
     tree_ = MakeTree(*cloud_, static_cast<int>(stacked_.cols()));
     examine_heads_ = options.st_exact || static_cast<int>(heads_.size()) <= kHeadRowsAlwaysExamined;
     // Each pick masks up to 2 tvwin + 1 rows of its session, of which about
-    // half lie ahead of the next session's nearest row in the list.
-    const int automatic = (options.st_K - 1) * (options.st_trivial_window + 1) + 8;
+    // a quarter lie ahead of the next session's nearest row in the list.
+    const int automatic = (options.st_K - 1) * (options.st_trivial_window + 1) / 2 + 16;
     pick_candidates_ = std::max(1, options.st_candidates > 0 ? options.st_candidates : automatic);
     spatial_candidates_ = 2 * options.k + 8;
   }

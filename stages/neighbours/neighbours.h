@@ -46,7 +46,7 @@ struct NeighboursOptions {
   bool st_spatial_edges = false;
   // Candidates per point (outside its own trivial window) taken from the
   // k-d tree over window-stacked vectors before exact windowed distances
-  // are computed; 0 chooses (K - 1)(tvwin + 1) + 8.
+  // are computed; 0 chooses (K - 1)(tvwin + 1) / 2 + 16.
   int st_candidates = 0;
   // Grow a point's candidate list until the choice is provably the one an
   // exhaustive search makes (see BuildStGraph).
