@@ -80,8 +80,10 @@ double MaxAcceleration(const Eigen::MatrixXd& q, const Eigen::VectorXd& time_s) 
 }
 
 // Time law: every segment at most as fast as the scaled per-joint velocity
-// limits allow, and the speed along the joint-space path changing by at
-// most `acceleration` (forward and backward passes), from rest to rest.
+// limits allow, the speed along the joint-space path changing by at most
+// `acceleration` (forward and backward passes) and slowing at turns so that
+// no joint's velocity changes faster than about `acceleration`; from rest to
+// rest.
 Timing TimeLaw(const Eigen::MatrixXd& q, const Eigen::VectorXd& velocity_limit, double scale,
                double acceleration) {
   Timing timing;
@@ -99,7 +101,21 @@ Timing TimeLaw(const Eigen::MatrixXd& q, const Eigen::VectorXd& velocity_limit, 
   Eigen::VectorXd speed(n);
   speed(0) = 0.0;
   speed(n - 1) = 0.0;
-  for (Eigen::Index k = 1; k + 1 < n; ++k) speed(k) = std::min(vmax(k - 1), vmax(k));
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    speed(k) = std::min(vmax(k - 1), vmax(k));
+    // Turning at a sample changes each joint's velocity by about
+    // speed * (change of the unit direction); over the time around the
+    // sample that is an acceleration of speed^2 * |change| / (mean length).
+    if (length(k - 1) > 0.0 && length(k) > 0.0) {
+      const Eigen::VectorXd turn = (q.row(k + 1) - q.row(k)).transpose() / length(k) -
+                                   (q.row(k) - q.row(k - 1)).transpose() / length(k - 1);
+      const double sharpest = turn.cwiseAbs().maxCoeff();
+      if (sharpest > 0.0) {
+        speed(k) = std::min(speed(k), std::sqrt(acceleration * 0.5 * (length(k - 1) + length(k)) /
+                                                sharpest));
+      }
+    }
+  }
   for (Eigen::Index k = 0; k + 1 < n; ++k) {
     speed(k + 1) = std::min(speed(k + 1), std::sqrt(speed(k) * speed(k) + 2.0 * acceleration * length(k)));
   }
@@ -214,7 +230,8 @@ const ParamTable<PlanOptions>& PlanParams() {
           .Double("velocity_scale", &PlanOptions::velocity_scale, 1e-6, 1.0,
                   "fraction of the velocity limits a plan may use")
           .Double("acceleration_limit", &PlanOptions::acceleration_limit, 1e-6, 1e6,
-                  "largest acceleration along the joint-space path (channel units/s^2)")
+                  "acceleration the time law allows along the path and per joint at its turns "
+                  "(channel units/s^2)")
           .Double("start_tolerance", &PlanOptions::start_tolerance, 0.0, 1e6,
                   "largest distance (channel units) between a start configuration and the "
                   "configuration lifted from its projection; 0: 5% of the demonstrations' "

@@ -34,9 +34,10 @@ struct PlanOptions {
   // none, and the fraction of the limits a plan may use.
   double velocity_limit = 1.0;
   double velocity_scale = 0.5;
-  // Largest acceleration along the joint-space path (channel units / s^2):
-  // plans start and stop at rest.
-  double acceleration_limit = 1.0;
+  // Acceleration (channel units / s^2) the time law allows along the path
+  // and, at turns of the lifted path, per joint; plans start and stop at
+  // rest. The largest finite-difference acceleration is reported per plan.
+  double acceleration_limit = 2.0;
   // A start configuration counts as inside the demonstrated area only when
   // the configuration lifted from its projection is this close to it
   // (Euclidean, channel units); 0: 5% of the demonstrations' configuration
