@@ -17,6 +17,8 @@ std::vector<CommandDef> Commands() {
       {"verify", "re-hash every artifact in the store", SetupVerify},
       {"stage", "run one stage on artifact files, outside the driver", SetupStage},
       {"assess", "print the skill assessment of the newest run's demonstrators", SetupAssess},
+      {"simulate", "write a synthetic demonstration dataset (wam-touch3, planar-slot, ...)",
+       SetupSimulate},
   };
 }
 
