@@ -9,6 +9,10 @@ StageGraph DefaultStageGraph() {
   stages.push_back(IngestStage());
   stages.push_back(DenoiseStage());
   stages.push_back(NeighboursStage());
+  stages.push_back(EmbedStage());
+  stages.push_back(LiftStage());
+  stages.push_back(SafesetStage());
+  stages.push_back(RegionsStage());
   return StageGraph(std::move(stages));
 }
 
