@@ -1,6 +1,7 @@
 #include "stages/assess/assess.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 
@@ -176,7 +177,10 @@ TEST(Assess, WithoutLabelsItRanks) {
 }
 
 TEST(Assess, OnWamTouch3ExperiencedRankAboveInexperienced) {
-  const std::string dataset = std::string(DEMOPLAN_SOURCE_DIR) + "/datasets/wam-touch3";
+  // DEMOPLAN_WAM_TOUCH3 points at another copy (e.g. one `demoplan simulate` wrote).
+  const char* elsewhere = std::getenv("DEMOPLAN_WAM_TOUCH3");
+  const std::string dataset =
+      elsewhere != nullptr ? elsewhere : std::string(DEMOPLAN_SOURCE_DIR) + "/datasets/wam-touch3";
   if (!std::filesystem::exists(dataset + "/dataset.yaml")) {
     GTEST_SKIP() << "datasets/wam-touch3 is not there";
   }
