@@ -240,6 +240,8 @@ struct DatasetCase {
   bool obstacle;
 };
 
+void PrintTo(const DatasetCase& c, std::ostream* out) { *out << c.name; }
+
 class SlotDatasets : public ::testing::TestWithParam<DatasetCase> {};
 
 TEST_P(SlotDatasets, RegionsCoverTheSafeAreaWithVisibleAcyclicExits) {
