@@ -2,6 +2,10 @@
 add_executable(neighbours_bench neighbours_bench.cc)
 target_link_libraries(neighbours_bench PRIVATE demoplan::neighbours)
 
+add_executable(plan_bench plan_bench.cc)
+target_link_libraries(plan_bench PRIVATE demoplan::pipeline demoplan::plan)
+target_compile_definitions(plan_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(embed_bench embed_bench.cc)
 target_link_libraries(embed_bench PRIVATE demoplan::embed demoplan::neighbours)
 target_compile_definitions(embed_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -16,6 +16,8 @@ std::vector<CommandDef> Commands() {
       {"inspect", "print an artifact's header and datasets", SetupInspect},
       {"verify", "re-hash every artifact in the store", SetupVerify},
       {"stage", "run one stage on artifact files, outside the driver", SetupStage},
+      {"plan", "plan from a start configuration with the newest run's regions and lift map",
+       SetupPlan},
       {"assess", "print the skill assessment of the newest run's demonstrators", SetupAssess},
       {"simulate", "write a synthetic demonstration dataset (wam-touch3, planar-slot, ...)",
        SetupSimulate},
