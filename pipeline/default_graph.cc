@@ -13,6 +13,7 @@ StageGraph DefaultStageGraph() {
   stages.push_back(LiftStage());
   stages.push_back(SafesetStage());
   stages.push_back(RegionsStage());
+  stages.push_back(PlanStage());
   return StageGraph(std::move(stages));
 }
 
