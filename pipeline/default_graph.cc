@@ -14,6 +14,9 @@ StageGraph DefaultStageGraph() {
   stages.push_back(SafesetStage());
   stages.push_back(RegionsStage());
   stages.push_back(PlanStage());
+  stages.push_back(ResidualStage());
+  stages.push_back(AssessStage());
+  stages.push_back(ReportStage());
   return StageGraph(std::move(stages));
 }
 
