@@ -3,3 +3,5 @@ demoplan_test(oracle isomap_oracle_test SOURCES isomap_oracle_test.cc
   LINK demoplan::embed demoplan::residual demoplan::neighbours)
 demoplan_test(oracle landmark_accuracy_test SOURCES landmark_accuracy_test.cc
   LINK demoplan::embed demoplan::residual demoplan::neighbours)
+demoplan_test(oracle default_dataset_test SOURCES default_dataset_test.cc
+  LINK demoplan::ingest demoplan::denoise demoplan::neighbours demoplan::embed demoplan::residual)
