@@ -5,3 +5,5 @@ demoplan_test(oracle landmark_accuracy_test SOURCES landmark_accuracy_test.cc
   LINK demoplan::embed demoplan::residual demoplan::neighbours)
 demoplan_test(oracle default_dataset_test SOURCES default_dataset_test.cc
   LINK demoplan::ingest demoplan::denoise demoplan::neighbours demoplan::embed demoplan::residual)
+demoplan_test(oracle stisomap_geodesics_test SOURCES stisomap_geodesics_test.cc
+  LINK demoplan::embed demoplan::neighbours)
