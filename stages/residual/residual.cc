@@ -118,10 +118,21 @@ const ParamTable<ResidualOptions>& ResidualParams() {
   return table;
 }
 
+// Dijkstra runs over the breadth-first renumbered graph (see
+// LocalityOrdered); rows are put back in the original order.
 struct GraphGeodesics::Workspaces {
   explicit Workspaces(const NeighbourGraph& graph)
-      : paths([&graph] { return ShortestPaths(graph); }) {}
+      : local(LocalityOrdered(graph, &order)),
+        rank(order.size()),
+        paths([this] { return ShortestPaths(local); }),
+        rows([this] { return std::vector<double>(order.size()); }) {
+    for (std::size_t i = 0; i < order.size(); ++i) rank[order[i]] = static_cast<int>(i);
+  }
+  std::vector<int> order;
+  NeighbourGraph local;
+  std::vector<int> rank;
   tbb::enumerable_thread_specific<ShortestPaths> paths;
+  tbb::enumerable_thread_specific<std::vector<double>> rows;
 };
 
 GraphGeodesics::GraphGeodesics(const NeighbourGraph& graph)
@@ -130,7 +141,10 @@ GraphGeodesics::GraphGeodesics(const NeighbourGraph& graph)
 GraphGeodesics::~GraphGeodesics() = default;
 
 void GraphGeodesics::Row(int source, double* dist) const {
-  workspaces_->paths.local().From(source, dist);
+  std::vector<double>& row = workspaces_->rows.local();
+  workspaces_->paths.local().From(workspaces_->rank[source], row.data());
+  const std::vector<int>& order = workspaces_->order;
+  for (std::size_t j = 0; j < order.size(); ++j) dist[order[j]] = row[j];
 }
 
 void MatrixDistances::Row(int source, double* dist) const {
