@@ -80,6 +80,9 @@ void Store::Put(const std::string& type, const std::string& key, Artifact& artif
   fs::remove(DigestPath(path), ignored);
   WriteArtifactFile(artifact, path);
   WriteFileAtomically(DigestPath(path), Sha256File(path) + "\n");
+  // Downstream stages see the same artifact whether it was just computed or
+  // loaded from the store.
+  artifact.set_source(path);
 }
 
 Artifact Store::Get(const std::string& type, const std::string& key) const {

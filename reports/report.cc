@@ -558,10 +558,12 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
     for (const auto& p : in.provenance) {
       rows.push_back({p.stage, p.type + " v" + std::to_string(p.schema_version), p.key,
                       Short(p.header.content_hash), std::to_string(p.header.stage_version),
-                      p.header.demoplan_version, p.header.created});
+                      p.header.demoplan_version});
     }
-    page.Table({"stage", "artifact", "cache key", "content hash", "stage version", "demoplan", "created"}, rows,
-               {false, false, false, false, true, false, false}, "Input artifacts");
+    // No creation times: the page depends on its inputs' content alone, so a
+    // re-run that reproduces them reproduces the page byte for byte.
+    page.Table({"stage", "artifact", "cache key", "content hash", "stage version", "demoplan"}, rows,
+               {false, false, false, false, true, false}, "Input artifacts");
     std::vector<std::vector<std::string>> params;
     std::set<std::string> seen;
     for (const auto& p : in.provenance) {

@@ -676,8 +676,8 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
 
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  regions.cost = {{"seconds", seconds},
-                  {"visibility_tests", sweep.visibility_tests() + merge_tests},
+  reporter.Info("decomposed in " + std::to_string(seconds) + " s");
+  regions.cost = {{"visibility_tests", sweep.visibility_tests() + merge_tests},
                   {"regions_swept", swept_count},
                   {"regions_merged", merged},
                   {"cells", grid.cells()}};

@@ -388,9 +388,13 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  area.cost = {{"sweep_seconds", sweep_seconds},
-               {"check_seconds", seconds - sweep_seconds},
-               {"configurations_swept", volume.configurations_sampled()},
+  // Timings go to the run output and record, not into the artifact: its
+  // content must depend on its inputs alone.
+  std::ostringstream timing;
+  timing << "swept volume in " << sweep_seconds << " s, cell checks in " << seconds - sweep_seconds
+         << " s";
+  reporter.Info(timing.str());
+  area.cost = {{"configurations_swept", volume.configurations_sampled()},
                {"voxel_m", options.octree_resolution_m},
                {"buffer_m", options.buffer_m},
                {"swept_voxels", volume.swept_voxels()},
@@ -407,7 +411,7 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
         << WithCommas(volume.configurations_sampled()) << " configurations; rejected "
         << WithCommas(outside) << " outside the triangulation, " << WithCommas(beyond_limits)
         << " beyond joint limits, " << WithCommas(collides) << " leaving the swept volume ("
-        << WithCommas(volume.collision_queries()) << " collision queries, " << seconds << " s)";
+        << WithCommas(volume.collision_queries()) << " collision queries)";
   area.brief = brief.str();
   return area;
 }

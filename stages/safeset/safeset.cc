@@ -90,9 +90,6 @@ std::string WithCommas(long long n) {
   return out;
 }
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 }  // namespace
 
@@ -220,7 +217,6 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
                        Reporter& reporter) {
   std::string error;
   if (!options.Check(&error)) throw InputError("safeset parameters", error);
-  const auto t0 = std::chrono::steady_clock::now();
   if (lift.data().embedding != options.embedding) {
     throw InputError("planning.embedding",
                      "the lift map was built on the '" + lift.data().embedding +
@@ -266,8 +262,7 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
         ++outside;
       }
     }
-    result.cost = {{"seconds", Seconds(t0)},
-                   {"cells", grid.cells()},
+    result.cost = {{"cells", grid.cells()},
                    {"cells_in_triangulation", liftable},
                    {"cells_within_radius", ball},
                    {"rejected_outside_triangulation", outside}};
@@ -282,7 +277,6 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     result.cost = std::move(area.cost);
     result.cost["cells"] = grid.cells();
     result.cost["cells_in_triangulation"] = liftable;
-    result.cost["seconds"] = Seconds(t0);
     summary << "robot model: " << WithCommas(result.SafeCount()) << " of "
             << WithCommas(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
             << ", cell " << cell << "); " << area.brief;
