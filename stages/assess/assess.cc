@@ -197,6 +197,20 @@ ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions
   return curve;
 }
 
+// (x - mean) / standard deviation over the entries; false (and unchanged)
+// when there are fewer than three or they do not vary.
+static bool StandardiseInPlace(std::vector<double>* values) {
+  const std::size_t n = values->size();
+  if (n < 3) return false;
+  const double mean = std::accumulate(values->begin(), values->end(), 0.0) / n;
+  double ss = 0;
+  for (double v : *values) ss += (v - mean) * (v - mean);
+  const double sd = std::sqrt(ss / (n - 1));
+  if (!(sd > 1e-12)) return false;
+  for (double& v : *values) v = (v - mean) / sd;
+  return true;
+}
+
 double RocAuc(const std::vector<double>& scores, const std::vector<bool>& positive) {
   double wins = 0;
   long pairs = 0;
@@ -254,6 +268,7 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
 
   nlohmann::json notes = nlohmann::json::array();
   const double w = options.residual_weight;
+  std::vector<double> log_retained, log_spread;
   for (std::size_t i = 0; i < names.size(); ++i) {
     reporter.Progress(static_cast<double>(i) / names.size(), "embedding " + names[i] + "'s sessions");
     if (reporter.Cancelled()) throw Cancelled();
@@ -284,10 +299,23 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
                            static_cast<double>(d.residual.size() - 1)
                      : d.residual.front();
     d.spread = spread[i];
-    d.score = -(w * std::log10(std::max(d.retained, kFloor)) +
-                (1 - w) * std::log10(std::max(std::isfinite(d.spread) ? d.spread : 1.0, kFloor)));
+    log_retained.push_back(std::log10(std::max(d.retained, kFloor)));
+    log_spread.push_back(std::log10(std::max(std::isfinite(d.spread) ? d.spread : 1.0, kFloor)));
     d.threshold = kNaN;
     result.demonstrators.push_back(std::move(d));
+  }
+  // Each term is standardised across the demonstrators assessed, so that
+  // neither dominates by its scale: the residual's logarithm spans decades
+  // where one demonstrator's curve happens to vanish, the spread's a
+  // fraction of one.
+  std::vector<double> z_retained = log_retained, z_spread = log_spread;
+  const bool standardised = StandardiseInPlace(&z_retained) && StandardiseInPlace(&z_spread);
+  if (standardised) {
+    log_retained = z_retained;
+    log_spread = z_spread;
+  }
+  for (std::size_t i = 0; i < result.demonstrators.size(); ++i) {
+    result.demonstrators[i].score = -(w * log_retained[i] + (1 - w) * log_spread[i]);
   }
   reporter.Progress(1.0, "scoring");
 
@@ -390,8 +418,10 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
     }
   }
 
-  result.score_rule = "score = -(" + Fixed(w, 2) + " log10 R + " + Fixed(1 - w, 2) +
-                      " log10 spread): R = mean residual variance R(d), d = 2.." +
+  result.score_rule = std::string("score = -(") + Fixed(w, 2) + (standardised ? " z(log10 R) + " : " log10 R + ") +
+                      Fixed(1 - w, 2) + (standardised ? " z(log10 spread))" : " log10 spread)") +
+                      (standardised ? ", z = standardised across the demonstrators assessed" : "") +
+                      ": R = mean residual variance R(d), d = 2.." +
                       std::to_string(result.dmax) +
                       ", of the demonstrator's sessions embedded alone with ST-Isomap; spread = "
                       "RMS distance of their sessions from the median path in the " +

@@ -37,10 +37,13 @@ constexpr int kAssessStageVersion = 1;
 //             the coordinate-wise median over every session at each
 //             fraction.
 //
-//   score = -( w log10 R + (1 - w) log10 S ),  w = residual_weight,
+//   score = -( w z(log10 R) + (1 - w) z(log10 S) ),  w = residual_weight,
 //
-// with R and S floored at 1e-6: higher is more skilled, and one point of
-// score is a tenfold smaller residual and spread.
+// with R and S floored at 1e-6 and z(.) each term standardised (mean 0,
+// standard deviation 1) across the demonstrators assessed, so that neither
+// term dominates by its scale; with fewer than three demonstrators, or a
+// term that does not vary, the plain logarithms are used. Higher is more
+// skilled.
 struct AssessOptions {
   // The shared embedding the spread is measured in.
   std::string embedding = "stisomap";
