@@ -4,6 +4,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -45,7 +47,8 @@ std::string Join(const Eigen::VectorXd& q) {
 class CliPlan : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    workdir_ = new std::string(::testing::TempDir() + "/cli_plan_workdir");
+    // ctest runs each test in its own process, possibly at once: one folder each.
+    workdir_ = new std::string(::testing::TempDir() + "/cli_plan_workdir_" + std::to_string(::getpid()));
     fs::remove_all(*workdir_);
     world_ = new plan_test::World(plan_test::MakeWorld());
     Store store(*workdir_);

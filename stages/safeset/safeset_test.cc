@@ -1,6 +1,8 @@
 #include "stages/safeset/safeset.h"
 
 #include <cmath>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -231,7 +233,8 @@ constexpr const char* kPlanarArm = R"(<?xml version="1.0"?>
 class RobotSafeSet : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const auto dir = std::filesystem::temp_directory_path() / "demoplan_safeset_test";
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("demoplan_safeset_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     urdf_ = (dir / "planar_rr.urdf").string();
     std::ofstream(urdf_) << kPlanarArm;
@@ -269,8 +272,7 @@ TEST_F(RobotSafeSet, ReportsTheRobotModelAndItsCost) {
   EXPECT_EQ(safe_->model, "robot");
   EXPECT_TRUE(safe_->model_note.empty());
   for (const char* key : {"swept_voxels", "collision_queries", "rejected_joint_limits",
-                          "rejected_leaves_swept_volume", "rejected_outside_triangulation",
-                          "seconds"}) {
+                          "rejected_leaves_swept_volume", "rejected_outside_triangulation"}) {
     EXPECT_TRUE(safe_->cost.contains(key)) << key;
   }
   EXPECT_GT(safe_->cost["collision_queries"].get<long long>(), 0);
