@@ -1,4 +1,5 @@
-# Filled in as the module arrives.
+# Benchmarks: built with the project, run by hand; each prints its figures
+# and the ratio against its target or peer.
 add_executable(neighbours_bench neighbours_bench.cc)
 target_link_libraries(neighbours_bench PRIVATE demoplan::neighbours)
 
@@ -9,3 +10,8 @@ target_compile_definitions(plan_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOU
 add_executable(embed_bench embed_bench.cc)
 target_link_libraries(embed_bench PRIVATE demoplan::embed demoplan::neighbours)
 target_compile_definitions(embed_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(rerun_bench rerun_bench.cc)
+target_compile_definitions(rerun_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+add_dependencies(rerun_bench demoplan)

@@ -1,2 +1,8 @@
-# Filled in as the module arrives.
+# End-to-end, command-line and oracle tests.
+foreach(name cli_test e2e_test)
+  demoplan_test(tests ${name} SOURCES ${name}.cc LINK nlohmann_json::nlohmann_json)
+  target_include_directories(tests_${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(tests_${name} PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+  add_dependencies(tests_${name} demoplan)
+endforeach()
 add_subdirectory(oracle)

@@ -1,0 +1,34 @@
+#ifndef DEMOPLAN_TESTS_CLI_RUNNER_H_
+#define DEMOPLAN_TESTS_CLI_RUNNER_H_
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace demoplan::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs the built `demoplan` with `args` (shell words) from the source tree.
+inline CommandResult Demoplan(const std::string& args) {
+  const std::string command = std::string("cd '") + DEMOPLAN_SOURCE_DIR + "' && '" +
+                              DEMOPLAN_BINARY + "' " + args + " 2>&1";
+  CommandResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  std::array<char, 4096> buffer;
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace demoplan::testing
+
+#endif  // DEMOPLAN_TESTS_CLI_RUNNER_H_

@@ -1,0 +1,126 @@
+// The command line's contract: exit codes, messages that name the place,
+// and the parameter names users' scripts rely on (DESIGN section 4).
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/cli_runner.h"
+
+namespace demoplan {
+namespace {
+
+using testing::Demoplan;
+namespace fs = std::filesystem;
+
+fs::path Scratch(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("demoplan_cli_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(Cli, HelpListsTheCommands) {
+  const auto r = Demoplan("--help");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  for (const char* command : {"run", "status", "params", "dag", "inspect", "verify", "stage"}) {
+    EXPECT_NE(r.output.find(command), std::string::npos) << command;
+  }
+}
+
+TEST(Cli, UnknownCommandOrOptionIsUsageErrorTwo) {
+  EXPECT_EQ(Demoplan("frobnicate").exit_code, 2);
+  EXPECT_EQ(Demoplan("run --no-such-option").exit_code, 2);
+}
+
+TEST(Cli, ContractParameterNamesAreDeclared) {
+  const auto r = Demoplan("params --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto params = nlohmann::json::parse(r.output);
+  std::set<std::string> names;
+  for (const auto& p : params) names.insert(p["name"].get<std::string>());
+  for (const char* name :
+       {"denoise.resample_hz", "denoise.smoother", "denoise.trim_idle", "denoise.drop_duplicates",
+        "neighbours.k", "neighbours.connect", "neighbours.st_K", "neighbours.st_window",
+        "neighbours.st_trivial_window", "neighbours.st_c_ctn", "neighbours.st_c_atn",
+        "neighbours.st_spatial_edges", "embed.dims", "embed.landmarks", "planning.embedding",
+        "safeset.model", "safeset.radius", "safeset.resolution", "regions.waypoint",
+        "plan.policy"}) {
+    EXPECT_TRUE(names.count(name)) << name << " is not declared";
+  }
+}
+
+TEST(Cli, UnknownParameterSuggestsTheNearName) {
+  const fs::path dir = Scratch("unknown");
+  const auto r = Demoplan("run --workdir " + (dir / "w").string() + " --set neighbours.kk=3");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown parameter 'neighbours.kk'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'neighbours.k'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "w" / "store")) << "a refused run wrote to the store";
+  fs::remove_all(dir);
+}
+
+TEST(Cli, OutOfRangeValueNamesParameterValueAndRange) {
+  const auto r = Demoplan("run --workdir /tmp/never --set neighbours.k=0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("neighbours.k = 0: expected an integer in [1"), std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, MalformedParamsFileNamesLine) {
+  const fs::path dir = Scratch("yaml");
+  std::ofstream(dir / "p.yaml") << "neighbours:\n  k: 10\n  st_K: [3\n";
+  const auto r = Demoplan("run --workdir " + (dir / "w").string() + " --params " +
+                          (dir / "p.yaml").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find((dir / "p.yaml").string() + ":"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("malformed YAML"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, MissingDatasetIsExitTwo) {
+  const fs::path dir = Scratch("nodataset");
+  const auto r = Demoplan("run --dataset /no/such/dataset --workdir " + (dir / "w").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/no/such/dataset"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, InspectOfANonArtifactIsExitTwo) {
+  const fs::path dir = Scratch("inspect");
+  std::ofstream(dir / "x.h5") << "not hdf5";
+  const auto r = Demoplan("inspect " + (dir / "x.h5").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("not an HDF5 file"), std::string::npos) << r.output;
+  EXPECT_EQ(Demoplan("inspect /no/such.h5").exit_code, 2);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, UnknownStageSuggestsTheNearName) {
+  const auto r = Demoplan("stage embedd --out /tmp/x.h5");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'embed'"), std::string::npos) << r.output;
+}
+
+TEST(Cli, VerifyOfAnEmptyWorkdirChecksNothing) {
+  const fs::path dir = Scratch("verify");
+  const auto r = Demoplan("verify --workdir " + dir.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("checked 0 artifacts"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DagListsEveryStageWithItsInputs) {
+  const auto r = Demoplan("dag");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* stage : {"ingest", "denoise", "neighbours", "embed", "residual", "assess", "lift",
+                            "safeset", "regions", "plan", "report"}) {
+    EXPECT_NE(r.output.find(stage), std::string::npos) << stage;
+  }
+}
+
+}  // namespace
+}  // namespace demoplan
