@@ -19,8 +19,10 @@ namespace {
 
 const std::string kSource = DEMOPLAN_SOURCE_DIR;
 const std::string kWam = kSource + "/datasets/robots/wam7/wam7.urdf";
-const std::string kPanda = "/work/shared/robots/franka_panda/panda_relpaths.urdf";
-const std::string kIiwa = "/work/shared/robots/kuka_iiwa14_drake/iiwa14_spheres_collision.urdf";
+// The third-party test models sit in shared/ beside the checkout.
+const std::string kShared = std::string(DEMOPLAN_SOURCE_DIR) + "/../shared/robots";
+const std::string kPanda = kShared + "/franka_panda/panda_relpaths.urdf";
+const std::string kIiwa = kShared + "/kuka_iiwa14_drake/iiwa14_spheres_collision.urdf";
 constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Vector3d ToolPosition(const RobotModel& model, const Eigen::VectorXd& q,
@@ -369,7 +371,7 @@ TEST(RobotModel, MissingCollisionMeshIsAnError) {
 TEST(RobotModel, MissingVisualMeshIsOnlyAWarning) {
   TempDir dir;
   const std::string path =
-      dir.Write("one.urdf", OneLink("absent.dae", "/work/shared/robots/franka_panda/meshes/collision/link1.stl"));
+      dir.Write("one.urdf", OneLink("absent.dae", kShared + "/franka_panda/meshes/collision/link1.stl"));
   const RobotModel model = RobotModel::Load(path);
   EXPECT_EQ(model.dof(), 1);
   ASSERT_EQ(model.warnings().size(), 1u);
