@@ -91,6 +91,10 @@ TEST_F(EndToEnd, SummaryHoldsTheContractFigures) {
   for (const char* key : {"attempted", "succeeded", "margins", "lengths"}) {
     EXPECT_TRUE(summary["plans"].contains(key)) << key;
   }
+  // Every plan from a demonstration start or a safe cell has every lifted
+  // sample inside the safe area and the joint limits, or it would not count.
+  EXPECT_GT(summary["plans"]["attempted"].get<int>(), 0);
+  EXPECT_EQ(summary["plans"]["succeeded"], summary["plans"]["attempted"]);
   ASSERT_FALSE(summary["assessment"].empty());
   for (const auto& a : summary["assessment"]) {
     for (const char* key : {"demonstrator", "sessions", "label", "score", "level"}) {
