@@ -13,6 +13,16 @@
 
 namespace demoplan {
 
+// The shared parameter `planning.embedding`: the embedding whose first two
+// coordinates are the planning space. Every stage that works in the
+// planning space declares it with these choices and this meaning.
+inline const std::vector<std::string>& PlanningEmbeddingChoices() {
+  static const std::vector<std::string> choices = {"svd", "isomap", "stisomap"};
+  return choices;
+}
+inline constexpr const char* kPlanningEmbeddingMeaning =
+    "the embedding whose first two coordinates are the planning space";
+
 // One method's embedding of the trajectory samples.
 struct MethodEmbedding {
   // Points x dmax; column d holds coordinate d (descending eigenvalue).

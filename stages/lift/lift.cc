@@ -44,9 +44,8 @@ bool LiftOptions::Check(std::string* error) const {
 const ParamTable<LiftOptions>& LiftParams() {
   static const ParamTable<LiftOptions> table =
       ParamTable<LiftOptions>("lift")
-          .Choice("planning.embedding", &LiftOptions::planning_embedding,
-                  {"svd", "isomap", "stisomap"},
-                  "the embedding whose first two coordinates are the planning space")
+          .Choice("planning.embedding", &LiftOptions::planning_embedding, PlanningEmbeddingChoices(),
+                  kPlanningEmbeddingMeaning)
           .Double("merge_tolerance", &LiftOptions::merge_tolerance, 0.0, 1e-3,
                   "planning-space points closer than this fraction of the planning space's "
                   "extent become one vertex, their configurations averaged")

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "schemas/embedding.h"
 #include "schemas/error.h"
 
 namespace demoplan {
@@ -216,9 +217,8 @@ bool PlanOptions::Check(std::string* error) const {
 const ParamTable<PlanOptions>& PlanParams() {
   static const ParamTable<PlanOptions> table =
       ParamTable<PlanOptions>("plan")
-          .Choice("planning.embedding", &PlanOptions::planning_embedding,
-                  {"svd", "isomap", "stisomap"},
-                  "the embedding whose first two coordinates are the planning space")
+          .Choice("planning.embedding", &PlanOptions::planning_embedding, PlanningEmbeddingChoices(),
+                  kPlanningEmbeddingMeaning)
           .Choice("policy", &PlanOptions::policy, {"refuse", "nearest-region", "nearest-safe"},
                   "a start outside every region: refuse and ask for an operator, move toward "
                   "the nearest region, or execute the nearest safe point's action")

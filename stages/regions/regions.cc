@@ -13,6 +13,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/convex_hull_2.h>
 
+#include "schemas/embedding.h"
 #include "schemas/error.h"
 #include "stages/regions/grid_geometry.h"
 #include "stages/regions/region_polygons.h"
@@ -55,9 +56,8 @@ bool RegionsOptions::Check(std::string* error) const {
 const ParamTable<RegionsOptions>& RegionsParams() {
   static const ParamTable<RegionsOptions> table =
       ParamTable<RegionsOptions>("regions")
-          .Choice("planning.embedding", &RegionsOptions::embedding,
-                  {"svd", "isomap", "stisomap"},
-                  "the embedding whose first two coordinates are the planning space")
+          .Choice("planning.embedding", &RegionsOptions::embedding, PlanningEmbeddingChoices(),
+                  kPlanningEmbeddingMeaning)
           .Choice("waypoint", &RegionsOptions::waypoint, {"centre", "nearest", "compromise"},
                   "the point of a region's exit boundary its control law aims at: the centre "
                   "(safest), the nearest visible point (shortest), or a compromise that "

@@ -44,9 +44,8 @@ bool SafeSetOptions::Check(std::string* error) const {
 const ParamTable<SafeSetOptions>& SafeSetParams() {
   static const ParamTable<SafeSetOptions> table =
       ParamTable<SafeSetOptions>("safeset")
-          .Choice("planning.embedding", &SafeSetOptions::embedding,
-                  {"svd", "isomap", "stisomap"},
-                  "the embedding whose first two coordinates are the planning space")
+          .Choice("planning.embedding", &SafeSetOptions::embedding, PlanningEmbeddingChoices(),
+                  kPlanningEmbeddingMeaning)
           .Choice("model", &SafeSetOptions::model, {"ball", "robot"},
                   "robot: a cell is safe when the configuration lifted from it keeps the "
                   "robot inside the workspace swept during the demonstrations and inside its "
