@@ -53,8 +53,15 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int n = argc > 1 ? std::atoi(argv[1]) : 100000;
-  const int sessions = argc > 2 ? std::atoi(argv[2]) : 20;
+  int n = 100000, sessions = 20;
+  char* end = nullptr;
+  if (argc > 1) n = static_cast<int>(std::strtol(argv[1], &end, 10));
+  if (argc > 1 && (*end != '\0' || n < 1)) n = -1;
+  if (argc > 2) sessions = static_cast<int>(std::strtol(argv[2], &end, 10));
+  if (argc > 3 || n < 1 || sessions < 1 || (argc > 2 && *end != '\0') || sessions > n) {
+    std::fprintf(stderr, "usage: neighbours_bench [N points, default 100000] [sessions, default 20]\n");
+    return 2;
+  }
   const demoplan::Trajectories t = Synthesize(n, sessions);
   const demoplan::NeighboursOptions options;
   const Eigen::MatrixXd points = demoplan::NeighbourSpace(t, options);
@@ -78,7 +85,7 @@ int main(int argc, char** argv) {
               "%.1f%% certified, %d retries\n",
               st_s, n / st_s, static_cast<long long>(st.edges() / 2), st.correspondences.size(),
               100.0 * st.connectivity.value("st_certified", 0.0), st.connectivity.value("st_retries", 0));
-  std::printf("  both     %8.3f s  %12.0f points/s  (target: N = 100,000 under 10 s)\n", total_s,
-              n / total_s);
+  std::printf("  both     %8.3f s  %12.0f points/s  (target: N = 100,000 under 10 s%s)\n", total_s,
+              n / total_s, n == 100000 ? (total_s < 10 ? ": met" : ": missed") : "");
   return 0;
 }
