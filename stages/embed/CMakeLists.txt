@@ -3,4 +3,4 @@ demoplan_library(embed
   PUBLIC_LINK demoplan::schemas
   PRIVATE_LINK TBB::tbb Spectra::Spectra)
 
-demoplan_test(embed embed_test SOURCES embed_test.cc LINK demoplan::embed)
+demoplan_test(embed embed_test SOURCES embed_test.cc LINK demoplan::embed TBB::tbb)

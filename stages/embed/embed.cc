@@ -1,5 +1,7 @@
 #include "stages/embed/embed.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -38,29 +40,98 @@ void ThrowIfCancelled(Reporter& reporter) {
   if (reporter.Cancelled()) throw Cancelled();
 }
 
-// Runs fn(source, row) for every source in [0, n) in parallel, in chunks so
-// that progress is reported and cancellation polled from this thread.
-template <class Fn>
-void ForEachSource(const NeighbourGraph& graph, int n, Reporter& reporter, const std::string& what,
-                   Fn fn) {
-  const int V = graph.vertices();
-  tbb::enumerable_thread_specific<ShortestPaths> paths([&graph] { return ShortestPaths(graph); });
-  tbb::enumerable_thread_specific<std::vector<double>> rows([V] { return std::vector<double>(V); });
-  const int chunk = std::max(64, n / 50);
-  for (int begin = 0; begin < n; begin += chunk) {
-    ThrowIfCancelled(reporter);
-    const int end = std::min(n, begin + chunk);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 4), [&](const tbb::blocked_range<int>& r) {
-      ShortestPaths& sp = paths.local();
-      std::vector<double>& row = rows.local();
-      for (int s = r.begin(); s < r.end(); ++s) {
-        sp.From(s, row.data());
-        fn(s, row.data());
-      }
-    });
-    reporter.Progress(static_cast<double>(end) / n, what);
-  }
+// Sources of the all-pairs computation are taken in a fixed pseudo-random
+// order, in batches of this many; a source may reuse the rows of earlier
+// batches only. The schedule does not depend on the thread count, so the
+// result does not either.
+constexpr int kGeodesicBatch = 64;
+
+// A fixed pseudo-random permutation of 0..n-1 (Fisher-Yates over splitmix64),
+// the same on every platform.
+std::vector<int> ScatteredOrder(int n) {
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::uint64_t state = 0x5eed0f15eedULL;
+  auto next = [&state] {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  };
+  for (int i = n - 1; i > 0; --i) std::swap(order[i], order[next() % static_cast<std::uint64_t>(i + 1)]);
+  return order;
 }
+
+// Dijkstra from one source that reuses finished rows of the geodesic matrix.
+// When a vertex u whose row is finished is settled at distance d(s, u), every
+// vertex t gets d(s, u) + D(u, t) as an upper bound and u's edges are not
+// expanded: each t whose shortest path passes through u then holds its final
+// distance, and so does every vertex behind it, so none of them needs to be
+// settled. A vertex lowered that way is left out of the heap (its stale
+// entry is skipped); one whose true path avoids every finished row is
+// reached by ordinary relaxation. Once finished rows surround the source,
+// only the few vertices between them are settled.
+class ReusingShortestPaths {
+ public:
+  ReusingShortestPaths(const NeighbourGraph& graph, const GeodesicMatrix& matrix,
+                       const std::vector<char>& finished)
+      : graph_(graph), matrix_(matrix), finished_(finished) {}
+
+  void From(int source, double* dist) {
+    const int n = graph_.vertices();
+    std::fill(dist, dist + n, kInf);
+    heap_.clear();
+    dist[source] = 0.0;
+    heap_.push_back({0.0, source});
+    const std::int64_t* indptr = graph_.indptr.data();
+    const std::int32_t* indices = graph_.indices.data();
+    const double* weights = graph_.weights.data();
+    while (!heap_.empty()) {
+      std::pop_heap(heap_.begin(), heap_.end(), Later);
+      const Entry top = heap_.back();
+      heap_.pop_back();
+      if (top.key != dist[top.vertex]) continue;  // lowered since it was pushed
+      const int u = top.vertex;
+      if (finished_[u]) {
+        if (matrix_.single_precision()) {
+          LowerThrough(top.key, matrix_.RowF(u), dist, n);
+        } else {
+          LowerThrough(top.key, matrix_.RowD(u), dist, n);
+        }
+        continue;
+      }
+      for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
+        const std::int32_t v = indices[e];
+        const double candidate = top.key + weights[e];
+        if (candidate < dist[v]) {
+          dist[v] = candidate;
+          heap_.push_back({candidate, v});
+          std::push_heap(heap_.begin(), heap_.end(), Later);
+        }
+      }
+    }
+  }
+
+ private:
+  struct Entry {
+    double key;
+    std::int32_t vertex;
+  };
+  // dist[t] = min(dist[t], through + row[t]) for every t.
+  template <class T>
+  static void LowerThrough(double through, const T* row, double* dist, int n) {
+    for (int t = 0; t < n; ++t) {
+      const double candidate = through + static_cast<double>(row[t]);
+      dist[t] = candidate < dist[t] ? candidate : dist[t];
+    }
+  }
+  static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
+
+  const NeighbourGraph& graph_;
+  const GeodesicMatrix& matrix_;
+  const std::vector<char>& finished_;
+  std::vector<Entry> heap_;
+};
 
 // y = -1/2 J D^2 J x without forming J D^2 J: centre x, multiply by the
 // squared distances, centre the result.
@@ -339,6 +410,23 @@ void RequireConnected(const NeighbourGraph& graph, const std::string& method) {
                        "neighbours.connect to connect or largest, or raise neighbours.k");
 }
 
+template <class T>
+T* LargeBlockAllocator<T>::allocate(std::size_t count) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  const std::size_t bytes = count * sizeof(T);
+  void* p = nullptr;
+  if (bytes >= 2 * kHugePage) {
+    p = std::aligned_alloc(kHugePage, (bytes + kHugePage - 1) / kHugePage * kHugePage);
+    if (p) madvise(p, bytes, MADV_HUGEPAGE);  // advice only: failure is harmless
+  } else {
+    p = std::malloc(std::max<std::size_t>(bytes, 1));
+  }
+  if (!p) throw std::bad_alloc();
+  return static_cast<T*>(p);
+}
+template struct LargeBlockAllocator<float>;
+template struct LargeBlockAllocator<double>;
+
 GeodesicMatrix::GeodesicMatrix(int n, bool single_precision) : n_(n), single_(single_precision) {
   const std::size_t cells = static_cast<std::size_t>(n) * n;
   if (single_) {
@@ -357,21 +445,64 @@ void GeodesicMatrix::SetRow(int i, const double* dist) {
   }
 }
 
+void GeodesicMatrix::SymmetriseByMinimum() {
+  constexpr int kBlock = 64;
+  const int blocks = (n_ + kBlock - 1) / kBlock;
+  auto symmetrise = [this](auto* m, int bi, int bj) {
+    const std::size_t n = static_cast<std::size_t>(n_);
+    for (int i = bi * kBlock; i < std::min(n_, (bi + 1) * kBlock); ++i) {
+      const int j_begin = bj * kBlock, j_end = std::min(bi == bj ? i : n_, (bj + 1) * kBlock);
+      for (int j = j_begin; j < j_end; ++j) {
+        auto& a = m[i * n + j];
+        auto& b = m[j * n + i];
+        a = b = std::min(a, b);
+      }
+    }
+  };
+  tbb::parallel_for(0, blocks, [&](int bi) {
+    for (int bj = 0; bj <= bi; ++bj) {
+      if (single_) {
+        symmetrise(f_.data(), bi, bj);
+      } else {
+        symmetrise(d_.data(), bi, bj);
+      }
+    }
+  });
+}
+
 GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
                                  Reporter& reporter) {
   RequireConnected(graph, method);
   const int n = graph.vertices();
-  std::vector<int> order;
-  const NeighbourGraph local = LocalityOrdered(graph, &order);
   GeodesicMatrix matrix(n, n > kDoublePrecisionGeodesicLimit);
-  tbb::enumerable_thread_specific<std::vector<double>> scattered(
-      [n] { return std::vector<double>(n); });
-  ForEachSource(local, n, reporter, method + ": geodesic distances",
-                [&](int s, const double* row) {
-                  std::vector<double>& out = scattered.local();
-                  for (int j = 0; j < n; ++j) out[order[j]] = row[j];
-                  matrix.SetRow(order[s], out.data());
-                });
+  std::vector<char> finished(n, 0);
+  const std::vector<int> sources = ScatteredOrder(n);
+  tbb::enumerable_thread_specific<ReusingShortestPaths> paths(
+      [&] { return ReusingShortestPaths(graph, matrix, finished); });
+  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  const std::string what = method + ": geodesic distances";
+  const int report_every = std::max(kGeodesicBatch, n / 50);
+  for (int begin = 0, reported = 0; begin < n; begin += kGeodesicBatch) {
+    ThrowIfCancelled(reporter);
+    const int end = std::min(n, begin + kGeodesicBatch);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+      ReusingShortestPaths& sp = paths.local();
+      std::vector<double>& row = rows.local();
+      for (int q = r.begin(); q < r.end(); ++q) {
+        sp.From(sources[q], row.data());
+        matrix.SetRow(sources[q], row.data());
+      }
+    });
+    for (int q = begin; q < end; ++q) finished[sources[q]] = 1;
+    if (end - reported >= report_every || end == n) {
+      reporter.Progress(static_cast<double>(end) / n, what);
+      reported = end;
+    }
+  }
+  // (i, j) and (j, i) were summed along different paths or in a different
+  // order; both bound the same distance from above (up to rounding), so the
+  // smaller is kept.
+  matrix.SymmetriseByMinimum();
   return matrix;
 }
 

@@ -2,6 +2,9 @@
 #define DEMOPLAN_STAGES_EMBED_EMBED_H_
 
 #include <cstdint>
+#include <cstdlib>
+#include <new>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -77,8 +80,32 @@ NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* or
 // its trajectory row) when the graph has more than one connected component.
 void RequireConnected(const NeighbourGraph& graph, const std::string& method);
 
+// Allocates large blocks on transparent huge pages where the kernel offers
+// them (madvise): an N x N geodesic matrix otherwise costs one page fault
+// per 4 KiB, which dominates filling it on virtual machines.
+template <class T>
+struct LargeBlockAllocator {
+  using value_type = T;
+  LargeBlockAllocator() = default;
+  template <class U>
+  LargeBlockAllocator(const LargeBlockAllocator<U>&) {}
+  T* allocate(std::size_t count);
+  void deallocate(T* p, std::size_t) { std::free(p); }
+  // Elements are left uninitialised: the first write touches the page, and
+  // rows are written in parallel.
+  template <class U>
+  void construct(U*) noexcept {}
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <class U>
+  bool operator==(const LargeBlockAllocator<U>&) const { return true; }
+};
+
 // A dense symmetric matrix of geodesic distances, stored as float32 (large
-// N) or float64. Row-major; element (i, j) of an n x n matrix.
+// N) or float64. Row-major; element (i, j) of an n x n matrix. A new
+// matrix's elements are unset until its rows are written.
 class GeodesicMatrix {
  public:
   GeodesicMatrix() = default;
@@ -94,22 +121,31 @@ class GeodesicMatrix {
   const double* RowD(int i) const { return d_.data() + static_cast<std::size_t>(i) * n_; }
   // Copies a row of double distances in.
   void SetRow(int i, const double* dist);
+  // Sets (i, j) and (j, i) to the smaller of the two.
+  void SymmetriseByMinimum();
   std::size_t Bytes() const { return f_.size() * sizeof(float) + d_.size() * sizeof(double); }
 
  private:
   int n_ = 0;
   bool single_ = false;
-  std::vector<float> f_;
-  std::vector<double> d_;
+  std::vector<float, LargeBlockAllocator<float>> f_;
+  std::vector<double, LargeBlockAllocator<double>> d_;
 };
 
 // Above this many vertices geodesic matrices are stored as float32 (their
 // relative rounding, 6e-8, is far below what the data carries).
 constexpr int kDoublePrecisionGeodesicLimit = 4096;
 
-// Every pairwise geodesic distance, Dijkstra from each vertex in parallel
-// (TBB). Throws InputError when the graph is disconnected; `method` names
-// the graph in that message.
+// Every pairwise geodesic distance: Dijkstra from each vertex, in parallel
+// (TBB) over batches of sources taken in a fixed scattered order, each
+// search reusing the rows of earlier batches (a settled vertex with a
+// finished row bounds every distance through it at once, so once finished
+// rows surround a source only the vertices between them are settled).
+// Exact: the reuse changes which sums are formed, not the distances, beyond
+// rounding; with float32 storage the reused rows carry its rounding (relative
+// differences of a few 1e-7 from float64 Dijkstra). Deterministic, and
+// independent of the thread count. Throws InputError when the graph is
+// disconnected; `method` names the graph in that message.
 GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
                                  Reporter& reporter);
 

@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "schemas/error.h"
 #include "tests/fixtures/graphs.h"
@@ -88,6 +89,46 @@ TEST(Embed, AllPairsGeodesicsAreSymmetricAndMatchBruteForce) {
     for (int j = 0; j < 200; ++j) {
       ASSERT_NEAR(d(i, j), expected(i, j), 1e-12 * (1 + expected(i, j)));
     }
+  }
+}
+
+// Above kDoublePrecisionGeodesicLimit the rows reused by the all-pairs
+// search are float32: every distance must still equal a plain float64
+// Dijkstra to float32 accuracy, and the matrix must be exactly symmetric.
+TEST(Embed, AllPairsGeodesicsInFloat32EqualPlainDijkstra) {
+  const int n = kDoublePrecisionGeodesicLimit + 500;
+  const Eigen::MatrixXd x = RandomPoints(n, 2, 5);
+  const NeighbourGraph g = KnnGraph(x, 7);
+  const GeodesicMatrix d = AllPairsGeodesics(g, "isomap", SilentReporter());
+  ASSERT_TRUE(d.single_precision());
+  ShortestPaths paths(g);
+  std::vector<double> row(n);
+  double worst = 0;
+  for (int s = 0; s < n; s += 37) {
+    paths.From(s, row.data());
+    for (int j = 0; j < n; ++j) {
+      if (j != s) worst = std::max(worst, std::abs(d(s, j) - row[j]) / row[j]);
+    }
+  }
+  EXPECT_LT(worst, 2e-6);
+  for (int i = 0; i < n; i += 13) {
+    for (int j = 0; j < n; ++j) ASSERT_EQ(d(i, j), d(j, i)) << i << ", " << j;
+  }
+}
+
+// The batches of sources are fixed, so one thread and all threads give the
+// same bytes.
+TEST(Embed, AllPairsGeodesicsDoNotDependOnTheThreadCount) {
+  const Eigen::MatrixXd x = RandomPoints(900, 3, 8);
+  const NeighbourGraph g = KnnGraph(x, 6);
+  const GeodesicMatrix all = AllPairsGeodesics(g, "isomap", SilentReporter());
+  GeodesicMatrix one;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = AllPairsGeodesics(g, "isomap", SilentReporter());
+  }
+  for (int i = 0; i < 900; ++i) {
+    for (int j = 0; j < 900; ++j) ASSERT_EQ(one(i, j), all(i, j)) << i << ", " << j;
   }
 }
 
@@ -233,7 +274,9 @@ TEST(Embed, SvdKeepsTheProjectionForNewPoints) {
   // Eigenvalues are the coordinate variances, descending; axes beyond 4 are zero.
   for (int d = 0; d < 4; ++d) {
     EXPECT_NEAR(e.eigenvalues[d], e.coords.col(d).squaredNorm() / 499, 1e-9 * e.eigenvalues[0]);
-    if (d > 0) EXPECT_GE(e.eigenvalues[d - 1], e.eigenvalues[d]);
+    if (d > 0) {
+      EXPECT_GE(e.eigenvalues[d - 1], e.eigenvalues[d]);
+    }
   }
   EXPECT_EQ(e.eigenvalues[4], 0);
   EXPECT_EQ(e.coords.col(5).norm(), 0);
