@@ -480,25 +480,35 @@ SimulateResult SimulatePlanar(const SimulateOptions& o, const fs::path& out, boo
   fs::create_directories(out / "sessions");
   SimulateResult result;
   std::ostringstream yaml;
-  yaml << Header(o, std::string("planar two-link arm, mouse-drag demonstrations from random "
-                                "places near the bottom of the workspace into a slot near the "
-                                "top (slot mouth at (0, 0.70) m, bottom at (0, 0.84) m)") +
-                        (obstacle ? "; a disc obstacle of radius 0.08 m at (0, 0.52) m, passed "
-                                    "on both sides"
-                                  : "") +
-                        "; two styles, direct and stepwise")
+  const std::string slot = "a slot near the top (slot mouth at (0, 0.70) m, bottom at (0, 0.84) m)";
+  yaml << Header(o, obstacle ? "planar two-link arm, mouse-drag demonstrations from a common start "
+                               "area below a disc obstacle of radius 0.08 m at (0, 0.52) m into " +
+                                   slot + "; direct drags, half passing the obstacle on the left, "
+                                   "half on the right"
+                             : "planar two-link arm, mouse-drag demonstrations from random places "
+                               "near the bottom of the workspace into " + slot +
+                                   "; two styles, direct and stepwise")
        << "task: " << (obstacle ? "slot-around-obstacle" : "slot") << "\n"
        << "robot_urdf: " << Rel(urdf, out) << "\n"
        << "channels:\n";
   for (const auto& name : arm.joint_names()) yaml << "  - {name: " << name << ", unit: rad}\n";
   yaml << "sessions:\n";
+  // Around the obstacle one style, direct, twice as many drags: two
+  // styles would give ST-Isomap's first two axes to progress and style,
+  // folding the two sides of the obstacle onto one another.
   const char* styles[2] = {"direct", "stepwise"};
-  for (int style = 0; style < 2; ++style) {
-    for (int s = 0; s < o.sessions_per_style; ++s) {
+  const int style_count = obstacle ? 1 : 2;
+  const int sessions_per_style = obstacle ? 2 * o.sessions_per_style : o.sessions_per_style;
+  for (int style = 0; style < style_count; ++style) {
+    for (int s = 0; s < sessions_per_style; ++s) {
       Random r = rng.Child(100 * style + s);
       const double side = s % 2 == 0 ? -1.0 : 1.0;
-      const double start_x = obstacle ? side * r.Uniform(0.05, 0.35) : r.Uniform(-0.35, 0.35);
-      const Eigen::Vector2d start(start_x, r.Uniform(0.30, 0.40));
+      // Around the obstacle the drags start together below it, part to
+      // either side and meet again at the slot: the demonstrated area
+      // closes around the obstacle (a hole), as the paper describes.
+      const double start_x = obstacle ? r.Uniform(-0.05, 0.05) : r.Uniform(-0.35, 0.35);
+      const double start_y = obstacle ? r.Uniform(0.24, 0.30) : r.Uniform(0.30, 0.40);
+      const Eigen::Vector2d start(start_x, start_y);
       // Via points of the cursor; each leg of a stepwise drag ends at rest.
       std::vector<std::vector<Eigen::Vector2d>> legs;
       if (style == 0) {
@@ -513,13 +523,7 @@ SimulateResult SimulatePlanar(const SimulateOptions& o, const fs::path& out, boo
         via.push_back(bottom);
         legs.push_back(via);
       } else {
-        const double x_pass = obstacle ? side * (pass_x + r.Uniform(0.0, 0.04)) : 0.0;
-        const double y_turn = obstacle ? 0.65 + r.Normal(0.01) : start.y();
-        legs.push_back({start, {x_pass, start.y()}});
-        if (obstacle) {
-          legs.push_back({{x_pass, start.y()}, {x_pass, y_turn}});
-          legs.push_back({{x_pass, y_turn}, {0.0, y_turn}});
-        }
+        legs.push_back({start, {0.0, start.y()}});
         legs.push_back({legs.back().back(), mouth});
         legs.push_back({mouth, bottom});
       }
@@ -637,7 +641,8 @@ const ParamTable<SimulateOptions>& SimulateParams() {
           .Double("inexperienced_slowdown", &O::inexperienced_slowdown, 0.1, 10,
                   "wam-touch3: how much longer the inexperienced take")
           .Int("sessions_per_style", &O::sessions_per_style, 1, 1000,
-               "planar-slot: sessions of each style (direct, stepwise)")
+               "planar-slot: sessions of each style (direct, stepwise); planar-slot-obstacle: "
+               "twice this many direct drags, alternating sides")
           .Double("cursor_speed_m_s", &O::cursor_speed_m_s, 0.01, 10,
                   "planar-slot: mean cursor speed (m/s)")
           .Double("pixel_m", &O::pixel_m, 1e-6, 0.1, "planar-slot: cursor resolution (m)")

@@ -22,8 +22,10 @@ namespace demoplan {
 //    dragged from a random place near the bottom of the workspace into a
 //    slot near the top (the paper's figure 3), in two styles: one smooth
 //    sweep ("direct") or deliberate axis-aligned drags ("stepwise").
-//  - planar-slot-obstacle: the same with a round obstacle in the middle;
-//    half the demonstrations pass it on the left, half on the right.
+//  - planar-slot-obstacle: the same with a round obstacle in the middle,
+//    direct drags only. They start together below it; half pass it on the
+//    left, half on the right, and they meet again at the slot, so the
+//    demonstrated area has a hole.
 struct SimulateOptions {
   std::string scenario = "wam-touch3";
   int seed = 1;
@@ -61,8 +63,8 @@ struct SimulateOptions {
   double motion_s = 3.4;
   double inexperienced_slowdown = 1.3;
 
-  // planar-slot: sessions per style, cursor speed (m/s), pixel size (m) and
-  // hand jitter (m).
+  // planar-slot: sessions per style (planar-slot-obstacle: twice as many
+  // direct drags), cursor speed (m/s), pixel size (m) and hand jitter (m).
   int sessions_per_style = 10;
   double cursor_speed_m_s = 0.35;
   double pixel_m = 0.001;
