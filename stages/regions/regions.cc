@@ -133,51 +133,54 @@ struct GoalRegion {
 // The goal (the paper: "the region containing the endpoints of all example
 // trajectories"): the safe cells within `margin` of the convex hull of the
 // end points, kept where they connect, inside that set, to an end point's
-// cell. An end point in an unsafe cell contributes the nearest safe cell
-// within the margin instead.
-GoalRegion BuildGoal(const SafeSet& safe_set, double margin, Reporter& reporter) {
+// cell. An end point in an unsafe cell stands in the nearest safe cell
+// instead, if one lies within `reach`: end points often coincide at a tip
+// of the embedding thinner than a cell, whose cell centres fall outside the
+// lift triangulation.
+GoalRegion BuildGoal(const SafeSet& safe_set, double margin, double reach, Reporter& reporter) {
   const PlanningGrid& grid = safe_set.grid;
+  std::vector<int> safe_cells;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (safe_set.Safe(c)) safe_cells.push_back(c);
+  }
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   std::vector<K::Point_2> ends, hull_points;
+  std::vector<int> seeds;
+  int moved = 0;
+  double farthest_move = 0.0;
   for (int s = 0; s < safe_set.demos.demos(); ++s) {
-    const Eigen::Vector2d e = safe_set.demos.End(s);
+    Eigen::Vector2d e = safe_set.demos.End(s);
+    int c = grid.CellOf(e);
+    if (c < 0 || !safe_set.Safe(c)) {
+      int best = -1;
+      double best_d = reach;
+      for (int k : safe_cells) {
+        const double d = (grid.Centre(k) - e).norm();
+        if (d <= best_d) best = k, best_d = d;
+      }
+      if (best < 0) continue;
+      c = best;
+      e = grid.Centre(best);
+      ++moved;
+      farthest_move = std::max(farthest_move, best_d);
+    }
+    seeds.push_back(c);
     ends.emplace_back(e.x(), e.y());
+  }
+  if (seeds.empty()) {
+    throw InputError("regions.goal_margin",
+                     "no demonstration end point lies in or near the safe area (none within " +
+                         std::to_string(reach) + " of a safe cell); widen regions.goal_margin "
+                         "or the safe set (safeset.radius)");
   }
   CGAL::convex_hull_2(ends.begin(), ends.end(), std::back_inserter(hull_points));
   std::vector<Eigen::Vector2d> hull;
   for (const auto& p : hull_points) hull.emplace_back(p.x(), p.y());
-
   std::vector<std::uint8_t> candidate(grid.cells(), 0);
-  for (int c = 0; c < grid.cells(); ++c) {
-    if (safe_set.Safe(c) && DistanceToHull(hull, grid.Centre(c)) <= margin) candidate[c] = 1;
+  for (int c : safe_cells) {
+    if (DistanceToHull(hull, grid.Centre(c)) <= margin) candidate[c] = 1;
   }
-  // Seeds: each end point's cell, or the nearest candidate cell to it.
-  std::vector<int> seeds;
-  int moved = 0;
-  for (int s = 0; s < safe_set.demos.demos(); ++s) {
-    const Eigen::Vector2d e = safe_set.demos.End(s);
-    const int c = grid.CellOf(e);
-    if (c >= 0 && candidate[c]) {
-      seeds.push_back(c);
-      continue;
-    }
-    int best = -1;
-    double best_d = margin + grid.cell;
-    for (int k = 0; k < grid.cells(); ++k) {
-      if (!candidate[k]) continue;
-      const double d = (grid.Centre(k) - e).norm();
-      if (d <= best_d) best = k, best_d = d;
-    }
-    if (best >= 0) {
-      seeds.push_back(best);
-      ++moved;
-    }
-  }
-  if (seeds.empty()) {
-    throw InputError("regions.goal_margin",
-                     "no demonstration end point lies in or near the safe area; widen "
-                     "regions.goal_margin or the safe set (safeset.radius)");
-  }
+  for (int c : seeds) candidate[c] = 1;
   std::vector<double> distance;
   std::vector<int> parent;
   GridDijkstra(grid, candidate, seeds, &distance, &parent);
@@ -190,10 +193,11 @@ GoalRegion BuildGoal(const SafeSet& safe_set, double margin, Reporter& reporter)
        << safe_set.demos.demos() << " demonstration end points (" << hull.size()
        << " hull vertices), connected to an end point";
   if (moved > 0) {
-    text << "; " << moved << " end point(s) in unsafe cells replaced by the nearest safe cell";
-    reporter.Warn(std::to_string(moved) +
-                  " demonstration end point(s) lie outside the safe area; the goal uses the "
-                  "nearest safe cells");
+    text << "; " << moved << " end point(s) in unsafe cells replaced by the nearest safe cell (at most "
+         << farthest_move << " away)";
+    reporter.Warn(std::to_string(moved) + " demonstration end point(s) lie outside the safe area; "
+                  "the goal uses the nearest safe cells, at most " + std::to_string(farthest_move) +
+                  " away");
   }
   goal.construction = text.str();
   return goal;
@@ -566,7 +570,9 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   }
 
   reporter.Progress(0.0, "forming the goal region");
-  const GoalRegion goal = BuildGoal(safe_set, goal_margin, reporter);
+  // How far an end point in an unsafe cell may stand in a safe cell.
+  const double goal_reach = std::max({goal_margin + grid.cell, 8.0 * grid.cell, safe_set.radius});
+  const GoalRegion goal = BuildGoal(safe_set, goal_margin, goal_reach, reporter);
   regions.goal_construction = goal.construction;
 
   // Geodesic distance to the goal through safe cells: its level sets are the

@@ -28,6 +28,8 @@ struct RegionsOptions {
   double compromise_width = 0.0;
   // The goal region: safe cells within this distance (planning units) of
   // the convex hull of the demonstrations' end points; 0: two grid cells.
+  // An end point in an unsafe cell stands in the nearest safe cell within
+  // the larger of this plus one cell, eight cells and the ball radius.
   double goal_margin = 0.0;
   // Width of one frontier step, in grid cells (>= 1.5 keeps every level set
   // 8-connected across the free space).
