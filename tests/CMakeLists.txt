@@ -5,4 +5,11 @@ foreach(name cli_test e2e_test)
   target_compile_definitions(tests_${name} PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
   add_dependencies(tests_${name} demoplan)
 endforeach()
+
+demoplan_test(tests planar_regions_test SOURCES planar_regions_test.cc
+  LINK demoplan::regions nlohmann_json::nlohmann_json)
+target_include_directories(tests_planar_regions_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(tests_planar_regions_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+add_dependencies(tests_planar_regions_test demoplan)
+
 add_subdirectory(oracle)
