@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -46,6 +47,10 @@ bool RegionsOptions::Check(std::string* error) const {
     *error = "regions.merge_fraction = " + std::to_string(merge_fraction) + ": must be in [0, 1]";
     return false;
   }
+  if (min_hole_cells < 0) {
+    *error = "regions.min_hole_cells = " + std::to_string(min_hole_cells) + ": must be >= 0";
+    return false;
+  }
   if (min_branch_cells < 1) {
     *error = "regions.min_branch_cells = " + std::to_string(min_branch_cells) + ": must be >= 1";
     return false;
@@ -72,6 +77,9 @@ const ParamTable<RegionsOptions>& RegionsParams() {
                   "width of one step of the planning frontier, in grid cells")
           .Int("min_branch_cells", &RegionsOptions::min_branch_cells, 1, 1000000,
                "a frontier piece with fewer cells does not split a region around a hole")
+          .Int("min_hole_cells", &RegionsOptions::min_hole_cells, 0, 1000000,
+               "unsafe islands of fewer cells do not split the frontier (they still block "
+               "lines of sight); 0: every island does")
           .Double("merge_fraction", &RegionsOptions::merge_fraction, 0.0, 1.0,
                   "regions with fewer cells than this fraction of the safe area are merged "
                   "into a neighbour where every cell still sees the merged region's exit; "
@@ -215,7 +223,9 @@ class Sweep {
         parent_(parent),
         labels_(*labels),
         witness_(grid_.cells(), -1),
-        component_(grid_.cells(), -1) {}
+        component_(grid_.cells(), -1) {
+    FindSmallIslands();
+  }
 
   // Region 0 is the goal; it has no exit.
   void AddGoal() {
@@ -294,6 +304,7 @@ class Sweep {
       pieces.push_back(std::move(piece));
     }
     for (int c : pending) component_[c] = -1;
+    pieces = JoinedAcrossSmallIslands(std::move(pieces));
 
     std::map<int, std::vector<int>> by_parent;  // open region -> its pieces
     std::vector<int> opening;                    // pieces that open new regions
@@ -335,8 +346,18 @@ class Sweep {
       }
       if (failed) open_[r] = false;
     }
-    std::vector<int> deferred;
+    // A piece that touches several regions joins the open one it borders
+    // most of, if all its cells see that region's exit boundary; opening a
+    // new region instead would cut a thin band each step where two regions
+    // meet along the frontier.
+    std::vector<int> still_opening;
     for (int i : opening) {
+      const Piece& p = pieces[i];
+      if (p.parents.size() >= 2 && JoinOpenParent(p)) continue;
+      still_opening.push_back(i);
+    }
+    std::vector<int> deferred;
+    for (int i : still_opening) {
       const Piece& p = pieces[i];
       const int r = static_cast<int>(exits_.size());
       exits_.push_back(p.adjacent);
@@ -353,6 +374,105 @@ class Sweep {
       if (joined == 0) throw std::logic_error("a new region received no cell");
     }
     return deferred;
+  }
+
+  // Unsafe islands (8-connected unsafe cells not touching the grid's
+  // border) of fewer than min_hole_cells cells: specks left by the
+  // cell-by-cell safety test more often than obstacles the demonstrations
+  // went around.
+  void FindSmallIslands() {
+    island_.assign(grid_.cells(), -1);
+    if (options_.min_hole_cells <= 0) return;
+    std::vector<int> seen(grid_.cells(), 0), cells;
+    int next = 0;
+    for (int seed = 0; seed < grid_.cells(); ++seed) {
+      if (Free(seed) || seen[seed]) continue;
+      cells.assign(1, seed);
+      seen[seed] = 1;
+      bool border = false;
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        const int x = grid_.Column(cells[i]), y = grid_.Row(cells[i]);
+        border = border || x == 0 || y == 0 || x == grid_.nx - 1 || y == grid_.ny - 1;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!grid_.Inside(x + dx, y + dy)) continue;
+            const int n = grid_.Index(x + dx, y + dy);
+            if (!Free(n) && !seen[n]) {
+              seen[n] = 1;
+              cells.push_back(n);
+            }
+          }
+        }
+      }
+      if (!border && static_cast<int>(cells.size()) < options_.min_hole_cells) {
+        for (int c : cells) island_[c] = next;
+        ++next;
+      }
+    }
+  }
+
+  // Pieces that border the same small island become one piece: such an
+  // island does not split the frontier.
+  std::vector<Piece> JoinedAcrossSmallIslands(std::vector<Piece> pieces) const {
+    std::vector<int> root(pieces.size());
+    for (std::size_t i = 0; i < pieces.size(); ++i) root[i] = static_cast<int>(i);
+    const std::function<int(int)> find = [&](int i) {
+      return root[i] == i ? i : root[i] = find(root[i]);
+    };
+    std::map<int, int> piece_of_island;
+    bool joined = false;
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      for (int c : pieces[i].cells) {
+        const int x = grid_.Column(c), y = grid_.Row(c);
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!grid_.Inside(x + dx, y + dy)) continue;
+            const int island = island_[grid_.Index(x + dx, y + dy)];
+            if (island < 0) continue;
+            const auto [at, inserted] = piece_of_island.insert({island, static_cast<int>(i)});
+            if (!inserted && find(at->second) != find(static_cast<int>(i))) {
+              root[find(at->second)] = find(static_cast<int>(i));
+              joined = true;
+            }
+          }
+        }
+      }
+    }
+    if (!joined) return pieces;
+    std::map<int, Piece> merged;
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      Piece& into = merged[find(static_cast<int>(i))];
+      into.cells.insert(into.cells.end(), pieces[i].cells.begin(), pieces[i].cells.end());
+      into.adjacent.insert(into.adjacent.end(), pieces[i].adjacent.begin(), pieces[i].adjacent.end());
+      into.parents.insert(pieces[i].parents.begin(), pieces[i].parents.end());
+    }
+    std::vector<Piece> out;
+    for (auto& [id, piece] : merged) {
+      std::sort(piece.adjacent.begin(), piece.adjacent.end());
+      piece.adjacent.erase(std::unique(piece.adjacent.begin(), piece.adjacent.end()),
+                           piece.adjacent.end());
+      std::sort(piece.cells.begin(), piece.cells.end(),
+                [this](int a, int b) { return dist_[a] < dist_[b]; });
+      out.push_back(std::move(piece));
+    }
+    return out;
+  }
+
+  bool JoinOpenParent(const Piece& piece) {
+    std::map<int, int> bordering;  // open region -> adjacent cells in it
+    for (int n : piece.adjacent) {
+      if (open_[labels_[n]]) ++bordering[labels_[n]];
+    }
+    std::vector<std::pair<int, int>> order;  // (-cells, region): most first, then lowest id
+    for (const auto& [r, cells] : bordering) order.push_back({-cells, r});
+    std::sort(order.begin(), order.end());
+    for (const auto& [negative_cells, r] : order) {
+      if (AllSee(piece.cells, r)) {
+        for (int c : piece.cells) labels_[c] = r;
+        return true;
+      }
+    }
+    return false;
   }
 
   // Whether two of a region's frontier pieces (each of at least
@@ -447,6 +567,7 @@ class Sweep {
   std::vector<std::int32_t>& labels_;
   std::vector<int> witness_;
   std::vector<int> component_;
+  std::vector<int> island_;  // small unsafe island id per cell, -1 elsewhere
   std::vector<int> unassigned_component_;
   std::vector<std::vector<int>> exits_;
   std::vector<bool> open_;

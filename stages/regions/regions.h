@@ -14,7 +14,7 @@
 
 namespace demoplan {
 
-constexpr int kRegionsStageVersion = 1;
+constexpr int kRegionsStageVersion = 2;
 
 struct RegionsOptions {
   // The planning space (shared with lift, safeset and plan).
@@ -37,6 +37,9 @@ struct RegionsOptions {
   // A frontier piece smaller than this (cells) does not split a region
   // around a hole.
   int min_branch_cells = 6;
+  // Unsafe islands (not touching the grid's border) of fewer cells than
+  // this do not split the frontier; they still block lines of sight.
+  int min_hole_cells = 16;
   // Regions with fewer cells than this fraction of the safe area (slivers
   // along jagged boundaries) are merged into a neighbour along the
   // successor graph where every cell still sees the merged region's exit.

@@ -153,6 +153,34 @@ TEST(Regions, ConvexAreaWithTheGoalInACornerIsOneRegion) {
   ExpectNoViolations(r, s);
 }
 
+// A speck of four unsafe cells in a convex area, just below a wide goal:
+// below regions.min_hole_cells it does not split the frontier (the cells
+// behind it see the goal past it); counted as a hole it splits the area.
+TEST(Regions, SmallUnsafeSpeckDoesNotSplitTheFrontier) {
+  const auto area = [](const Vector2d& p) {
+    return p.x() > 0.1 && p.x() < 0.9 && p.y() > 0.1 && p.y() < 0.8;
+  };
+  const auto speck = [](const Vector2d& p) {
+    return p.x() > 0.5 && p.x() < 0.525 && p.y() > 0.65 && p.y() < 0.675;
+  };
+  const SafeSet s =
+      ShapeSafeSet(80, [&](const Vector2d& p) { return area(p) && !speck(p); },
+                   {Vector2d(0.2, 0.77), Vector2d(0.8, 0.77)});
+  int speck_cells = 0;
+  for (int c = 0; c < s.grid.cells(); ++c) speck_cells += area(s.grid.Centre(c)) && !s.Safe(c);
+  ASSERT_EQ(speck_cells, 4) << "a 2 x 2 speck";
+  const Regions kept = DecomposeRegions(s, RegionsOptions{}, SilentReporter());
+  MaybeWritePng(kept, "shape_speck");
+  EXPECT_EQ(kept.count(), 2) << "the goal and one region";
+  ExpectNoViolations(kept, s);
+  RegionsOptions every_island;
+  every_island.min_hole_cells = 0;
+  every_island.merge_fraction = 0.0;
+  const Regions split = DecomposeRegions(s, every_island, SilentReporter());
+  EXPECT_GT(split.count(), 2) << "the speck counted as a hole splits the frontier";
+  ExpectNoViolations(split, s);
+}
+
 TEST(Regions, LShapedCorridorNeedsAtLeastTwoRegions) {
   const auto inside = [](const Vector2d& p) {
     const bool vertical = p.x() > 0.1 && p.x() < 0.3 && p.y() > 0.1 && p.y() < 0.9;
