@@ -689,9 +689,12 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
                     {"channels", channels},
                     {"channels_are_joints", channels_are_joints},
                     {"limit_violations", limit_violations}};
-  out.summary = "read " + std::to_string(out.sessions.size()) + " sessions from " +
-                std::to_string(demonstrators.size()) + " demonstrators: " + Thousands(samples) +
-                " samples of " + std::to_string(channels) + " channels" +
+  const auto counted = [](std::size_t n, const std::string& noun) {
+    return Thousands(static_cast<long>(n)) + " " + noun + (n == 1 ? "" : "s");
+  };
+  out.summary = "read " + counted(out.sessions.size(), "session") + " from " +
+                counted(demonstrators.size(), "demonstrator") + ": " + counted(samples, "sample") +
+                " of " + counted(channels, "channel") +
                 (manifest.robot_urdf.empty()
                      ? ", no robot model"
                      : (channels_are_joints ? ", joint limits from " : ", robot model ") +

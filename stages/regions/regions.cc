@@ -814,10 +814,14 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   summary << count << " regions (goal included) over " << WithCommas(in_regions) << " of "
           << WithCommas(in_regions + unreachable) << " safe cells";
   if (unreachable > 0) summary << " (" << WithCommas(unreachable) << " not connected to the goal)";
-  if (merged > 0) summary << "; " << merged << " slivers merged into neighbours";
-  summary << "; goal of " << WithCommas(regions.cell_count[0]) << " cells around "
-          << safe_set.demos.demos() << " end points; "
-          << regions.invariants.value("violations", 0) << " invariant violations";
+  const auto counted = [](long long n, const char* one, const char* many) {
+    return WithCommas(n) + " " + (n == 1 ? one : many);
+  };
+  if (merged > 0) summary << "; " << counted(merged, "sliver", "slivers") << " merged into neighbours";
+  summary << "; goal of " << counted(regions.cell_count[0], "cell", "cells") << " around "
+          << counted(safe_set.demos.demos(), "end point", "end points") << "; "
+          << counted(regions.invariants.value("violations", 0LL), "invariant violation",
+                     "invariant violations");
   regions.summary = summary.str();
   reporter.Progress(1.0, "regions done");
   return regions;
