@@ -12,20 +12,11 @@
 #include <cholmod.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
 namespace {
-
-std::string FormatCount(long n) {
-  std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out = n < 0 ? "-" : "";
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
-    out.push_back(digits[i]);
-  }
-  return out;
-}
 
 std::string FormatNumber(double x) {
   char buffer[32];
@@ -414,19 +405,19 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
 
   std::ostringstream summary;
   if (options.resample_hz > 0) {
-    summary << FormatCount(samples_out) << " samples at " << FormatNumber(options.resample_hz) << " Hz from "
-            << FormatCount(samples_in) << " logged";
+    summary << WithThousands(samples_out) << " samples at " << FormatNumber(options.resample_hz) << " Hz from "
+            << WithThousands(samples_in) << " logged";
   } else {
-    summary << "kept " << FormatCount(samples_out) << " of " << FormatCount(samples_in) << " samples";
+    summary << "kept " << WithThousands(samples_out) << " of " << WithThousands(samples_in) << " samples";
   }
   std::vector<std::string> parts;
   if (options.trim_idle) {
     char buffer[64];
     std::snprintf(buffer, sizeof buffer, " (%.1f s)", idle_s);
-    parts.push_back(FormatCount(idle) + " idle" + buffer);
+    parts.push_back(WithThousands(idle) + " idle" + buffer);
   }
-  if (options.drop_duplicates) parts.push_back(FormatCount(duplicates) + " duplicates");
-  if (options.hampel) parts.push_back(FormatCount(glitches) + " glitches replaced");
+  if (options.drop_duplicates) parts.push_back(WithThousands(duplicates) + " duplicates");
+  if (options.hampel) parts.push_back(WithThousands(glitches) + " glitches replaced");
   if (options.smoother == "whittaker") {
     parts.push_back("Whittaker smoothing (lambda " + FormatNumber(options.whittaker_lambda) + ")");
   } else if (options.smoother == "savgol") {

@@ -17,6 +17,7 @@
 #include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 namespace {
@@ -24,17 +25,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::int32_t kUnseen = -1;
 constexpr std::int32_t kSettled = -2;
-
-std::string Count(std::int64_t n) {
-  std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out;
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  if (n < 0) out.insert(out.begin(), '-');
-  return out;
-}
 
 void ThrowIfCancelled(Reporter& reporter) {
   if (reporter.Cancelled()) throw Cancelled();
@@ -403,8 +393,8 @@ void RequireConnected(const NeighbourGraph& graph, const std::string& method) {
                                ? graph.point_index[first]
                                : first;
   throw InputError("graph",
-                   "graph '" + method + "' is disconnected: " + Count(n - reached) + " of " +
-                       Count(n) + " vertices cannot be reached from vertex 0, the first being " +
+                   "graph '" + method + "' is disconnected: " + WithThousands(n - reached) + " of " +
+                       WithThousands(n) + " vertices cannot be reached from vertex 0, the first being " +
                        "vertex " + std::to_string(first) + " (trajectory row " +
                        std::to_string(row) + "); geodesic distances are undefined there. Set "
                        "neighbours.connect to connect or largest, or raise neighbours.k");
@@ -534,7 +524,7 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
   eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
   if (eigs.info() != Spectra::CompInfo::Successful) {
     throw std::runtime_error("classical MDS: Spectra did not converge for " + std::to_string(dims) +
-                             " eigenpairs of a " + Count(n) + "-point matrix after " +
+                             " eigenpairs of a " + WithThousands(n) + "-point matrix after " +
                              std::to_string(op.products()) + " products");
   }
   reporter.Progress(1.0, "classical MDS (Lanczos)");
@@ -728,7 +718,7 @@ Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
   result.dmax = options.dims;
   result.methods["svd"] = EmbedSvd(stacked, options.dims);
   std::ostringstream summary;
-  summary << "embedded " << Count(stacked.rows()) << " samples in " << options.dims
+  summary << "embedded " << WithThousands(stacked.rows()) << " samples in " << options.dims
           << (options.dims == 1 ? " dimension: svd" : " dimensions: svd");
   for (const auto& [method, graph] : graphs.methods) {
     if (method == "svd") throw InputError("graph", "a graph may not be named 'svd'");
@@ -736,12 +726,12 @@ Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
       if (row < 0 || row >= stacked.rows()) {
         throw InputError("graph", "graph '" + method + "' refers to trajectory row " +
                                       std::to_string(row) + ", but the trajectories have " +
-                                      Count(stacked.rows()) + " rows");
+                                      WithThousands(stacked.rows()) + " rows");
       }
     }
     MethodEmbedding e = EmbedGraph(graph, options, reporter, method);
     summary << ", " << method << " (" << e.info["mode"].get<std::string>() << ", "
-            << Count(graph.vertices()) << " points";
+            << WithThousands(graph.vertices()) << " points";
     if (e.info.contains("landmarks")) summary << ", " << e.info["landmarks"].get<int>() << " landmarks";
     summary << ")";
     result.methods[method] = std::move(e);

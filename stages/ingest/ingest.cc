@@ -15,18 +15,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 #include "stages/robot/robot_model.h"
 
 namespace demoplan {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Thousands(long n) {
-  std::string digits = std::to_string(n);
-  for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(i, ",");
-  return digits;
-}
 
 std::string Number(double v) {
   std::ostringstream s;
@@ -677,7 +672,7 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
         }
       }
       if (limit_violations > 1) {
-        reporter.Warn(Thousands(limit_violations) + " values in all lie outside the joint limits");
+        reporter.Warn(WithThousands(limit_violations) + " values in all lie outside the joint limits");
       }
     }
   }
@@ -690,7 +685,7 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
                     {"channels_are_joints", channels_are_joints},
                     {"limit_violations", limit_violations}};
   const auto counted = [](std::size_t n, const std::string& noun) {
-    return Thousands(static_cast<long>(n)) + " " + noun + (n == 1 ? "" : "s");
+    return Counted(static_cast<long long>(n), noun, noun + "s");
   };
   out.summary = "read " + counted(out.sessions.size(), "session") + " from " +
                 counted(demonstrators.size(), "demonstrator") + ": " + counted(samples, "sample") +
@@ -700,7 +695,7 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
                      : (channels_are_joints ? ", joint limits from " : ", robot model ") +
                            fs::path(manifest.robot_urdf).filename().string()) +
                 (limit_violations > 0
-                     ? ", " + Thousands(limit_violations) + " values beyond the joint limits"
+                     ? ", " + WithThousands(limit_violations) + " values beyond the joint limits"
                      : "");
   reporter.Progress(1.0, "read " + std::to_string(out.sessions.size()) + " sessions");
   return out;

@@ -16,6 +16,7 @@
 #include <nanoflann.hpp>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
@@ -94,16 +95,6 @@ PointCloud CloudOf(const Eigen::MatrixXd& m) {
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
     nanoflann::L2_Simple_Adaptor<double, PointCloud>, PointCloud, -1, std::uint32_t>;
-
-std::string Count(long long n) {
-  std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out;
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return n < 0 ? "-" + out : out;
-}
 
 // Inserts the vertices in stored order (CGAL sorts them spatially with a
 // fixed seed, so the same vertices always give the same triangulation) and
@@ -462,10 +453,10 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
   d.triangles = CanonicalTriangles(&dt);
 
   const long long merged = static_cast<long long>(n - vertex_count);
-  std::string summary = "triangulated " + Count(vertex_count) + " vertices from " + Count(n) +
-                        " " + options.planning_embedding + " points (" + Count(merged) +
+  std::string summary = "triangulated " + WithThousands(vertex_count) + " vertices from " + WithThousands(n) +
+                        " " + options.planning_embedding + " points (" + WithThousands(merged) +
                         " duplicate" + (merged == 1 ? "" : "s") + " merged) into " +
-                        Count(static_cast<long long>(d.triangles.size())) + " triangles";
+                        WithThousands(static_cast<long long>(d.triangles.size())) + " triangles";
   if (d.dimension == 1) {
     summary += "; the points are collinear: only points on their line lift";
     reporter.Warn("lift: the planning-space points are collinear; only points on their line lift");

@@ -16,6 +16,7 @@
 #include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
@@ -114,20 +115,10 @@ class UnionFind {
   std::vector<int> parent_;
 };
 
-std::string FormatCount(std::int64_t n) {
-  std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out = n < 0 ? "-" : "";
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
-    out.push_back(digits[i]);
-  }
-  return out;
-}
-
 std::string SizesText(const std::vector<int>& sizes) {
   std::ostringstream s;
   const std::size_t shown = std::min<std::size_t>(sizes.size(), 10);
-  for (std::size_t c = 0; c < shown; ++c) s << (c ? ", " : "") << FormatCount(sizes[c]);
+  for (std::size_t c = 0; c < shown; ++c) s << (c ? ", " : "") << WithThousands(sizes[c]);
   if (shown < sizes.size()) s << ", ... (" << sizes.size() - shown << " more)";
   return s.str();
 }
@@ -227,8 +218,8 @@ void ApplyConnectivity(NeighbourGraph& g, const RowMatrix& space, const KdTree& 
     g = std::move(kept_graph);
     g.connectivity["action"] = "kept the largest component";
     g.connectivity["dropped_points"] = n - static_cast<int>(kept.size());
-    reporter.Warn(found + "; kept the largest (" + FormatCount(static_cast<std::int64_t>(kept.size())) +
-                  " points), dropped " + FormatCount(n - static_cast<std::int64_t>(kept.size())));
+    reporter.Warn(found + "; kept the largest (" + WithThousands(static_cast<std::int64_t>(kept.size())) +
+                  " points), dropped " + WithThousands(n - static_cast<std::int64_t>(kept.size())));
     return;
   }
 
@@ -715,15 +706,15 @@ Graphs BuildGraphs(const Trajectories& trajectories, const NeighboursOptions& op
   std::ostringstream summary;
   bool first = true;
   for (const auto& [method, g] : graphs.methods) {
-    summary << (first ? "" : "; ") << method << ": " << FormatCount(g.vertices()) << " points, "
-            << FormatCount(g.edges() / 2) << " edges";
-    if (method == "stisomap") summary << ", " << FormatCount(g.correspondences.size()) << " correspondences";
+    summary << (first ? "" : "; ") << method << ": " << WithThousands(g.vertices()) << " points, "
+            << WithThousands(g.edges() / 2) << " edges";
+    if (method == "stisomap") summary << ", " << WithThousands(g.correspondences.size()) << " correspondences";
     const int components = g.connectivity.value("components", 1);
     if (components > 1) {
       summary << ", " << components << " components ";
       const int dropped = g.connectivity.value("dropped_points", 0);
       if (dropped > 0) {
-        summary << "(kept the largest, dropped " << FormatCount(dropped) << " points)";
+        summary << "(kept the largest, dropped " << WithThousands(dropped) << " points)";
       } else {
         summary << "joined by " << g.connectivity.value("edges_added", 0) << " edges";
       }

@@ -10,6 +10,7 @@
 
 #include "schemas/embedding.h"
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
@@ -30,16 +31,6 @@ std::string Num(double x, int precision = 3) {
 
 std::string PointText(const Eigen::Vector2d& p) {
   return "(" + Num(p.x(), 4) + ", " + Num(p.y(), 4) + ")";
-}
-
-std::string Count(long long n) {
-  std::string digits = std::to_string(n);
-  std::string out;
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
 }
 
 std::string RefusalText(const std::string& detail) {
@@ -663,11 +654,12 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
                                  {"plans_mean", Number(Mean(plan_accel))},
                                  {"demonstrations_mean", Number(Mean(demo_accel))}};
 
-  std::string summary = "planned " + Count(succeeded) + " of " + Count(attempted) + " starts (" +
-                        Count(demos) + " demonstration" + (demos == 1 ? "" : "s") + ", " +
-                        Count(random) + " random safe cell" + (random == 1 ? "" : "s") + ")";
-  if (refused > 0) summary += ", " + Count(refused) + " refused";
-  if (failed > 0) summary += ", " + Count(failed) + " failed";
+  std::string summary = "planned " + WithThousands(succeeded) + " of " +
+                        Counted(attempted, "start", "starts") + " (" +
+                        Counted(demos, "demonstration", "demonstrations") + ", " +
+                        Counted(random, "random safe cell", "random safe cells") + ")";
+  if (refused > 0) summary += ", " + WithThousands(refused) + " refused";
+  if (failed > 0) summary += ", " + WithThousands(failed) + " failed";
   if (succeeded > 0) {
     summary += "; joint-limit margin mean " + Num(Mean(plan_margin)) + " (demonstrations " +
                Num(Mean(demo_margin)) + "), path length mean " + Num(Mean(plan_length)) +

@@ -16,6 +16,7 @@
 
 #include "schemas/embedding.h"
 #include "schemas/error.h"
+#include "schemas/format.h"
 #include "stages/regions/grid_geometry.h"
 #include "stages/regions/region_polygons.h"
 
@@ -100,15 +101,6 @@ namespace {
 constexpr std::int32_t kUnassigned = -3;
 
 // 12345 -> "12,345".
-std::string WithCommas(long long n) {
-  const std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out = n < 0 ? "-" : "";
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
 
 // Distance from p to the convex polygon `hull` (counter-clockwise; 1 or 2
 // points degenerate to a point or a segment); 0 inside.
@@ -811,16 +803,13 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   const long long in_regions = std::accumulate(regions.cell_count.begin(),
                                                regions.cell_count.end(), 0LL);
   std::ostringstream summary;
-  summary << count << " regions (goal included) over " << WithCommas(in_regions) << " of "
-          << WithCommas(in_regions + unreachable) << " safe cells";
-  if (unreachable > 0) summary << " (" << WithCommas(unreachable) << " not connected to the goal)";
-  const auto counted = [](long long n, const char* one, const char* many) {
-    return WithCommas(n) + " " + (n == 1 ? one : many);
-  };
-  if (merged > 0) summary << "; " << counted(merged, "sliver", "slivers") << " merged into neighbours";
-  summary << "; goal of " << counted(regions.cell_count[0], "cell", "cells") << " around "
-          << counted(safe_set.demos.demos(), "end point", "end points") << "; "
-          << counted(regions.invariants.value("violations", 0LL), "invariant violation",
+  summary << count << " regions (goal included) over " << WithThousands(in_regions) << " of "
+          << WithThousands(in_regions + unreachable) << " safe cells";
+  if (unreachable > 0) summary << " (" << WithThousands(unreachable) << " not connected to the goal)";
+  if (merged > 0) summary << "; " << Counted(merged, "sliver", "slivers") << " merged into neighbours";
+  summary << "; goal of " << Counted(regions.cell_count[0], "cell", "cells") << " around "
+          << Counted(safe_set.demos.demos(), "end point", "end points") << "; "
+          << Counted(regions.invariants.value("violations", 0LL), "invariant violation",
                      "invariant violations");
   regions.summary = summary.str();
   reporter.Progress(1.0, "regions done");

@@ -15,6 +15,7 @@
 #include <octomap/OcTree.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 #include "stages/safeset/safeset.h"
 
 namespace demoplan {
@@ -22,15 +23,6 @@ namespace demoplan {
 namespace {
 
 // 12345 -> "12,345".
-std::string WithCommas(long long n) {
-  const std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out = n < 0 ? "-" : "";
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
 
 // Distance from a point (in the body's own frame) to a primitive body,
 // negative or zero inside. NaN for geometry without a closed form.
@@ -406,12 +398,12 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
                {"rejected_joint_limits", beyond_limits},
                {"rejected_leaves_swept_volume", collides}};
   std::ostringstream brief;
-  brief << "swept " << WithCommas(volume.swept_voxels()) << " voxels of "
+  brief << "swept " << WithThousands(volume.swept_voxels()) << " voxels of "
         << options.octree_resolution_m << " m over "
-        << WithCommas(volume.configurations_sampled()) << " configurations; rejected "
-        << WithCommas(outside) << " outside the triangulation, " << WithCommas(beyond_limits)
-        << " beyond joint limits, " << WithCommas(collides) << " leaving the swept volume ("
-        << WithCommas(volume.collision_queries()) << " collision queries)";
+        << WithThousands(volume.configurations_sampled()) << " configurations; rejected "
+        << WithThousands(outside) << " outside the triangulation, " << WithThousands(beyond_limits)
+        << " beyond joint limits, " << WithThousands(collides) << " leaving the swept volume ("
+        << WithThousands(volume.collision_queries()) << " collision queries)";
   area.brief = brief.str();
   return area;
 }

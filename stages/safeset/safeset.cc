@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 #include "stages/safeset/robot_safe_area.h"
 
 namespace demoplan {
@@ -79,16 +80,6 @@ const ParamTable<SafeSetOptions>& SafeSetParams() {
 namespace {
 
 // 12345 -> "12,345".
-std::string WithCommas(long long n) {
-  const std::string digits = std::to_string(n < 0 ? -n : n);
-  std::string out = n < 0 ? "-" : "";
-  for (std::size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
-
 
 }  // namespace
 
@@ -266,9 +257,9 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
                    {"cells_within_radius", ball},
                    {"rejected_outside_triangulation", outside}};
     summary << "ball model (radius " << radius << (options.segments ? ", segments" : "")
-            << "): " << WithCommas(result.SafeCount()) << " of " << WithCommas(grid.cells())
+            << "): " << WithThousands(result.SafeCount()) << " of " << WithThousands(grid.cells())
             << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << cell << ")";
-    if (outside > 0) summary << "; " << WithCommas(outside) << " outside the triangulation";
+    if (outside > 0) summary << "; " << WithThousands(outside) << " outside the triangulation";
   } else {
     RobotSafeArea area = RobotSafeCells(grid, result.liftable, lift, trajectories, options,
                                         reporter);
@@ -276,8 +267,8 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     result.cost = std::move(area.cost);
     result.cost["cells"] = grid.cells();
     result.cost["cells_in_triangulation"] = liftable;
-    summary << "robot model: " << WithCommas(result.SafeCount()) << " of "
-            << WithCommas(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
+    summary << "robot model: " << WithThousands(result.SafeCount()) << " of "
+            << WithThousands(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
             << ", cell " << cell << "); " << area.brief;
   }
   if (!result.model_note.empty()) summary << "; " << result.model_note;
