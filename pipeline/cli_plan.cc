@@ -1,6 +1,7 @@
 // `demoplan plan`: plan from a start configuration with the newest run's
 // regions and lift map, and write the timed joint-space trajectory.
 #include <cctype>
+#include <cmath>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -76,8 +77,10 @@ constexpr std::uint64_t kMaxStartsBytes = 64u << 20;
 
 // `--from-file`: one start configuration per row, in channel order; an
 // optional header row (channel names); a leading `time` column is ignored.
+// `lines` receives each start's line in the file.
 std::vector<Eigen::VectorXd> ReadStarts(const std::string& path,
-                                        const std::vector<std::string>& channels) {
+                                        const std::vector<std::string>& channels,
+                                        std::vector<long>* lines) {
   std::istringstream in(ReadBoundedFile(path, kMaxStartsBytes, "the 64 MB limit of --from-file",
                                         "start configurations file"));
   std::vector<Eigen::VectorXd> starts;
@@ -116,6 +119,7 @@ std::vector<Eigen::VectorXd> ReadStarts(const std::string& path,
       }
     }
     starts.push_back(q);
+    lines->push_back(row);
   }
   if (starts.empty()) throw InputError(path, "holds no start configuration");
   return starts;
@@ -136,6 +140,7 @@ std::function<int()> SetupPlan(CLI::App& app) {
     std::string from_file;
     std::string policy;
     std::string out;
+    bool json = false;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--workdir", args->workdir, "the workdir of a finished `demoplan run`")
@@ -152,6 +157,9 @@ std::function<int()> SetupPlan(CLI::App& app) {
                  "nearest-region or nearest-safe")
       ->check(CLI::IsMember({"refuse", "nearest-region", "nearest-safe"}));
   app.add_option("--out", args->out, "write the trajectory CSV here (default: standard output)");
+  app.add_flag("--json", args->json,
+               "print each start's outcome as JSON on standard output (the trajectory CSV then "
+               "goes only to --out)");
 
   return [args]() -> int {
     if (args->from.empty() && args->from_file.empty()) {
@@ -174,55 +182,91 @@ std::function<int()> SetupPlan(CLI::App& app) {
     if (!options.Check(&error)) throw InputError("plan parameters", error);
 
     std::vector<Eigen::VectorXd> starts;
+    std::vector<long> lines;
     if (!args->from.empty()) {
       starts.push_back(ParseStart(args->from, trajectories.channel_names));
     } else {
-      starts = ReadStarts(args->from_file, trajectories.channel_names);
+      starts = ReadStarts(args->from_file, trajectories.channel_names, &lines);
     }
 
+    // Every row is planned, and each row's outcome reported: one refused
+    // start does not hide what the others would do.
     const RegionMap region_map(regions);
     const Planner planner(region_map, lift, trajectories, options);
     std::vector<Plan> plans;
     for (std::size_t i = 0; i < starts.size(); ++i) {
       plans.push_back(planner.FromConfiguration(
-          starts[i], "query", starts.size() == 1 ? "--from" : "row " + std::to_string(i + 1)));
-      if (!plans.back().succeeded() && starts.size() > 1) {
-        throw PlanRefused("start " + std::to_string(i + 1) + " of " + args->from_file + ": " +
-                          plans.back().reason);
-      }
-      ThrowIfNotSucceeded(plans.back());
+          starts[i], "query", lines.empty() ? "--from" : "line " + std::to_string(lines[i])));
     }
+    if (args->from_file.empty() && !args->json) ThrowIfNotSucceeded(plans.front());
 
-    std::string csv = starts.size() > 1 ? "plan,time" : "time";
+    const bool numbered = !args->from_file.empty();
+    std::string csv = numbered ? "plan,time" : "time";
     for (const auto& name : trajectories.channel_names) csv += "," + name;
     csv += "\n";
+    int succeeded = 0;
     for (std::size_t p = 0; p < plans.size(); ++p) {
       const Plan& plan = plans[p];
+      if (!plan.succeeded()) continue;
+      ++succeeded;
       for (int i = 0; i < plan.samples(); ++i) {
-        if (plans.size() > 1) csv += std::to_string(p + 1) + ",";
+        if (numbered) csv += std::to_string(p + 1) + ",";
         csv += Format(plan.time_s(i));
         for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Format(plan.q(i, j));
         csv += "\n";
       }
     }
-    if (args->out.empty()) {
-      std::cout << csv;
-    } else {
-      WriteOutputFile(args->out, csv);
+    if (succeeded > 0) {
+      if (!args->out.empty()) {
+        WriteOutputFile(args->out, csv);
+      } else if (!args->json) {
+        std::cout << csv;
+      }
     }
+    nlohmann::json outcomes = nlohmann::json::array();
     for (std::size_t p = 0; p < plans.size(); ++p) {
       const Plan& plan = plans[p];
+      const std::string label =
+          lines.empty() ? "plan" : "plan " + std::to_string(p + 1) + " (line " +
+                                       std::to_string(lines[p]) + ")";
+      nlohmann::json outcome = {{"plan", p + 1},
+                                {"outcome", plan.succeeded() ? "planned" : plan.outcome},
+                                {"policy", plan.policy}};
+      if (!lines.empty()) outcome["line"] = lines[p];
+      if (!plan.reason.empty()) outcome["reason"] = plan.reason;
+      if (!plan.succeeded()) {
+        std::cerr << label << ": " << plan.outcome << ": " << plan.reason << "\n";
+        outcomes.push_back(outcome);
+        continue;
+      }
+      outcome["samples"] = plan.samples();
+      outcome["duration_s"] = plan.duration_s;
+      outcome["joint_space_length"] = plan.path_length;
+      outcome["regions"] = plan.regions_visited;
+      if (std::isfinite(plan.margin)) outcome["joint_limit_margin"] = plan.margin;
+      outcomes.push_back(outcome);
       std::string route;
       for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
-      std::cerr << "plan" << (plans.size() > 1 ? " " + std::to_string(p + 1) : "") << ": "
-                << plan.samples() << " samples, " << Format(plan.duration_s)
+      std::cerr << label << ": " << plan.samples() << " samples, " << Format(plan.duration_s)
                 << " s, joint-space length " << Format(plan.path_length)
-                << ", joint-limit margin " << Format(plan.margin) << ", regions " << route
-                << " (policy " << plan.policy << ")"
+                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Format(plan.margin)
+                                               : std::string(", no joint limits"))
+                << ", regions " << route << " (policy " << plan.policy << ")"
                 << (plan.reason.empty() ? "" : "; " + plan.reason) << "\n";
     }
-    if (!args->out.empty()) std::cerr << "wrote " << args->out << "\n";
-    return 0;
+    if (args->json) std::cout << outcomes.dump(2) << "\n";
+    if (numbered) {
+      std::cerr << succeeded << " of " << plans.size() << " starts planned";
+      if (succeeded < static_cast<int>(plans.size())) {
+        std::cerr << "; " << plans.size() - succeeded
+                  << " refused (see above; an operator must guide the arm from those)";
+      }
+      std::cerr << "\n";
+    }
+    if (succeeded > 0 && !args->out.empty()) std::cerr << "wrote " << args->out << "\n";
+    // Exit 3 when any start was refused: scripts see it, and the plans
+    // that could be made are still written.
+    return succeeded == static_cast<int>(plans.size()) ? 0 : 3;
   };
 }
 

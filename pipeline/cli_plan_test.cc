@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -144,6 +145,49 @@ TEST_F(CliPlan, FromFilePlansEveryRow) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("plan,time,j1"), std::string::npos) << r.output.substr(0, 200);
   EXPECT_NE(r.output.find("\n2,"), std::string::npos);
+}
+
+TEST_F(CliPlan, FromFilePlansEveryRowPastARefusedOneAndReportsEachOutcome) {
+  const std::string starts = *workdir_ + "/mixed.csv";
+  Eigen::VectorXd outside = plan_test::Sheet(0.0, -0.5);
+  outside(6) += 1.0;
+  {
+    std::ofstream f(starts);
+    f << "j1,j2,j3,j4,j5,j6,j7\n";
+    f << Join(world_->trajectories.sessions[1].q.row(0).transpose()) << "\n";
+    f << Join(outside) << "\n";
+    f << Join(world_->trajectories.sessions[5].q.row(0).transpose()) << "\n";
+  }
+  const std::string out = *workdir_ + "/mixed_plans.csv";
+  const Result r = Demoplan("plan --workdir '" + *workdir_ + "' --from-file '" + starts +
+                            "' --out '" + out + "'");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("plan 2 (line 3): refused"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("plan 3 (line 4): "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("2 of 3 starts planned; 1 refused"), std::string::npos) << r.output;
+  // The plans that could be made are written, numbered by their row.
+  std::ifstream csv(out);
+  std::set<std::string> numbers;
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.substr(0, 10), "plan,time,");
+  while (std::getline(csv, line)) numbers.insert(line.substr(0, line.find(',')));
+  EXPECT_EQ(numbers, (std::set<std::string>{"1", "3"}));
+
+  const std::string command = std::string("'") + DEMOPLAN_BINARY + "' plan --json --workdir '" +
+                              *workdir_ + "' --from-file '" + starts + "' 2>/dev/null";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string text;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
+  EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 3);
+  const nlohmann::json outcomes = nlohmann::json::parse(text);
+  ASSERT_EQ(outcomes.size(), 3u);
+  EXPECT_EQ(outcomes[0].at("outcome"), "planned");
+  EXPECT_EQ(outcomes[1].at("outcome"), "refused");
+  EXPECT_EQ(outcomes[1].at("line"), 3);
+  EXPECT_FALSE(outcomes[1].at("reason").get<std::string>().empty());
+  EXPECT_GT(outcomes[2].at("samples").get<int>(), 10);
 }
 
 }  // namespace
