@@ -29,7 +29,7 @@ set(DEMOPLAN_STAGE_LIBRARIES
 )
 
 demoplan_library(pipeline
-  SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc
+  SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc run_compare.cc
           ${DEMOPLAN_STAGE_REGISTRATIONS}
   PUBLIC_LINK demoplan::schemas ${DEMOPLAN_STAGE_LIBRARIES} Threads::Threads
   PRIVATE_LINK yaml-cpp)
@@ -37,6 +37,7 @@ demoplan_library(pipeline
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
   SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc cli_simulate.cc cli_assess.cc
+          cli_compare.cc
   PUBLIC_LINK demoplan::pipeline demoplan::datasets CLI11::CLI11)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -47,6 +48,7 @@ set_target_properties(demoplan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 
 
 demoplan_test(pipeline driver_test SOURCES driver_test.cc LINK demoplan::pipeline)
+demoplan_test(pipeline run_compare_test SOURCES run_compare_test.cc LINK demoplan::pipeline)
 
 demoplan_test(pipeline cli_plan_test SOURCES cli_plan_test.cc LINK demoplan::pipeline demoplan::plan)
 target_compile_definitions(pipeline_cli_plan_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")

@@ -19,6 +19,10 @@ struct CommandDef {
   std::function<std::function<int()>(CLI::App&)> setup;
 };
 
+// `status --exit-code` when a stage is stale, as `git diff --exit-code`
+// exits 1 when there are differences.
+inline constexpr int kStaleExitCode = 1;
+
 // The table of commands, in the order `demoplan --help` lists them.
 std::vector<CommandDef> Commands();
 
@@ -32,6 +36,8 @@ std::function<int()> SetupVerify(CLI::App& app);
 std::function<int()> SetupStage(CLI::App& app);
 std::function<int()> SetupPlan(CLI::App& app);
 std::function<int()> SetupAssess(CLI::App& app);
+std::function<int()> SetupDiff(CLI::App& app);
+std::function<int()> SetupReport(CLI::App& app);
 std::function<int()> SetupSimulate(CLI::App& app);
 
 // Runs the command line; returns the process exit code.

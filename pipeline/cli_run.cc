@@ -136,20 +136,25 @@ std::function<int()> SetupStatus(CLI::App& app) {
   app.add_option("--params", request->params.params_file, "YAML file of parameters");
   app.add_option("--set", request->params.sets, "parameter override STAGE.PARAM=VALUE");
   app.add_flag("--json", *json, "machine-readable output");
-  return [request, json]() {
+  auto exit_code = std::make_shared<bool>(false);
+  app.add_flag("--exit-code", *exit_code,
+               "exit 1 when a stage is stale, 0 when all are up to date (for scripts)");
+  return [request, json, exit_code]() {
     if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
     const nlohmann::json status = PipelineStatus(DefaultStageGraph(), *request);
+    const bool up_to_date = status["up_to_date"].get<bool>();
+    const int code = *exit_code && !up_to_date ? kStaleExitCode : 0;
     if (*json) {
       std::cout << status.dump(2) << "\n";
-      return 0;
+      return code;
     }
-    std::cout << "workdir " << request->workdir << ": "
-              << (status["up_to_date"].get<bool>() ? "up to date" : "stale") << "\n";
+    std::cout << "workdir " << request->workdir << ": " << (up_to_date ? "up to date" : "stale")
+              << "\n";
     for (const auto& s : status["stages"]) {
       std::printf("  %-11s %-10s %s\n", s["name"].get<std::string>().c_str(),
                   s["state"].get<std::string>().c_str(), s.value("reason", "").c_str());
     }
-    return 0;
+    return code;
   };
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "pipeline/lock.h"
+#include "pipeline/run_compare.h"
 #include "pipeline/store.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
@@ -208,12 +209,11 @@ std::vector<std::string> ParamDiff(const StageGraph& graph, const std::vector<st
   return diff;
 }
 
-void ExportReport(const Artifact& report, const std::string& workdir,
-                  const nlohmann::json& stage_records) {
-  const fs::path root(workdir);
-  const fs::path temporary = TemporaryPathFor((root / "report").string());
-  const fs::path old = TemporaryPathFor((root / "report").string());
-  const fs::path target = root / "report";
+void ExportReport(const Artifact& report, const std::string& target_dir,
+                  const nlohmann::json& stage_records, const std::string& comparison_html) {
+  const fs::path target(target_dir);
+  const fs::path temporary = TemporaryPathFor(target.string());
+  const fs::path old = TemporaryPathFor(target.string());
   TemporaryGuard remove_temporary(temporary.string());
   TemporaryGuard remove_old(old.string());
   fs::create_directories(temporary);
@@ -226,9 +226,18 @@ void ExportReport(const Artifact& report, const std::string& workdir,
                                             Excerpt(name));
     }
     const auto bytes = report.GetBytes(name);
+    std::string content(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    if (relative == "index.html" && !comparison_html.empty()) {
+      // Which run came before depends on the workdir, not on the report's
+      // inputs, so the section is added here and not kept in the artifact.
+      const std::string heading_end = "</h1>\n";
+      const std::size_t at = content.find(heading_end);
+      const std::size_t insert =
+          at != std::string::npos ? at + heading_end.size() : content.rfind("</body>");
+      if (insert != std::string::npos) content.insert(insert, comparison_html);
+    }
     fs::create_directories((temporary / relative).parent_path());
-    WriteOutputFile((temporary / relative).string(),
-                    std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    WriteOutputFile((temporary / relative).string(), content);
   }
   nlohmann::json summary = report.meta().value("summary_json", nlohmann::json::object());
   nlohmann::json stages = nlohmann::json::object();
@@ -505,7 +514,12 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
     std::rethrow_exception(failure);
   }
   if (states.count("report")) {
-    ExportReport(*artifact_of("report"), request.workdir, stage_records);
+    const Artifact& report = *artifact_of("report");
+    std::optional<RunSnapshot> previous;
+    if (const auto id = PreviousRunWithReport(store, run_id)) previous = LoadRun(store, *id);
+    ExportReport(report, (fs::path(request.workdir) / "report").string(), stage_records,
+                 ComparisonHtml(previous, resolved,
+                                report.meta().value("summary_json", nlohmann::json::object())));
   }
   store.WriteRunRecord(run_id, record);
   return {run_id, record};

@@ -90,11 +90,13 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
 // artifact is up to date or stale, and why.
 nlohmann::json PipelineStatus(const StageGraph& graph, const RunRequest& request);
 
-// Writes <workdir>/report/ from a report artifact (files/<path> datasets,
-// meta summary_json), adding the run's `stages` section to summary.json.
-// Replaces the folder as a whole.
-void ExportReport(const Artifact& report, const std::string& workdir,
-                  const nlohmann::json& stage_records);
+// Writes the folder `target_dir` (a run's <workdir>/report/) from a report
+// artifact (files/<path> datasets, meta summary_json), adding the run's
+// `stages` section to summary.json and `comparison_html` (the "compared
+// with the previous run" section) after index.html's title. Replaces the
+// folder as a whole.
+void ExportReport(const Artifact& report, const std::string& target_dir,
+                  const nlohmann::json& stage_records, const std::string& comparison_html);
 
 }  // namespace demoplan
 

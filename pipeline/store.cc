@@ -211,18 +211,23 @@ std::vector<std::string> Store::RunRecords() const {
   return records;
 }
 
+nlohmann::json Store::ReadRunRecord(const std::string& path) const {
+  const std::string text = ReadBoundedFile(path, kMaxRunRecordBytes, "a run record's 64 MB",
+                                           "run record");
+  nlohmann::json record;
+  try {
+    record = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(path, "malformed run record: not JSON (move the file out of runs/ to continue)");
+  }
+  CheckRunRecord(record, path);
+  return record;
+}
+
 std::optional<nlohmann::json> Store::LatestRunRecord() const {
   const auto records = RunRecords();
   for (auto it = records.rbegin(); it != records.rend(); ++it) {
-    const std::string text = ReadBoundedFile(*it, kMaxRunRecordBytes, "a run record's 64 MB",
-                                             "run record");
-    nlohmann::json record;
-    try {
-      record = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception&) {
-      throw InputError(*it, "malformed run record: not JSON (move the file out of runs/ to continue)");
-    }
-    CheckRunRecord(record, *it);
+    nlohmann::json record = ReadRunRecord(*it);
     // A failed run stored what it finished, but its record does not
     // describe a complete state of the workdir.
     if (record.at("status") == "ok") return record;

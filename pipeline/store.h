@@ -52,6 +52,8 @@ class Store {
   // Run records (<workdir>/runs/<id>.json), newest last.
   std::vector<std::string> RunRecords() const;
   std::optional<nlohmann::json> LatestRunRecord() const;
+  // One record, read and checked (exit 2 naming the file when malformed).
+  nlohmann::json ReadRunRecord(const std::string& path) const;
   void WriteRunRecord(const std::string& run_id, const nlohmann::json& record) const;
 
  private:

@@ -29,6 +29,9 @@ class HtmlPage {
   // The figure files the page names, in order.
   const std::vector<std::string>& figures() const { return figures_; }
   std::string Str() const;
+  // What was added, without the page around it: a fragment to place in
+  // another page.
+  const std::string& Body() const { return body_; }
 
  private:
   std::string title_;

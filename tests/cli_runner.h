@@ -14,10 +14,12 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs the built `demoplan` with `args` (shell words) from the source tree.
-inline CommandResult Demoplan(const std::string& args) {
+// Runs the built `demoplan` with `args` (shell words) from the source tree;
+// `stderr_too` false keeps only standard output (for --json).
+inline CommandResult Demoplan(const std::string& args, bool stderr_too = true) {
   const std::string command = std::string("cd '") + DEMOPLAN_SOURCE_DIR + "' && '" +
-                              DEMOPLAN_BINARY + "' " + args + " 2>&1";
+                              DEMOPLAN_BINARY + "' " + args +
+                              (stderr_too ? " 2>&1" : " 2>/dev/null");
   CommandResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) return result;

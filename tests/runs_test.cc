@@ -1,0 +1,160 @@
+// Two runs of one workdir, through the real binary: `diff`, `report --out`,
+// `status --exit-code` and the report's comparison with the previous run.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/cli_runner.h"
+
+namespace demoplan {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Demoplan;
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string RunIdIn(const std::string& output) {
+  std::smatch m;
+  const std::regex id("run (\\d{8}T\\d{9}Z-\\d+): ");
+  return std::regex_search(output, m, id) ? m[1].str() : "";
+}
+
+std::string FourDigits(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", x);
+  return buffer;
+}
+
+class Runs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::path(::testing::TempDir()) / ("runs_test_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    workdir_ = (root_ / "w").string();
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  std::string Run(const std::string& extra) {
+    const auto r = Demoplan("run --quiet --dataset datasets/planar-slot --workdir '" + workdir_ +
+                            "' " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return RunIdIn(r.output);
+  }
+  std::string W() const { return " --workdir '" + workdir_ + "'"; }
+  fs::path root_;
+  std::string workdir_;
+};
+
+TEST_F(Runs, TwoRunsWithAnotherKAreComparedExportedAndTheirStatusScripted) {
+  const std::string first = Run("");
+  ASSERT_FALSE(first.empty());
+  const fs::path report = fs::path(workdir_) / "report";
+  const std::string summary1 = Slurp(report / "summary.json");
+  const std::string index1 = Slurp(report / "index.html");
+  EXPECT_NE(index1.find("first report of this workdir"), std::string::npos);
+
+  // status --exit-code: 0 when up to date, 1 when a parameter change makes stages stale.
+  const std::string status = "status --exit-code --dataset datasets/planar-slot" + W();
+  EXPECT_EQ(Demoplan(status).exit_code, 0);
+  const auto stale = Demoplan(status + " --set neighbours.k=10");
+  EXPECT_EQ(stale.exit_code, 1) << stale.output;
+  EXPECT_NE(stale.output.find("stale"), std::string::npos) << stale.output;
+  EXPECT_EQ(Demoplan("status --dataset datasets/planar-slot --set neighbours.k=10" + W()).exit_code,
+            0)
+      << "without --exit-code, stale is not a failure";
+
+  const std::string second = Run("--set neighbours.k=10");
+  ASSERT_FALSE(second.empty());
+  ASSERT_NE(first, second);
+  const nlohmann::json s1 = nlohmann::json::parse(summary1);
+  const nlohmann::json s2 = nlohmann::json::parse(Slurp(report / "summary.json"));
+  const double r2_before = s1.at("residual_variance").at("isomap").at(1).get<double>();
+  const double r2_after = s2.at("residual_variance").at("isomap").at(1).get<double>();
+  ASSERT_NE(r2_before, r2_after) << "k = 8 and k = 10 should give other Isomap graphs";
+
+  // The report of the second run compares itself with the first.
+  const std::string index2 = Slurp(report / "index.html");
+  EXPECT_NE(index2.find("Compared with the previous run"), std::string::npos);
+  EXPECT_NE(index2.find(first), std::string::npos);
+  EXPECT_NE(index2.find("neighbours.k"), std::string::npos);
+  EXPECT_NE(index2.find("residual_variance.isomap.R(2)"), std::string::npos);
+
+  // diff: the last two runs by default.
+  const auto text = Demoplan("diff" + W());
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_TRUE(std::regex_search(text.output, std::regex("\\n  neighbours\\.k +8 +10\\n")))
+      << text.output;
+  EXPECT_TRUE(std::regex_search(
+      text.output, std::regex("residual_variance\\.isomap\\.R\\(2\\) +" +
+                              std::regex_replace(FourDigits(r2_before), std::regex("\\."), "\\.") +
+                              " +" +
+                              std::regex_replace(FourDigits(r2_after), std::regex("\\."), "\\."))))
+      << text.output;
+  EXPECT_EQ(text.output.find("denoise.smoother"), std::string::npos) << "only what differs";
+
+  const auto json = Demoplan("diff --json " + first.substr(0, 19) + " " + second + W(), false);
+  ASSERT_EQ(json.exit_code, 0) << json.output;
+  const nlohmann::json diff = nlohmann::json::parse(json.output);
+  EXPECT_EQ(diff.at("a").at("run"), first);
+  EXPECT_EQ(diff.at("params").at("neighbours.k").at("a"), 8);
+  EXPECT_EQ(diff.at("params").at("neighbours.k").at("b"), 10);
+  EXPECT_EQ(diff.at("params").size(), 1u) << diff.at("params").dump();
+  const nlohmann::json& r2 = diff.at("metrics").at("residual_variance.isomap.R(2)");
+  EXPECT_EQ(r2.at("a").get<double>(), r2_before);
+  EXPECT_EQ(r2.at("b").get<double>(), r2_after);
+  for (const auto& [name, row] : diff.at("metrics").items()) {
+    EXPECT_NE(row.at("a"), row.at("b")) << name << " did not move";
+  }
+
+  // report RUN --out: the first run's report, as it was written then.
+  const fs::path out = root_ / "first-report";
+  const auto exported = Demoplan("report " + first + " --out '" + out.string() + "'" + W());
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  EXPECT_EQ(Slurp(out / "summary.json"), summary1);
+  EXPECT_EQ(Slurp(out / "index.html"), index1);
+  for (const auto& entry : fs::directory_iterator(report)) {
+    EXPECT_TRUE(fs::exists(out / entry.path().filename())) << entry.path().filename();
+  }
+  // Exported again over itself: an earlier export may be replaced.
+  EXPECT_EQ(Demoplan("report " + first + " --out '" + out.string() + "'" + W()).exit_code, 0);
+
+  // A folder of other files is left alone.
+  const fs::path mine = root_ / "mine";
+  fs::create_directories(mine);
+  std::ofstream(mine / "keep.txt") << "mine\n";
+  const auto refused = Demoplan("report --out '" + mine.string() + "'" + W());
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("other files than a demoplan report"), std::string::npos)
+      << refused.output;
+  EXPECT_EQ(Slurp(mine / "keep.txt"), "mine\n");
+
+  const auto unknown = Demoplan("diff 1999 " + second + W());
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find(second), std::string::npos) << "names the runs there are";
+}
+
+TEST_F(Runs, DiffAndReportNeedFinishedRuns) {
+  const auto none = Demoplan("diff" + W());
+  EXPECT_EQ(none.exit_code, 2) << none.output;
+  EXPECT_NE(none.output.find("needs two"), std::string::npos) << none.output;
+  const auto no_report = Demoplan("report --out '" + (root_ / "r").string() + "'" + W());
+  EXPECT_EQ(no_report.exit_code, 2) << no_report.output;
+  EXPECT_FALSE(fs::exists(root_ / "r"));
+}
+
+}  // namespace
+}  // namespace demoplan
