@@ -1,4 +1,6 @@
 // `demoplan params`, `dag`, `inspect` and `verify`: commands that read.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -10,6 +12,27 @@
 #include "schemas/error.h"
 
 namespace demoplan {
+
+namespace {
+
+// What a parameter accepts, for scripts: the bounds that exist (inclusive),
+// the words it takes, and the same in a sentence.
+nlohmann::json AllowedJson(const ParamDecl& p) {
+  nlohmann::json allowed = {{"text", p.Allowed()}};
+  if (p.kind == ParamKind::kInt || p.kind == ParamKind::kDouble) {
+    if (!std::isinf(p.min)) allowed["min"] = p.min;
+    if (!std::isinf(p.max)) allowed["max"] = p.max;
+  }
+  std::vector<std::string> words = p.choices;
+  for (const auto& [word, value] : p.keywords) {
+    if (std::find(words.begin(), words.end(), word) == words.end()) words.push_back(word);
+  }
+  if (!words.empty()) allowed["choices"] = words;
+  if (p.kind == ParamKind::kBool) allowed["choices"] = {true, false};
+  return allowed;
+}
+
+}  // namespace
 
 std::function<int()> SetupParams(CLI::App& app) {
   auto stage = std::make_shared<std::string>();
@@ -24,7 +47,7 @@ std::function<int()> SetupParams(CLI::App& app) {
       if (!stage->empty() && s.name != *stage) continue;
       for (const auto& p : s.params) {
         out.push_back({{"stage", s.name}, {"name", p.name}, {"type", p.TypeName()},
-                       {"default", p.default_value}, {"allowed", p.Allowed()},
+                       {"default", p.default_value}, {"allowed", AllowedJson(p)},
                        {"meaning", p.meaning}});
       }
     }
@@ -41,7 +64,8 @@ std::function<int()> SetupParams(CLI::App& app) {
       std::printf("  %-30s %-8s default %-10s %s\n      %s\n", p["name"].get<std::string>().c_str(),
                   p["type"].get<std::string>().c_str(),
                   FormatParamValue(p["default"]).c_str(),
-                  p["allowed"].get<std::string>().c_str(), p["meaning"].get<std::string>().c_str());
+                  p["allowed"]["text"].get<std::string>().c_str(),
+                  p["meaning"].get<std::string>().c_str());
     }
     return 0;
   };
@@ -49,9 +73,26 @@ std::function<int()> SetupParams(CLI::App& app) {
 
 std::function<int()> SetupDag(CLI::App& app) {
   auto dot = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false);
   app.add_flag("--dot", *dot, "Graphviz output");
-  return [dot]() {
+  app.add_flag("--json", *json, "machine-readable output");
+  return [dot, json]() {
     const StageGraph graph = DefaultStageGraph();
+    if (*json) {
+      nlohmann::json stages = nlohmann::json::array();
+      for (const auto& s : graph.stages()) {
+        nlohmann::json params = nlohmann::json::array();
+        for (const auto& p : s.params) params.push_back(p.name);
+        stages.push_back({{"name", s.name},
+                          {"version", s.version},
+                          {"output_type", s.output_type},
+                          {"reads_dataset", s.reads_dataset},
+                          {"inputs", s.inputs},
+                          {"params", params}});
+      }
+      std::cout << stages.dump(2) << "\n";
+      return 0;
+    }
     if (*dot) {
       std::cout << "digraph demoplan {\n  rankdir=LR;\n";
       if (graph.Has("ingest")) std::cout << "  dataset [shape=folder];\n  dataset -> ingest;\n";
@@ -122,10 +163,18 @@ std::function<int()> SetupInspect(CLI::App& app) {
 
 std::function<int()> SetupVerify(CLI::App& app) {
   auto workdir = std::make_shared<std::string>(kDefaultWorkdir);
+  auto json = std::make_shared<bool>(false);
   app.add_option("--workdir", *workdir, "the workdir")->capture_default_str();
-  return [workdir]() {
+  app.add_flag("--json", *json, "machine-readable output");
+  return [workdir, json]() {
     int checked = 0;
     const auto problems = Store(*workdir).Verify(&checked);
+    if (*json) {
+      nlohmann::json corrupt = nlohmann::json::array();
+      for (const auto& p : problems) corrupt.push_back({{"path", p.path}, {"problem", p.problem}});
+      std::cout << nlohmann::json({{"checked", checked}, {"corrupt", corrupt}}).dump(2) << "\n";
+      return problems.empty() ? 0 : 2;
+    }
     for (const auto& p : problems) std::cout << "CORRUPT " << p.path << ": " << p.problem << "\n";
     std::cout << "checked " << checked << " artifacts: "
               << (problems.empty() ? "all intact" : std::to_string(problems.size()) + " corrupt")

@@ -25,11 +25,13 @@ std::string DefaultDatasetDir() {
 
 namespace {
 
-// Prints the run as it goes: one line per stage, progress inside long
-// stages (redrawn in place on a terminal).
+// Prints the run as it goes: one line per stage on `table` (standard
+// output, or standard error when standard output carries JSON), progress
+// inside long stages on standard error (redrawn in place on a terminal).
 class ConsoleObserver : public RunObserver {
  public:
-  ConsoleObserver(int stages, bool quiet) : stages_(stages), quiet_(quiet), tty_(::isatty(2)) {}
+  ConsoleObserver(int stages, bool quiet, std::ostream& table)
+      : stages_(stages), quiet_(quiet), tty_(::isatty(2)), table_(table) {}
   void Message(const std::string& text) override {
     ClearLine();
     std::cerr << text << "\n";
@@ -62,10 +64,10 @@ class ConsoleObserver : public RunObserver {
     std::snprintf(head, sizeof(head), "[%2d/%d] %-11s %-8s %7.2f s", finished_, stages_,
                   r.value("name", "").c_str(), reused ? "reused" : "computed",
                   r.value("seconds", 0.0));
-    std::cout << head;
+    table_ << head;
     const std::string summary = r.value("summary", "");
-    if (!summary.empty()) std::cout << "  " << summary;
-    std::cout << std::endl;
+    if (!summary.empty()) table_ << "  " << summary;
+    table_ << std::endl;
   }
 
  private:
@@ -76,6 +78,7 @@ class ConsoleObserver : public RunObserver {
   int stages_;
   bool quiet_;
   bool tty_;
+  std::ostream& table_;
   bool pending_ = false;
   int finished_ = 0;
 };
@@ -104,15 +107,21 @@ std::function<int()> SetupRun(CLI::App& app) {
   app.add_option("--wait-lock", request->lock_wait_s,
                  "seconds to wait for another run on the same workdir (default: do not wait)");
   app.add_flag("--quiet", *quiet, "no progress lines inside stages");
-  return [request, quiet]() {
+  auto json = std::make_shared<bool>(false);
+  app.add_flag("--json", *json, "print the run record (JSON) on standard output");
+  return [request, quiet, json]() {
     if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
     const StageGraph graph = DefaultStageGraph();
     const int count = static_cast<int>(
         request->until.empty() ? graph.stages().size() : graph.Upstream(request->until).size());
-    ConsoleObserver observer(count, *quiet);
+    ConsoleObserver observer(count, *quiet, *json ? std::cerr : std::cout);
     std::cerr << "demoplan run: dataset " << request->dataset_dir << ", workdir "
               << request->workdir << "\n";
     const RunResult result = RunPipeline(graph, *request, observer);
+    if (*json) {
+      std::cout << result.record.dump(2) << "\n";
+      return 0;
+    }
     int computed = 0, reused = 0;
     for (const auto& s : result.record["stages"]) (s.value("reused", false) ? reused : computed)++;
     std::cout << "run " << result.run_id << ": " << computed << " computed, " << reused

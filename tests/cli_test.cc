@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <map>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -120,6 +122,43 @@ TEST(Cli, DagListsEveryStageWithItsInputs) {
                             "safeset", "regions", "plan", "report"}) {
     EXPECT_NE(r.output.find(stage), std::string::npos) << stage;
   }
+}
+
+TEST(Cli, ParamsJsonGivesTheAllowedValuesAsBoundsAndChoices) {
+  const auto r = Demoplan("params --json", false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::map<std::string, nlohmann::json> allowed;
+  for (const auto& p : nlohmann::json::parse(r.output)) allowed[p.at("name")] = p.at("allowed");
+  // neighbours.k is a count of at least 1; the smoother one of three words.
+  EXPECT_EQ(allowed.at("neighbours.k").at("min"), 1);
+  EXPECT_FALSE(allowed.at("neighbours.k").contains("choices"));
+  EXPECT_EQ(allowed.at("denoise.smoother").at("choices"),
+            nlohmann::json({"none", "whittaker", "savgol"}));
+  EXPECT_EQ(allowed.at("denoise.trim_idle").at("choices"), nlohmann::json({true, false}));
+  EXPECT_TRUE(allowed.at("embed.landmarks").at("choices").is_array());
+  for (const auto& [name, a] : allowed) {
+    EXPECT_TRUE(a.at("text").is_string()) << name;
+    if (a.contains("min") && a.contains("max")) EXPECT_LE(a.at("min"), a.at("max")) << name;
+  }
+}
+
+TEST(Cli, DagAndVerifyHaveJson) {
+  const auto dag = Demoplan("dag --json", false);
+  ASSERT_EQ(dag.exit_code, 0) << dag.output;
+  std::map<std::string, nlohmann::json> stages;
+  for (const auto& s : nlohmann::json::parse(dag.output)) stages[s.at("name")] = s;
+  EXPECT_EQ(stages.size(), 11u);
+  EXPECT_TRUE(stages.at("ingest").at("reads_dataset").get<bool>());
+  EXPECT_EQ(stages.at("denoise").at("inputs"), nlohmann::json({"ingest"}));
+  EXPECT_NE(std::find(stages.at("neighbours").at("params").begin(),
+                      stages.at("neighbours").at("params").end(), "neighbours.k"),
+            stages.at("neighbours").at("params").end());
+  const fs::path dir = Scratch("verify_json");
+  const auto verify = Demoplan("verify --json --workdir " + dir.string(), false);
+  ASSERT_EQ(verify.exit_code, 0) << verify.output;
+  EXPECT_EQ(nlohmann::json::parse(verify.output),
+            nlohmann::json({{"checked", 0}, {"corrupt", nlohmann::json::array()}}));
+  fs::remove_all(dir);
 }
 
 }  // namespace

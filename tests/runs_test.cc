@@ -77,8 +77,16 @@ TEST_F(Runs, TwoRunsWithAnotherKAreComparedExportedAndTheirStatusScripted) {
             0)
       << "without --exit-code, stale is not a failure";
 
-  const std::string second = Run("--set neighbours.k=10");
-  ASSERT_FALSE(second.empty());
+  // run --json: the run record on standard output, and nothing else there.
+  const auto second_run = Demoplan("run --quiet --json --dataset datasets/planar-slot --workdir '" +
+                                       workdir_ + "' --set neighbours.k=10",
+                                   false);
+  ASSERT_EQ(second_run.exit_code, 0) << second_run.output;
+  const nlohmann::json record = nlohmann::json::parse(second_run.output);
+  const std::string second = record.at("run_id").get<std::string>();
+  EXPECT_EQ(record.at("status"), "ok");
+  EXPECT_EQ(record.at("params").at("neighbours.k"), 10);
+  EXPECT_EQ(nlohmann::json::parse(Slurp(fs::path(workdir_) / "runs" / (second + ".json"))), record);
   ASSERT_NE(first, second);
   const nlohmann::json s1 = nlohmann::json::parse(summary1);
   const nlohmann::json s2 = nlohmann::json::parse(Slurp(report / "summary.json"));
