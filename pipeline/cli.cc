@@ -27,6 +27,11 @@ std::vector<CommandDef> Commands() {
        SetupDiff},
       {"report", "export any run's report (index.html, figures, summary.json) from the store",
        SetupReport},
+      {"export", "write a workflow for an external engine: `export snakemake` sweeps datasets x a "
+                 "parameter grid",
+       SetupExport},
+      {"sweep-table", "the table of an exported sweep's reports (its workflow's last rule)",
+       SetupSweepTable},
       {"assess", "print the skill assessment of the newest run's demonstrators", SetupAssess},
       {"simulate", "write a synthetic demonstration dataset (wam-touch3, planar-slot, ...)",
        SetupSimulate},

@@ -38,6 +38,8 @@ std::function<int()> SetupPlan(CLI::App& app);
 std::function<int()> SetupAssess(CLI::App& app);
 std::function<int()> SetupDiff(CLI::App& app);
 std::function<int()> SetupReport(CLI::App& app);
+std::function<int()> SetupExport(CLI::App& app);
+std::function<int()> SetupSweepTable(CLI::App& app);
 std::function<int()> SetupSimulate(CLI::App& app);
 
 // Runs the command line; returns the process exit code.

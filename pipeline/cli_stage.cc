@@ -1,5 +1,6 @@
 // `demoplan stage NAME --in A.h5 ... --out OUT.h5`: one stage outside the
 // driver, for external workflow engines. Same function, same artifacts.
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -14,6 +15,74 @@
 
 namespace demoplan {
 
+namespace {
+
+std::string ExpectedInputs(const StageGraph& graph, const StageDef& def) {
+  std::string expected;
+  for (const auto& i : def.inputs) {
+    expected += (expected.empty() ? "" : ", ") + i + "=FILE (" + graph.Get(i).output_type + ")";
+  }
+  return expected.empty() ? "no inputs" : expected;
+}
+
+// `--in ROLE=FILE`, ROLE the upstream stage ("denoise") or, where only one
+// input has it, its artifact type ("trajectories"): the stage's inputs in
+// its own order, whatever order they were given in. Plain `--in FILE`
+// values are taken in `demoplan dag` order.
+std::vector<std::string> OrderInputs(const StageGraph& graph, const StageDef& def,
+                                     const std::vector<std::string>& given) {
+  auto role_of = [&](const std::string& role) -> int {
+    int found = -1;
+    for (std::size_t i = 0; i < def.inputs.size(); ++i) {
+      if (def.inputs[i] == role) return static_cast<int>(i);
+    }
+    for (std::size_t i = 0; i < def.inputs.size(); ++i) {
+      if (graph.Get(def.inputs[i]).output_type != role) continue;
+      if (found >= 0) {
+        throw InputError("--in " + Excerpt(role) + "=...",
+                         "stage " + def.name + " takes more than one " + role +
+                             " artifact; name the stage it comes from (" +
+                             ExpectedInputs(graph, def) + ")");
+      }
+      found = static_cast<int>(i);
+    }
+    return found;
+  };
+  std::vector<std::string> files(def.inputs.size());
+  std::vector<std::string> positional;
+  for (const auto& value : given) {
+    const std::size_t eq = value.find('=');
+    const int role = eq == std::string::npos ? -1 : role_of(value.substr(0, eq));
+    if (role < 0) {
+      positional.push_back(value);
+      continue;
+    }
+    if (!files[static_cast<std::size_t>(role)].empty()) {
+      throw InputError("--in " + Excerpt(value), "input " + def.inputs[static_cast<std::size_t>(role)] +
+                                                     " of stage " + def.name + " given twice");
+    }
+    files[static_cast<std::size_t>(role)] = value.substr(eq + 1);
+  }
+  const bool named = positional.size() < given.size();
+  if (named && !positional.empty()) {
+    throw InputError("--in " + Excerpt(positional.front()),
+                     "give every input of stage " + def.name + " as ROLE=FILE once one is named (" +
+                         ExpectedInputs(graph, def) + ")");
+  }
+  if (!named) files = positional;
+  const bool complete =
+      files.size() == def.inputs.size() &&
+      std::none_of(files.begin(), files.end(), [](const std::string& f) { return f.empty(); });
+  if (!complete) {
+    throw InputError("--in", "stage " + def.name + " takes " + std::to_string(def.inputs.size()) +
+                                 " inputs: " + ExpectedInputs(graph, def) + "; got " +
+                                 std::to_string(given.size()));
+  }
+  return files;
+}
+
+}  // namespace
+
 std::function<int()> SetupStage(CLI::App& app) {
   struct Args {
     std::string name;
@@ -25,7 +94,9 @@ std::function<int()> SetupStage(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   app.add_option("NAME", args->name, "the stage")->required();
-  app.add_option("--in", args->in, "input artifacts, in the order `demoplan dag` lists the inputs");
+  app.add_option("--in", args->in,
+                 "an input artifact as ROLE=FILE, ROLE the stage it comes from (or its type "
+                 "where that is unique); plain FILEs are taken in `demoplan dag` order");
   app.add_option("--out", args->out, "the artifact to write")->required();
   app.add_option("--dataset", args->dataset, "dataset folder, for stages that read one");
   app.add_option("--allow-read", args->allow_read,
@@ -35,23 +106,15 @@ std::function<int()> SetupStage(CLI::App& app) {
   return [args]() {
     const StageGraph graph = DefaultStageGraph();
     const StageDef& def = graph.Get(args->name);
-    if (args->in.size() != def.inputs.size()) {
-      std::string expected;
-      for (const auto& i : def.inputs) {
-        expected += (expected.empty() ? "" : ", ") + graph.Get(i).output_type + " (from " + i + ")";
-      }
-      throw InputError("--in", "stage " + def.name + " takes " + std::to_string(def.inputs.size()) +
-                                   " inputs" + (expected.empty() ? "" : ": " + expected) +
-                                   "; got " + std::to_string(args->in.size()));
-    }
+    const std::vector<std::string> in_files = OrderInputs(graph, def, args->in);
     const nlohmann::json resolved = ResolveParams(graph, args->params);
     const nlohmann::json params = StageParams(def, resolved);
     std::vector<Artifact> loaded;
     std::vector<std::string> hashes;
-    for (std::size_t i = 0; i < args->in.size(); ++i) {
+    for (std::size_t i = 0; i < in_files.size(); ++i) {
       ReadOptions options;
       options.expected_type = graph.Get(def.inputs[i]).output_type;
-      loaded.push_back(ReadArtifactFile(args->in[i], options));
+      loaded.push_back(ReadArtifactFile(in_files[i], options));
       hashes.push_back(loaded.back().header().content_hash);
     }
     StageInputs inputs;

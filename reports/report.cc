@@ -154,8 +154,11 @@ InputProvenance ProvenanceOf(const std::string& stage, const Artifact& artifact)
   p.type = artifact.type();
   p.schema_version = artifact.schema_version();
   p.header = artifact.header();
-  if (!artifact.source().empty()) {
-    // The store names a file after its cache key: <type>/<key>.h5.
+  // The cache key the artifact records, not its file's name: the same
+  // artifact made by `demoplan stage` under a workflow engine's file name
+  // gives the same report.
+  p.key = artifact.header().key;
+  if (p.key.empty() && !artifact.source().empty()) {
     p.key = std::filesystem::path(artifact.source()).stem().string();
   }
   p.summary = artifact.meta().value("summary", "");

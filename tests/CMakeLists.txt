@@ -6,6 +6,13 @@ foreach(name cli_test e2e_test runs_test)
   add_dependencies(tests_${name} demoplan)
 endforeach()
 
+# Snakemake (scripts/packages.txt) runs an exported sweep.
+demoplan_test(tests snakemake_test SOURCES snakemake_test.cc
+  LINK demoplan::schemas nlohmann_json::nlohmann_json)
+target_include_directories(tests_snakemake_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(tests_snakemake_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+add_dependencies(tests_snakemake_test demoplan)
+
 demoplan_test(tests planar_regions_test SOURCES planar_regions_test.cc
   LINK demoplan::regions nlohmann_json::nlohmann_json)
 target_include_directories(tests_planar_regions_test PRIVATE ${PROJECT_SOURCE_DIR})
