@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -149,6 +150,26 @@ TEST_F(Runs, TwoRunsWithAnotherKAreComparedExportedAndTheirStatusScripted) {
   EXPECT_NE(refused.output.find("other files than a demoplan report"), std::string::npos)
       << refused.output;
   EXPECT_EQ(Slurp(mine / "keep.txt"), "mine\n");
+
+  // stage --in ROLE=FILE: by upstream stage or unique artifact type, in any order.
+  std::map<std::string, std::string> file_of, hash_of;
+  for (const auto& st : record.at("stages")) {
+    file_of[st.at("name")] = (fs::path(workdir_) / "store" / st.at("type").get<std::string>() /
+                              (st.at("key").get<std::string>() + ".h5"))
+                                 .string();
+    hash_of[st.at("name")] = st.at("content_hash");
+  }
+  const std::string embed_out = (root_ / "embed.h5").string();
+  const auto named = Demoplan("stage embed --set neighbours.k=10 --in neighbours='" +
+                              file_of.at("neighbours") + "' --in trajectories='" +
+                              file_of.at("denoise") + "' --out '" + embed_out + "'");
+  ASSERT_EQ(named.exit_code, 0) << named.output;
+  EXPECT_NE(named.output.find("content " + hash_of.at("embed").substr(0, 12)), std::string::npos)
+      << named.output;
+  const auto mixed = Demoplan("stage embed --in neighbours='" + file_of.at("neighbours") +
+                              "' --in '" + file_of.at("denoise") + "' --out '" + embed_out + "'");
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
+  EXPECT_NE(mixed.output.find("denoise=FILE (trajectories)"), std::string::npos) << mixed.output;
 
   const auto unknown = Demoplan("diff 1999 " + second + W());
   EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
