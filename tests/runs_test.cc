@@ -21,12 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::Demoplan;
 
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+std::string Slurp(const fs::path& path) { return testing::Slurp(path.string()); }
 
 std::string RunIdIn(const std::string& output) {
   std::smatch m;
