@@ -1,5 +1,7 @@
 #include "schemas/trajectories.h"
 
+#include <cmath>
+
 #include "schemas/error.h"
 #include "schemas/schema.h"
 
@@ -40,7 +42,11 @@ Artifact Trajectories::ToArtifact() const {
   Eigen::VectorXd time(n);
   int row = 0;
   std::vector<std::string> ids, files, demonstrators, skills, tasks, notes;
+  std::vector<double> ratings;
+  bool rated = false;
   for (const auto& s : sessions) {
+    ratings.push_back(s.rating);
+    rated = rated || std::isfinite(s.rating);
     time.segment(row, s.time_s.size()) = s.time_s;
     row += static_cast<int>(s.time_s.size());
     ids.push_back(s.id);
@@ -60,6 +66,9 @@ Artifact Trajectories::ToArtifact() const {
   a.PutStrings("session_skill", skills);
   a.PutStrings("session_task", tasks);
   a.PutStrings("session_notes", notes);
+  // Written only when some session is rated, so that unrated datasets keep
+  // their content hash.
+  if (rated) a.PutDoubles("session_rating", ratings);
   a.PutStrings("channel_names", channel_names);
   a.PutStrings("channel_units", channel_units);
   const auto or_nan = [this](const Eigen::VectorXd& v) {
@@ -74,6 +83,7 @@ Artifact Trajectories::ToArtifact() const {
   a.meta()["robot_urdf"] = robot_urdf;
   a.meta()["summary"] = summary;
   a.meta()["processing"] = processing;
+  if (!skill_levels.empty()) a.meta()["skill_levels"] = skill_levels;
   return a;
 }
 
@@ -86,6 +96,7 @@ Trajectories Trajectories::FromArtifact(const Artifact& a) {
   t.robot_urdf = a.meta().value("robot_urdf", "");
   t.summary = a.meta().value("summary", "");
   t.processing = a.meta().value("processing", nlohmann::json::object());
+  t.skill_levels = a.meta().value("skill_levels", std::vector<std::string>{});
   t.channel_names = a.GetStrings("channel_names");
   t.channel_units = a.GetStrings("channel_units");
   t.lower = a.GetVector("channel_lower");
@@ -100,6 +111,7 @@ Trajectories Trajectories::FromArtifact(const Artifact& a) {
   const auto skills = a.GetStrings("session_skill");
   const auto tasks = a.GetStrings("session_task");
   const auto notes = a.GetStrings("session_notes");
+  const auto ratings = a.Has("session_rating") ? a.GetDoubles("session_rating") : std::vector<double>{};
   if (offsets.empty() || offsets.front() != 0 || offsets.back() != q.rows()) {
     throw InputError(a.source(), "session_offsets do not cover the samples");
   }
@@ -114,6 +126,7 @@ Trajectories Trajectories::FromArtifact(const Artifact& a) {
     session.skill = skills[s];
     session.task = tasks[s];
     session.notes = notes[s];
+    if (!ratings.empty()) session.rating = ratings[s];
     const auto begin = offsets[s], count = offsets[s + 1] - offsets[s];
     session.time_s = time.segment(begin, count);
     session.q = q.middleRows(begin, count);

@@ -1,6 +1,7 @@
 #ifndef DEMOPLAN_SCHEMAS_TRAJECTORIES_H_
 #define DEMOPLAN_SCHEMAS_TRAJECTORIES_H_
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@ struct Session {
   std::string file;          // the log it came from, relative to the dataset
   std::string demonstrator;  // who demonstrated
   std::string skill;         // skill label from the manifest, "" when none
+  double rating = std::numeric_limits<double>::quiet_NaN();  // manifest `rating:`, NaN when none
   std::string task;
   std::string notes;
   Eigen::VectorXd time_s;    // strictly increasing
@@ -34,6 +36,8 @@ struct Trajectories {
   // Per channel; NaN where the robot model gives none.
   Eigen::VectorXd lower, upper, velocity_limit;
   std::string robot_urdf;  // absolute path of the robot model, "" when none
+  // The manifest's `skill_levels`, lowest first; empty when it has none.
+  std::vector<std::string> skill_levels;
   std::vector<Session> sessions;
   // What the producing stage did, for the run output and the report.
   std::string summary;

@@ -167,8 +167,10 @@ struct Manifest {
   std::vector<std::string> channels, units;
   bool has_channels = false;
   std::string robot_urdf;  // absolute, "" when none
+  std::vector<std::string> skill_levels;  // lowest first; empty when none
   struct Entry {
     std::string file, id, demonstrator, skill, task, notes;
+    double rating = std::numeric_limits<double>::quiet_NaN();
     int demo = -1;  // HDF5: one demo; -1 all of the file's demos
     long line = 0;
   };
@@ -192,6 +194,44 @@ std::string ScalarField(const std::string& file, const YAML::Node& parent,
                                          (node.IsSequence() ? "list" : "mapping"));
   }
   return node.Scalar();
+}
+
+std::string Listed(const std::vector<std::string>& items) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + items[i];
+  return out + "]";
+}
+
+// `skill_levels: [low, ..., high]`: the order of the skill labels.
+void ReadSkillLevels(const std::string& file, const YAML::Node& root, std::vector<std::string>* levels) {
+  const YAML::Node node = root["skill_levels"];
+  if (!node || node.IsNull()) return;
+  if (!node.IsSequence() || node.size() < 2) {
+    throw InputError(At(file, node), "skill_levels must be a list of at least two skill labels, lowest first");
+  }
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    if (!node[i].IsScalar() || node[i].Scalar().empty()) {
+      throw InputError(At(file, node[i]), "skill_levels[" + std::to_string(i) + "] must be a skill label");
+    }
+    const std::string label = node[i].Scalar();
+    if (std::find(levels->begin(), levels->end(), label) != levels->end()) {
+      throw InputError(At(file, node[i]), "skill level '" + label + "' is listed twice");
+    }
+    levels->push_back(label);
+  }
+}
+
+// A session's `rating:`, a finite number; NaN when there is none.
+double RatingField(const std::string& file, const YAML::Node& session, const std::string& what) {
+  const std::string text = ScalarField(file, session, "rating", what + ".rating", false);
+  if (text.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double v = 0;
+  const char* begin = text.data() + (text[0] == '+' ? 1 : 0);
+  const auto [end, ec] = std::from_chars(begin, text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v)) {
+    throw InputError(At(file, session["rating"]), what + ".rating must be a number, got '" + text + "'");
+  }
+  return v;
 }
 
 Manifest ReadManifest(const std::string& dataset_dir, const IngestOptions& options,
@@ -251,6 +291,7 @@ Manifest ReadManifest(const std::string& dataset_dir, const IngestOptions& optio
                                 "--allow-read DIR)");
   }
   const std::string default_task = ScalarField(m.path, root, "task", "task", false);
+  ReadSkillLevels(m.path, root, &m.skill_levels);
 
   const YAML::Node sessions = root["sessions"];
   if (!sessions || sessions.IsNull()) throw InputError(m.path, "no sessions: 'sessions' is missing");
@@ -271,6 +312,13 @@ Manifest ReadManifest(const std::string& dataset_dir, const IngestOptions& optio
     e.task = ScalarField(m.path, s, "task", what + ".task", false);
     if (e.task.empty()) e.task = default_task;
     e.notes = ScalarField(m.path, s, "notes", what + ".notes", false);
+    e.rating = RatingField(m.path, s, what);
+    if (!e.skill.empty() && !m.skill_levels.empty() &&
+        std::find(m.skill_levels.begin(), m.skill_levels.end(), e.skill) == m.skill_levels.end()) {
+      throw InputError(At(m.path, s["skill"]), what + ".skill '" + e.skill +
+                                                   "' is not one of skill_levels " +
+                                                   Listed(m.skill_levels));
+    }
     const std::string demo = ScalarField(m.path, s, "demo", what + ".demo", false);
     if (!demo.empty()) {
       const auto [end, ec] = std::from_chars(demo.data(), demo.data() + demo.size(), e.demo);
@@ -645,6 +693,7 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
       s.file = entry.file;
       s.demonstrator = entry.demonstrator;
       s.skill = entry.skill;
+      s.rating = entry.rating;
       s.task = entry.task;
       s.notes = entry.notes;
       s.time_s = log.time_s.array() - log.time_s[0];
@@ -663,6 +712,7 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
   out.upper = Eigen::VectorXd::Constant(channels, nan);
   out.velocity_limit = Eigen::VectorXd::Constant(channels, nan);
   out.robot_urdf = manifest.robot_urdf;
+  out.skill_levels = manifest.skill_levels;
   long limit_violations = 0;
   bool channels_are_joints = false;
   if (!manifest.robot_urdf.empty()) {

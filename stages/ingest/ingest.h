@@ -12,7 +12,7 @@
 
 namespace demoplan {
 
-constexpr int kIngestStageVersion = 1;
+constexpr int kIngestStageVersion = 2;
 
 struct IngestOptions {
   // HDF5 sessions (robot-learning layout data/demo_<i>/obs/<key>): the

@@ -185,6 +185,47 @@ TEST(IngestRefuses, ManifestFieldOfTheWrongType) {
   EXPECT_CONTAINS(IngestError(d), "sessions[0].demo must be a demo index");
 }
 
+TEST(Ingest, ReadsSkillLevelsAndRatings) {
+  Dataset d;
+  d.Manifest("  - {file: s1.csv, demonstrator: alice, skill: expert, rating: 4.5}\n"
+             "  - {file: s2.csv, demonstrator: bob, skill: novice}\n",
+             "skill_levels: [novice, intermediate, expert]\n");
+  d.Write("s1.csv", Csv(20));
+  d.Write("s2.csv", Csv(20));
+  const Trajectories t = IngestDataset(d.dir(), {}, SilentReporter());
+  EXPECT_EQ(t.skill_levels, (std::vector<std::string>{"novice", "intermediate", "expert"}));
+  EXPECT_DOUBLE_EQ(t.sessions[0].rating, 4.5);
+  EXPECT_TRUE(std::isnan(t.sessions[1].rating));
+  const Trajectories back = Trajectories::FromArtifact(t.ToArtifact());
+  EXPECT_EQ(back.skill_levels, t.skill_levels);
+  EXPECT_DOUBLE_EQ(back.sessions[0].rating, 4.5);
+  EXPECT_TRUE(std::isnan(back.sessions[1].rating));
+  // Without ratings or levels the artifact holds neither.
+  d.Manifest(kTwoSessions);
+  const Artifact plain = IngestDataset(d.dir(), {}, SilentReporter()).ToArtifact();
+  EXPECT_FALSE(plain.Has("session_rating"));
+  EXPECT_FALSE(plain.meta().contains("skill_levels"));
+}
+
+TEST(IngestRefuses, BadSkillLevelsOrRating) {
+  Dataset d;
+  d.Write("s1.csv", Csv(20));
+  d.Manifest("  - {file: s1.csv, demonstrator: a, skill: expret}\n", "skill_levels: [novice, expert]\n");
+  std::string e = IngestError(d);
+  EXPECT_CONTAINS(e, d.Path("dataset.yaml") + ":7:");
+  EXPECT_CONTAINS(e, "sessions[0].skill 'expret' is not one of skill_levels [novice, expert]");
+  d.Manifest("  - {file: s1.csv, demonstrator: a}\n", "skill_levels: [novice, novice]\n");
+  EXPECT_CONTAINS(IngestError(d), "skill level 'novice' is listed twice");
+  d.Manifest("  - {file: s1.csv, demonstrator: a}\n", "skill_levels: expert\n");
+  EXPECT_CONTAINS(IngestError(d), "skill_levels must be a list of at least two skill labels");
+  d.Manifest("  - {file: s1.csv, demonstrator: a, rating: good}\n");
+  e = IngestError(d);
+  EXPECT_CONTAINS(e, d.Path("dataset.yaml") + ":6:");
+  EXPECT_CONTAINS(e, "sessions[0].rating must be a number, got 'good'");
+  d.Manifest("  - {file: s1.csv, demonstrator: a, rating: .nan}\n");
+  EXPECT_CONTAINS(IngestError(d), "sessions[0].rating must be a number");
+}
+
 TEST(IngestRefuses, UnknownChannelInCsvHeader) {
   Dataset d;
   d.Manifest(kTwoSessions);
