@@ -13,6 +13,9 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
+#include "datasets/bimanual.h"
+#include "datasets/sim_common.h"
+#include "datasets/skill_traits.h"
 #include "schemas/error.h"
 #include "stages/robot/robot_model.h"
 
@@ -20,108 +23,15 @@ namespace demoplan {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kPi = 3.14159265358979323846;
+using sim::Header;
+using sim::kPi;
+using sim::Log;
+using sim::MinJerk;
+using sim::Random;
+using sim::Tremor;
+using sim::WriteCsv;
 
-// Random numbers from the raw 64-bit Mersenne Twister, whose sequence the
-// C++ standard fixes; the standard distributions are implementation-defined
-// and would make the datasets differ between standard libraries.
-class Random {
- public:
-  explicit Random(std::uint64_t seed) : engine_(seed) {}
-  double Uniform() { return (engine_() >> 11) * (1.0 / 9007199254740992.0); }
-  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-  bool Chance(double p) { return Uniform() < p; }
-  int Index(int n) { return std::min(n - 1, static_cast<int>(Uniform() * n)); }
-  // Box-Muller.
-  double Normal(double sd = 1.0) {
-    if (has_spare_) {
-      has_spare_ = false;
-      return sd * spare_;
-    }
-    double u = 0;
-    while (u <= 0) u = Uniform();
-    const double v = Uniform();
-    const double r = std::sqrt(-2.0 * std::log(u));
-    spare_ = r * std::sin(2 * kPi * v);
-    has_spare_ = true;
-    return sd * r * std::cos(2 * kPi * v);
-  }
-  // A child stream for one demonstrator or session, so that changing the
-  // number of sessions does not reshuffle the others.
-  Random Child(std::uint64_t tag) { return Random(engine_() ^ (tag * 0x9E3779B97F4A7C15ULL)); }
-
- private:
-  std::mt19937_64 engine_;
-  bool has_spare_ = false;
-  double spare_ = 0;
-};
-
-// Minimum-jerk progress: 0 -> 1 with zero velocity and acceleration at
-// both ends (Flash & Hogan 1985).
-double MinJerk(double tau) {
-  tau = std::clamp(tau, 0.0, 1.0);
-  return tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-}
-
-// A number with exactly `decimals` decimals from an integer count of
-// 10^-decimals units, so the text depends on nothing but the count.
-std::string FixedFromCount(std::int64_t count, int decimals) {
-  const bool negative = count < 0;
-  std::uint64_t magnitude = negative ? -static_cast<std::uint64_t>(count) : count;
-  std::uint64_t scale = 1;
-  for (int i = 0; i < decimals; ++i) scale *= 10;
-  std::string fraction = std::to_string(magnitude % scale);
-  fraction.insert(0, decimals - fraction.size(), '0');
-  return (negative ? "-" : "") + std::to_string(magnitude / scale) + "." + fraction;
-}
-
-struct Log {
-  std::vector<double> time_s;
-  std::vector<Eigen::VectorXd> q;
-};
-
-// Sensor model: Gaussian noise, then the encoder's resolution; written with
-// the decimals that resolve one encoder step.
-void WriteCsv(const std::string& path, const std::vector<std::string>& channels, const Log& log,
-              const SimulateOptions& o, Random& rng) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(path, "cannot write the session file");
-  out << "time";
-  for (const auto& c : channels) out << "," << c;
-  out << "\n";
-  int decimals = 0;
-  while (decimals < 9 && o.encoder_step_rad * std::pow(10.0, decimals) < 1.0 - 1e-9) ++decimals;
-  decimals = std::max(decimals, 1);
-  const double unit = std::pow(10.0, -decimals);
-  for (std::size_t i = 0; i < log.q.size(); ++i) {
-    out << FixedFromCount(std::llround(log.time_s[i] * 1e4), 4);
-    for (int j = 0; j < log.q[i].size(); ++j) {
-      const double measured = log.q[i][j] + rng.Normal(o.sensor_noise_rad);
-      const double counts = std::round(measured / o.encoder_step_rad);
-      out << "," << FixedFromCount(std::llround(counts * o.encoder_step_rad / unit), decimals);
-    }
-    out << "\n";
-  }
-  if (!out) throw InputError(path, "cannot write the session file");
-}
-
-// Band-limited noise (first-order low-pass of white noise) with standard
-// deviation sd and time constant tau_s, one channel per column.
-class Tremor {
- public:
-  Tremor(int channels, double sd, double tau_s, double dt)
-      : state_(Eigen::VectorXd::Zero(channels)), sd_(sd), a_(std::exp(-dt / tau_s)) {}
-  Eigen::VectorXd Next(Random& rng) {
-    for (int j = 0; j < state_.size(); ++j) {
-      state_[j] = a_ * state_[j] + std::sqrt(1 - a_ * a_) * rng.Normal(sd_);
-    }
-    return state_;
-  }
-
- private:
-  Eigen::VectorXd state_;
-  double sd_, a_;
-};
+std::string Rel(const fs::path& target, const fs::path& base) { return sim::Rel(target.string(), base.string()); }
 
 // --- inverse kinematics --------------------------------------------------
 
@@ -196,27 +106,12 @@ Pose Interpolate(const Pose& a, const Pose& b, double s) {
   return {a.p + s * (b.p - a.p), a.r.slerp(s, b.r)};
 }
 
-std::string Rel(const fs::path& target, const fs::path& base) {
-  return fs::relative(fs::absolute(target), fs::absolute(base)).generic_string();
-}
-
-std::string Header(const SimulateOptions& o, const std::string& description) {
-  std::ostringstream y;
-  y << "# Generated by demoplan: synthetic demonstrations, not recorded data.\n"
-    << "# Regenerate with: demoplan simulate --scenario " << o.scenario << " --seed " << o.seed
-    << " --out <folder>\n"
-    << "name: " << o.scenario << "\n"
-    << "description: " << description << "\n"
-    << "generator: {program: demoplan simulate, scenario: " << o.scenario << ", seed: " << o.seed
-    << "}\n";
-  return y.str();
-}
-
 // --- wam-touch3 ------------------------------------------------------------
 
 struct Demonstrator {
   std::string id;
-  bool experienced = true;
+  std::string label;              // skill label in the manifest
+  SkillProfile profile;
   double speed = 1.0;             // duration factor
   Eigen::VectorXd preferred;      // null-space posture
   Eigen::Vector3d habit_offset;   // where this person tends to put via-poses
@@ -232,10 +127,9 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
   const double dt = 1.0 / o.rate_hz;
   // The posture drifts toward the preferred one with a 0.8 s time constant.
   const double null_gain = dt / 0.8;
-  const bool novice = !who.experienced;
-  const double timing_spread =
-      novice ? o.timing_spread_inexperienced : o.timing_spread_experienced;
-  const double path_spread = novice ? o.path_spread_inexperienced_m : o.path_spread_experienced_m;
+  const SkillProfile& p = who.profile;
+  const double timing_spread = p.timing_spread;
+  const double path_spread = p.path_spread;
   auto duration = [&](double nominal) {
     return nominal * who.speed * std::exp(rng.Normal(timing_spread));
   };
@@ -270,7 +164,7 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
   std::vector<Segment> segments;
   int hesitations = 0, overshoots = 0, excursions = 0;
   auto add_cartesian = [&](const Pose& from, const Pose& to, double nominal, bool transit) {
-    if (novice && transit && rng.Chance(o.hesitation_probability)) {
+    if (transit && p.hesitation_probability > 0 && rng.Chance(p.hesitation_probability)) {
       // Stop part-way, pause, go on.
       const Pose mid = Interpolate(from, to, rng.Uniform(0.3, 0.7));
       segments.push_back({Segment::kCartesian, mid, duration(nominal * 0.6), false});
@@ -286,14 +180,14 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
   for (int k = 0; k < 3; ++k) {
     const Eigen::Vector3d dir = touch_pose[k].r * Eigen::Vector3d::UnitZ();
     const Eigen::Quaterniond r =
-        touch_pose[k].r * Eigen::AngleAxisd(rng.Normal(novice ? 0.15 : 0.03), Eigen::Vector3d::UnitZ());
+        touch_pose[k].r * Eigen::AngleAxisd(rng.Normal(p.orientation_spread), Eigen::Vector3d::UnitZ());
     Eigen::Vector3d spread(rng.Normal(path_spread), rng.Normal(path_spread), rng.Normal(path_spread));
     const Pose approach{touch_pose[k].p - 0.06 * dir + who.habit_offset + spread, r};
     const Pose touch{touch_pose[k].p + Eigen::Vector3d(rng.Normal(0.002), rng.Normal(0.002),
                                                   rng.Normal(0.002)),
                      r};
     add_cartesian(current, approach, (k == 0 ? 0.7 : 0.5) * m, true);
-    if (novice && rng.Chance(o.overshoot_probability)) {
+    if (p.overshoot_probability > 0 && rng.Chance(p.overshoot_probability)) {
       // Past the point sideways, then back onto it.
       Eigen::Vector3d side = dir.cross(Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
       side = side.normalized() * rng.Uniform(0.03, 0.05);
@@ -311,7 +205,7 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
 
   // Roll the reference motion out sample by sample.
   Log log;
-  Tremor tremor(7, novice ? o.tremor_inexperienced_rad : o.tremor_experienced_rad, 0.06, dt);
+  Tremor tremor(7, p.tremor, 0.06, dt);
   const double idle_head = std::max(0.0, o.idle_head_s + rng.Uniform(-0.5, 0.5));
   const double idle_tail = std::max(0.0, o.idle_tail_s + rng.Uniform(-0.5, 0.5));
   double t = 0;
@@ -341,7 +235,7 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
       }
       emit(shown, true);
     }
-    if (novice && seg.transit && rng.Chance(o.excursion_probability)) {
+    if (seg.transit && p.excursion_probability > 0 && rng.Chance(p.excursion_probability)) {
       // A needless excursion: the redundant or wrist joint nearest a limit
       // swings most of the way to it and back, at up to 2 rad/s, while the
       // hand otherwise holds still.
@@ -375,14 +269,17 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
   const double motion_end = t;
   while (t < motion_end + idle_tail) emit(q_goal, false);
   std::ostringstream n;
-  n << (who.experienced ? "experienced" : "inexperienced")
-    << " demonstrator; hesitations: " << hesitations << ", overshoots: " << overshoots
+  n << who.label << " demonstrator; hesitations: " << hesitations << ", overshoots: " << overshoots
     << ", excursions toward joint limits: " << excursions;
   *notes = n.str();
   return log;
 }
 
-SimulateResult SimulateWam(const SimulateOptions& o, const fs::path& out) {
+// One wam-touch3 dataset of the given groups; `levels` (lowest first) and
+// per-session ratings go into the manifest when given.
+SimulateResult SimulateWam(const SimulateOptions& o, const fs::path& out, const std::vector<SkillGroup>& groups,
+                           const std::vector<std::string>& levels, const std::string& description,
+                           bool ratings) {
   const std::string urdf = o.robot_urdf.empty() ? DefaultRobotUrdf(o.scenario) : o.robot_urdf;
   const RobotModel wam = RobotModel::Load(urdf);
   if (wam.LinkIndex("wam_tool") < 0 || wam.dof() != 7) {
@@ -390,39 +287,39 @@ SimulateResult SimulateWam(const SimulateOptions& o, const fs::path& out) {
   }
   Random rng(static_cast<std::uint64_t>(o.seed));
   std::vector<Demonstrator> people;
-  for (int group = 0; group < 2; ++group) {
-    const bool experienced = group == 0;
-    const int count = experienced ? o.experienced : o.inexperienced;
-    for (int k = 0; k < count; ++k) {
+  std::vector<double> rating_mean;
+  for (std::size_t group = 0; group < groups.size(); ++group) {
+    const SkillGroup& g = groups[group];
+    for (int k = 0; k < g.count; ++k) {
       Random r = rng.Child(100 * group + k);
       Demonstrator d;
-      d.id = std::string(experienced ? "expert" : "novice") + std::to_string(k + 1);
-      d.experienced = experienced;
-      d.speed = experienced ? std::exp(r.Normal(0.05))
-                            : o.inexperienced_slowdown * std::exp(r.Normal(0.12));
+      d.id = g.id_prefix + std::to_string(k + 1);
+      d.label = g.label;
+      d.profile = g.profile;
+      d.speed = g.profile.slowdown * std::exp(r.Normal(g.profile.speed_spread));
       d.preferred.resize(7);
       d.preferred << 0.0, 0.6, 0.0, 1.7, 0.0, 0.6, 0.0;
-      const double posture_spread = experienced ? 0.05 : 0.35;
-      for (int j = 0; j < 7; ++j) d.preferred[j] += r.Normal(posture_spread);
-      const double habit = experienced ? 0.005 : 0.03;
+      for (int j = 0; j < 7; ++j) d.preferred[j] += r.Normal(g.profile.posture_spread);
+      const double habit = g.profile.habit;
       d.habit_offset = Eigen::Vector3d(r.Normal(habit), r.Normal(habit), r.Normal(habit));
       people.push_back(d);
+      rating_mean.push_back(g.rating_mean);
     }
   }
   fs::create_directories(out / "sessions");
   SimulateResult result;
   std::ostringstream yaml;
-  yaml << Header(o, "Barrett WAM 7-DOF, touch 3 nearby points in sequence with the tool in a "
-                    "different orientation at each, then rest at a goal posture; " +
-                        std::to_string(o.experienced) + " experienced and " +
-                        std::to_string(o.inexperienced) + " inexperienced demonstrators")
-       << "task: touch3\n"
-       << "robot_urdf: " << Rel(urdf, out) << "\n"
+  yaml << Header(o, description) << "task: touch3\n";
+  if (!levels.empty()) yaml << "skill_levels: " << SkillLevelsYaml(levels) << "\n";
+  yaml << "robot_urdf: " << Rel(urdf, out) << "\n"
        << "channels:\n";
   for (const auto& name : wam.joint_names()) yaml << "  - {name: " << name << ", unit: rad}\n";
   yaml << "sessions:\n";
+  SessionRatings rater(o.seed);
   for (const auto& who : people) {
-    Random per_person = rng.Child(1000 + (&who - people.data()));
+    const std::size_t index = &who - people.data();
+    Random per_person = rng.Child(1000 + index);
+    rater.NextPerson();
     for (int s = 0; s < o.sessions; ++s) {
       Random r = per_person.Child(s);
       std::string notes;
@@ -431,14 +328,19 @@ SimulateResult SimulateWam(const SimulateOptions& o, const fs::path& out) {
       WriteCsv((out / file).string(), wam.joint_names(), log, o, r);
       result.files.push_back(file);
       result.samples += static_cast<long>(log.q.size());
-      yaml << "  - {file: " << file << ", demonstrator: " << who.id
-           << ", skill: " << (who.experienced ? "experienced" : "inexperienced")
-           << ", notes: \"" << notes << "\"}\n";
+      yaml << "  - {file: " << file << ", demonstrator: " << who.id << ", skill: " << who.label;
+      if (ratings) yaml << ", rating: " << rater.Next(rating_mean[index]);
+      yaml << ", notes: \"" << notes << "\"}\n";
     }
   }
   std::ofstream(out / "dataset.yaml", std::ios::binary | std::ios::trunc) << yaml.str();
   result.files.insert(result.files.begin(), "dataset.yaml");
   return result;
+}
+
+std::vector<SkillGroup> WamTouchGroups(const SimulateOptions& o) {
+  return {{"experienced", "expert", o.experienced, ExperiencedProfile(o), 0.0},
+          {"inexperienced", "novice", o.inexperienced, InexperiencedProfile(o), 0.0}};
 }
 
 // --- planar-slot -------------------------------------------------------------
@@ -586,12 +488,14 @@ SimulateResult SimulatePlanar(const SimulateOptions& o, const fs::path& out, boo
 }  // namespace
 
 bool SimulateOptions::Check(std::string* error) const {
-  if (scenario != "wam-touch3" && scenario != "planar-slot" && scenario != "planar-slot-obstacle") {
+  if (scenario != "wam-touch3" && scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
+      scenario != "wam-traits" && scenario != "bimanual-transfer") {
     *error = "simulate.scenario = " + scenario +
-             ": must be wam-touch3, planar-slot or planar-slot-obstacle";
+             ": must be wam-touch3, planar-slot, planar-slot-obstacle, wam-traits or bimanual-transfer";
     return false;
   }
-  if (scenario == "wam-touch3" && experienced + inexperienced == 0) {
+  if (scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
+      experienced + inexperienced + (scenario == "wam-touch3" ? 0 : intermediate) == 0) {
     *error = "simulate.experienced + simulate.inexperienced = 0: at least one demonstrator";
     return false;
   }
@@ -602,7 +506,8 @@ const ParamTable<SimulateOptions>& SimulateParams() {
   using O = SimulateOptions;
   static const ParamTable<O> table =
       ParamTable<O>("simulate")
-          .Choice("scenario", &O::scenario, {"wam-touch3", "planar-slot", "planar-slot-obstacle"},
+          .Choice("scenario", &O::scenario,
+                  {"wam-touch3", "planar-slot", "planar-slot-obstacle", "wam-traits", "bimanual-transfer"},
                   "which dataset to simulate")
           .Int("seed", &O::seed, 0, 2147483647, "random seed; the same seed writes the same files")
           .Double("rate_hz", &O::rate_hz, 10, 1000, "logging rate (Hz)")
@@ -648,14 +553,47 @@ const ParamTable<SimulateOptions>& SimulateParams() {
           .Double("pixel_m", &O::pixel_m, 1e-6, 0.1, "planar-slot: cursor resolution (m)")
           .Double("cursor_jitter_m", &O::cursor_jitter_m, 0, 0.1,
                   "planar-slot: hand jitter on the cursor (m)")
+          .Choice("traits", &O::traits, {"all", "timing", "path", "tremor"},
+                  "wam-traits, bimanual-transfer: the skill traits that differ between the groups "
+                  "(drawn from ranges by the seed; the others are drawn once for both)")
+          .Int("intermediate", &O::intermediate, 0, 100,
+               "wam-traits, bimanual-transfer: demonstrators between the two groups (level intermediate)")
           .String("robot_urdf", &O::robot_urdf,
                   "robot model; empty: the project's model for the scenario");
   return table;
 }
 
+SkillProfile ExperiencedProfile(const SimulateOptions& o) {
+  SkillProfile p;
+  p.tremor = o.tremor_experienced_rad;
+  p.timing_spread = o.timing_spread_experienced;
+  p.speed_spread = 0.05;
+  p.path_spread = o.path_spread_experienced_m;
+  p.habit = 0.005;
+  p.posture_spread = 0.05;
+  p.orientation_spread = 0.03;
+  return p;
+}
+
+SkillProfile InexperiencedProfile(const SimulateOptions& o) {
+  SkillProfile p;
+  p.tremor = o.tremor_inexperienced_rad;
+  p.timing_spread = o.timing_spread_inexperienced;
+  p.slowdown = o.inexperienced_slowdown;
+  p.speed_spread = 0.12;
+  p.path_spread = o.path_spread_inexperienced_m;
+  p.habit = 0.03;
+  p.posture_spread = 0.35;
+  p.orientation_spread = 0.15;
+  p.hesitation_probability = o.hesitation_probability;
+  p.overshoot_probability = o.overshoot_probability;
+  p.excursion_probability = o.excursion_probability;
+  return p;
+}
+
 std::string DefaultRobotUrdf(const std::string& scenario) {
   const fs::path robots = fs::path(DEMOPLAN_DATASETS_DIR) / "robots";
-  return (scenario == "wam-touch3" ? robots / "wam7" / "wam7.urdf"
+  return (scenario.rfind("wam", 0) == 0 ? robots / "wam7" / "wam7.urdf"
                                    : robots / "planar2" / "planar2.urdf")
       .string();
 }
@@ -667,10 +605,23 @@ SimulateResult Simulate(const SimulateOptions& options, const std::string& out_d
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw InputError(out_dir, "cannot create the output folder: " + ec.message());
-  SimulateResult result = options.scenario == "wam-touch3"
-                              ? SimulateWam(options, out)
-                              : SimulatePlanar(options, out,
-                                               options.scenario == "planar-slot-obstacle");
+  SimulateResult result;
+  if (options.scenario == "wam-touch3") {
+    result = SimulateWam(options, out, WamTouchGroups(options), {},
+                         "Barrett WAM 7-DOF, touch 3 nearby points in sequence with the tool in a "
+                         "different orientation at each, then rest at a goal posture; " +
+                             std::to_string(options.experienced) + " experienced and " +
+                             std::to_string(options.inexperienced) + " inexperienced demonstrators",
+                         false);
+  } else if (options.scenario == "wam-traits") {
+    const TraitDraw draw = DrawSkillTraits(options, TraitUnits::kWam);
+    result = SimulateWam(options, out, draw.groups, draw.levels,
+                         "Barrett WAM 7-DOF touching 3 points (as wam-touch3); " + draw.description, true);
+  } else if (options.scenario == "bimanual-transfer") {
+    result = SimulateBimanual(options, out);
+  } else {
+    result = SimulatePlanar(options, out, options.scenario == "planar-slot-obstacle");
+  }
   result.summary = "wrote " + std::to_string(result.files.size() - 1) + " sessions (" +
                    std::to_string(result.samples) + " samples at " +
                    std::to_string(static_cast<int>(options.rate_hz)) + " Hz) to " + out_dir;

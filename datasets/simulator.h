@@ -26,6 +26,13 @@ namespace demoplan {
 //    direct drags only. They start together below it; half pass it on the
 //    left, half on the right, and they meet again at the slot, so the
 //    demonstrated area has a hole.
+//  - wam-traits: wam-touch3 with each group's skill traits drawn from
+//    ranges by the seed (datasets/skill_traits.h); `traits` says which
+//    traits tell the groups apart.
+//  - bimanual-transfer: two tool tips (6 position channels, no robot
+//    model) hand an object from one to the other in four sub-tasks
+//    (datasets/bimanual.h); traits drawn as for wam-traits, optional
+//    intermediate demonstrators, and a rating per session.
 struct SimulateOptions {
   std::string scenario = "wam-touch3";
   int seed = 1;
@@ -70,6 +77,12 @@ struct SimulateOptions {
   double pixel_m = 0.001;
   double cursor_jitter_m = 0.001;
 
+  // wam-traits, bimanual-transfer: which traits differ between the groups
+  // ("all", "timing", "path" or "tremor"; the others are drawn once for
+  // both), and demonstrators between the two groups (bimanual-transfer).
+  std::string traits = "all";
+  int intermediate = 0;
+
   // The robot model (URDF); "" uses the project's model of the scenario
   // (datasets/robots/wam7/wam7.urdf or datasets/robots/planar2/planar2.urdf).
   std::string robot_urdf;
@@ -78,6 +91,30 @@ struct SimulateOptions {
 };
 
 const ParamTable<SimulateOptions>& SimulateParams();
+
+// What tells demonstrators of one skill group apart from another in the
+// simulated motions; units as the scenario's channels (wam: rad and m;
+// bimanual-transfer: m).
+struct SkillProfile {
+  double tremor = 0;              // band-limited hand tremor, standard deviation
+  double timing_spread = 0;       // log-normal spread of segment durations
+  double slowdown = 1;            // duration factor of the group
+  double speed_spread = 0;        // log-normal spread of a person's pace
+  double path_spread = 0;         // spread of via-points about the task's (m)
+  double habit = 0;               // a person's habitual via-point offset (m)
+  double posture_spread = 0;      // wam: preferred posture (rad); bimanual: home position (m)
+  double orientation_spread = 0;  // wam: probe twist at a touch (rad)
+  // Chances per segment of a hesitation (stop and restart), an overshoot
+  // corrected afterwards, and a needless excursion (wam: a redundant joint
+  // toward its limit; bimanual: the idle tool wandering).
+  double hesitation_probability = 0;
+  double overshoot_probability = 0;
+  double excursion_probability = 0;
+};
+
+// The wam-touch3 groups as the options describe them.
+SkillProfile ExperiencedProfile(const SimulateOptions& options);
+SkillProfile InexperiencedProfile(const SimulateOptions& options);
 
 // What Simulate wrote.
 struct SimulateResult {
