@@ -67,6 +67,7 @@ std::function<int()> SetupParams(CLI::App& app) {
                   p["allowed"]["text"].get<std::string>().c_str(),
                   p["meaning"].get<std::string>().c_str());
     }
+    if (!stage->empty() && !graph.Get(*stage).reference.empty()) std::cout << "\n" << graph.Get(*stage).reference;
     return 0;
   };
 }

@@ -52,6 +52,9 @@ struct StageDef {
   std::function<std::vector<std::string>(const StageFileContext&)> files;
   std::vector<ParamDecl> params;
   std::string description;
+  // More on what the stage computes (its formulas), printed after its
+  // parameters by `demoplan params STAGE`; "" when none.
+  std::string reference;
   std::function<Artifact(const StageInputs&, const nlohmann::json& params, Reporter&)> run;
 };
 

@@ -1,7 +1,7 @@
 # The report: a small plotting library over OpenCV, the figures, the HTML
 # page, and the report stage.
 demoplan_library(reports
-  SOURCES plot.cc figures.cc html.cc report.cc
+  SOURCES plot.cc figures.cc html.cc report.cc report_assessment.cc
   PUBLIC_LINK demoplan::schemas opencv_core
   PRIVATE_LINK opencv_imgproc opencv_imgcodecs)
 target_include_directories(demoplan_reports SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -598,4 +598,65 @@ cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators) {
   return figure.Render();
 }
 
+cv::Mat AssessmentFeaturesFigure(const AssessmentFeaturesData& data) {
+  const int panels = std::max<int>(1, static_cast<int>(data.panels.size()));
+  // At most four panels a row, the rows as full as they can be.
+  const int rows = (panels + 3) / 4;
+  const int cols = (panels + rows - 1) / rows;
+  Figure figure(300 * cols + 100, 240 * rows + 160, rows, cols);
+  figure.SetTitle("Skill features of each demonstrator against their level");
+  // Rows: the levels in order, else every label (sorted), unlabelled last.
+  std::vector<std::string> row_names = data.levels;
+  if (row_names.empty()) {
+    for (const auto& l : data.labels) {
+      if (std::find(row_names.begin(), row_names.end(), l) == row_names.end()) row_names.push_back(l);
+    }
+    std::sort(row_names.begin(), row_names.end(), [](const std::string& a, const std::string& b) {
+      return a.empty() != b.empty() ? !a.empty() : a < b;
+    });
+  }
+  auto row_of = [&](const std::string& label) {
+    const auto it = std::find(row_names.begin(), row_names.end(), label);
+    return it == row_names.end() ? -1 : static_cast<int>(it - row_names.begin());
+  };
+  std::vector<std::string> shown_names;
+  for (const auto& r : row_names) shown_names.push_back(r.empty() ? "no label" : r);
+  std::vector<double> positions;
+  for (std::size_t r = 0; r < row_names.size(); ++r) positions.push_back(static_cast<double>(r));
+  for (int p = 0; p < rows * cols; ++p) {
+    Axes& ax = figure.At(p / cols, p % cols);
+    if (p >= static_cast<int>(data.panels.size())) {
+      ax.Hide();
+      continue;
+    }
+    const FeaturePanel& panel = data.panels[p];
+    // Per row, the demonstrators spread a little apart so that equal values
+    // stay visible.
+    std::vector<int> seen(row_names.size(), 0), total(row_names.size(), 0);
+    for (const auto& l : data.labels) {
+      if (row_of(l) >= 0) ++total[row_of(l)];
+    }
+    for (std::size_t r = 0; r < row_names.size(); ++r) {
+      std::vector<double> xs, ys;
+      for (std::size_t d = 0; d < data.labels.size() && d < panel.values.size(); ++d) {
+        if (row_of(data.labels[d]) != static_cast<int>(r) || !std::isfinite(panel.values[d])) continue;
+        const double offset = total[r] > 1 ? 0.5 * (seen[r]++ / (total[r] - 1.0) - 0.5) : 0.0;
+        xs.push_back(panel.values[d]);
+        ys.push_back(static_cast<double>(r) + offset);
+      }
+      const Color c = row_names[r].empty() ? plot::kGrey : plot::Palette(static_cast<int>(r));
+      Style s = plot::MarkerStyle(c, Marker::kCircle, 8);
+      s.marker_edge = plot::Mix(c, plot::kBlack, 0.4);
+      s.marker_edge_width = 0.8;
+      s.alpha = 0.85;
+      if (!xs.empty()) ax.Scatter(xs, ys, s);
+    }
+    ax.SetYTickLabels(positions, shown_names);
+    ax.SetYLimits(-0.6, std::max<double>(1, row_names.size()) - 0.4);
+    ax.SetTitle(panel.title);
+    ax.HideLegend();
+  }
+  return figure.Render();
+}
+
 }  // namespace demoplan

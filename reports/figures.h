@@ -104,6 +104,20 @@ struct DemonstratorCurve {
 };
 cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators);
 
+// Each demonstrator's skill features against their level: one panel per
+// feature, the levels as rows (lowest at the bottom), each demonstrator a
+// marker in its label's colour; without levels, one row per label.
+struct FeaturePanel {
+  std::string title;           // e.g. "task_time [s], AUC 0.94"
+  std::vector<double> values;  // per demonstrator; NaN when not measured
+};
+struct AssessmentFeaturesData {
+  std::vector<std::string> labels;  // per demonstrator, "" when none
+  std::vector<std::string> levels;  // ordered, lowest first; empty: rows by label
+  std::vector<FeaturePanel> panels;
+};
+cv::Mat AssessmentFeaturesFigure(const AssessmentFeaturesData& data);
+
 // The style of each embedding method in every figure.
 plot::Style MethodStyle(const std::string& method);
 std::string MethodTitle(const std::string& method);  // "ST-Isomap"

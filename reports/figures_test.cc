@@ -109,6 +109,24 @@ TEST(Figures, AssessmentCurvesAndScores) {
   Save("assessment.png", image);
 }
 
+TEST(Figures, AssessmentFeaturesAgainstTheirLevels) {
+  AssessmentFeaturesData data;
+  data.levels = {"novice", "intermediate", "expert"};
+  for (int d = 0; d < 9; ++d) data.labels.push_back(data.levels[d % 3]);
+  data.labels.push_back("");  // one demonstrator without a label: not drawn
+  for (int f = 0; f < 6; ++f) {
+    FeaturePanel panel{"feature " + std::to_string(f) + ", AUC 0.9" + std::to_string(f), {}};
+    for (int d = 0; d < 10; ++d) panel.values.push_back(d % 3 + 0.1 * f + (d == 4 ? std::nan("") : 0.0));
+    data.panels.push_back(panel);
+  }
+  const cv::Mat image = AssessmentFeaturesFigure(data);
+  ExpectReadable(image, 900, 500);
+  Save("assessment_features.png", image);
+  // Without levels the rows are the labels.
+  data.levels.clear();
+  ExpectReadable(AssessmentFeaturesFigure(data), 900, 500);
+}
+
 TEST(Figures, AllFiguresRenderToNonTrivialImages) {
   const SyntheticWorld world = MakeSyntheticWorld(6, 7);
   ProjectionFigureData projection;

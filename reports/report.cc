@@ -12,6 +12,7 @@
 #include "reports/figures.h"
 #include "reports/html.h"
 #include "reports/plot.h"
+#include "reports/report_assessment.h"
 #include "schemas/error.h"
 
 namespace demoplan {
@@ -223,13 +224,7 @@ nlohmann::json SummaryJson(const ReportInputs& in) {
   j["plans"] = plans;
 
   j["assessment"] = in.assessment != nullptr ? in.assessment->Table() : nlohmann::json::array();
-  if (in.assessment != nullptr) {
-    j["assessment_metrics"] = {{"positive_label", in.assessment->positive_label},
-                               {"auc", NumberOrNull(in.assessment->auc)},
-                               {"accuracy", NumberOrNull(in.assessment->accuracy)},
-                               {"folds", in.assessment->folds},
-                               {"score_rule", in.assessment->score_rule}};
-  }
+  if (in.assessment != nullptr) j["assessment_metrics"] = AssessmentMetricsJson(*in.assessment);
   return j;
 }
 
@@ -415,6 +410,10 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
                       }
                       return AssessmentFigure(curves);
                     }});
+    jobs.push_back({"assessment_features.png",
+                    "Each demonstrator's skill features against their level (the score's features, the "
+                    "combined score and, with ordered labels, the supervised model's held-out score).",
+                    [&] { return AssessmentFeaturesFigure(AssessmentFeaturesOf(*in.assessment)); }});
   }
 
   // Render and encode in parallel.
@@ -530,29 +529,11 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
 
   page.Heading(2, "Skill assessment", "assessment");
   if (in.assessment != nullptr) {
-    const Assessment& a = *in.assessment;
-    std::vector<std::vector<std::string>> rows;
-    for (const auto& d : a.demonstrators) {
-      rows.push_back({std::to_string(d.rank), d.demonstrator, std::to_string(d.sessions.size()),
-                      d.label.empty() ? "-" : d.label, Num(d.residual_2d, 4), Num(d.retained, 4),
-                      Num(d.spread, 4), Num(d.score), d.level});
-    }
-    page.Table({"rank", "demonstrator", "sessions", "label", "R(2), own", "mean R(d), d >= 2", "spread",
-                "score", "assessed level"},
-               rows, {true, false, true, false, true, true, true, true, false},
-               "Demonstrators, most skilled first");
-    page.Paragraph(a.summary + ".");
-    if (a.labelled()) {
-      page.Paragraph("Against the labels (skilled: " + a.positive_label + "), leave one demonstrator out: AUC " +
-                     Num(a.auc) + ", accuracy " + Num(a.accuracy) + " over " + std::to_string(a.folds) +
-                     " held-out demonstrators.");
-    }
-    page.Note(a.score_rule + ".");
-    const nlohmann::json notes = a.info.value("notes", nlohmann::json::array());
-    for (const auto& note : notes) page.Note(note.get<std::string>());
+    WriteAssessmentSection(*in.assessment, page);
   } else {
     page.Note("The run has no skill assessment.");
   }
+  put("assessment_features.png");
   put("assessment.png");
 
   page.Heading(2, "Parameters and provenance", "provenance");

@@ -67,7 +67,7 @@ TEST(Report, EveryFigureThePageNamesIsAValidPngOfSensibleSize) {
   const auto images = ImagesOf(html);
   const std::vector<std::string> expected = {"fig5_embeddings.png", "fig4_projection.png",
                                              "fig8_residual_variance.png", "fig7_regions.png",
-                                             "fig6_triangulation.png", "lifted_plan.png", "assessment.png"};
+                                             "fig6_triangulation.png", "lifted_plan.png", "assessment_features.png", "assessment.png"};
   EXPECT_EQ(images, expected);
   for (const auto& file : images) {
     ASSERT_TRUE(report.files.count(file)) << file;
@@ -107,6 +107,11 @@ TEST(Report, SummaryJsonHoldsTheContractKeys) {
   EXPECT_EQ(j["plans"]["succeeded"], 1);
   EXPECT_EQ(j["plans"]["margins"]["plans"].size(), 1u);
   EXPECT_EQ(j["plans"]["lengths"]["plans"].size(), 1u);
+  // The baselines beside the combined score.
+  ASSERT_TRUE(j["assessment_metrics"]["features"].is_array());
+  EXPECT_EQ(j["assessment_metrics"]["features"].size(), world.assessment.agreement.size());
+  EXPECT_TRUE(j["assessment_metrics"]["features"][0].contains("auc"));
+  EXPECT_FALSE(j["assessment_metrics"]["verdict"].get<std::string>().empty());
   ASSERT_EQ(j["assessment"].size(), world.assessment.demonstrators.size());
   for (const auto& row : j["assessment"]) {
     for (const char* key : {"demonstrator", "sessions", "label", "score", "level"}) {

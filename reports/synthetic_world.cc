@@ -341,11 +341,17 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
     Assessment& a = w.assessment;
     a.dmax = 3;
     a.embedding = "stisomap";
+    a.levels = {"inexperienced", "experienced"};
     a.positive_label = "experienced";
     a.auc = 1.0;
     a.accuracy = 1.0;
     a.folds = 3;
-    a.score_rule = "score = -(0.50 log10 R + 0.50 log10 spread)";
+    a.supervised_auc = 1.0;
+    a.score_rule = "score = mean of the standardised, signed features";
+    a.feature_names = {"residual", "task_time"};
+    a.agreement = {{"residual", true, 0.5, 1.4, std::nan(""), 0.9, 0.8, std::nan("")},
+                   {"task_time", true, 0.9, 9.5, std::nan(""), 1.0, 0.9, std::nan("")}};
+    a.verdict = "AUC: the combined score's 1.000 is at least as good as the best single feature";
     for (int d = 0; d < (sessions + 1) / 2; ++d) {
       DemonstratorSkill skill;
       skill.demonstrator = "d" + std::to_string(d + 1);
@@ -357,6 +363,9 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
       skill.retained = (skill.residual[1] + skill.residual[2]) / 2;
       skill.spread = level;
       skill.score = -std::log10(level);
+      skill.supervised_score = skill.score;
+      skill.features = {skill.retained, 3.0 + 10 * level};
+      skill.contributions = {skill.score / 2, skill.score / 2};
       skill.level = skill.label;
       a.demonstrators.push_back(skill);
     }

@@ -7,7 +7,7 @@ set(DEMOPLAN_SCHEMA_DEFS
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/plans.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/safeset.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/regions.v1.json
-  ${CMAKE_CURRENT_SOURCE_DIR}/defs/assessment.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/assessment.v2.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/report.v1.json
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cc)

@@ -6,102 +6,288 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <set>
+#include <sstream>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
+#include "stages/assess/model.h"
 
 namespace demoplan {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kFloor = 1e-6;
 
 std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
   return buffer;
 }
 
-double Median(std::vector<double> v) {
-  const std::size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-  const double upper = v[n / 2];
-  if (n % 2 == 1) return upper;
-  return (upper + *std::max_element(v.begin(), v.begin() + n / 2)) / 2;
-}
-
-// A session's embedded path resampled at `samples` equal fractions of its
-// duration (linear interpolation between embedded samples).
-Eigen::MatrixXd Resample(const std::vector<double>& time, const Eigen::MatrixXd& path, int samples) {
-  Eigen::MatrixXd out(samples, path.cols());
-  const double t0 = time.front(), t1 = time.back();
-  const double span = t1 > t0 ? t1 - t0 : 1.0;
-  std::size_t j = 0;
-  for (int k = 0; k < samples; ++k) {
-    const double u = t0 + span * k / (samples - 1.0);
-    while (j + 2 < time.size() && time[j + 1] < u) ++j;
-    const double a = time[j], b = time[std::min(j + 1, time.size() - 1)];
-    const double f = b > a ? std::clamp((u - a) / (b - a), 0.0, 1.0) : 0.0;
-    out.row(k) = (1 - f) * path.row(j) + f * path.row(std::min(j + 1, time.size() - 1));
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto first = item.find_first_not_of(" \t");
+    const auto last = item.find_last_not_of(" \t");
+    if (first != std::string::npos) out.push_back(item.substr(first, last - first + 1));
   }
   return out;
 }
 
-// Session subsets keep every field of the dataset but the other sessions.
-Trajectories SessionsOf(const Trajectories& all, const std::vector<int>& sessions) {
-  Trajectories t;
-  t.dataset_name = all.dataset_name;
-  t.channel_names = all.channel_names;
-  t.channel_units = all.channel_units;
-  t.lower = all.lower;
-  t.upper = all.upper;
-  t.velocity_limit = all.velocity_limit;
-  t.robot_urdf = all.robot_urdf;
-  for (int s : sessions) t.sessions.push_back(all.sessions[s]);
-  return t;
+// The fixed features; Features() appends one path length per group.
+const std::vector<FeatureDef>& FixedFeatures() {
+  static const std::vector<FeatureDef> features = {
+      {"residual", "", -1, true, false,
+       "mean of R(d), d = 2..dmax, of the demonstrator's sessions embedded alone with ST-Isomap "
+       "(the run's neighbours, embed and residual parameters; exact MDS; K capped at their session "
+       "count), R(d) = 1 - rho^2(geodesic distances, distances in d dimensions) (Tenenbaum et al. "
+       "2000): the variance their demonstrations retain beyond the planning space's dimensions "
+       "(Melchior & Simmons, fig. 8). Of the demonstrator's set of sessions. Lower = more skilled. "
+       "Not in the default score: one set of sessions per demonstrator gives no estimate of its "
+       "reliability, and it did not order simulated skill groups (bench/assess_sweep); "
+       "assess.score_features adds it"},
+      {"residual_2d", "", -1, true, false,
+       "R(2) of the same curve. Reported, not in the default score (it repeats `residual`)"},
+      {"spread", "", -1, true, true,
+       "distance from the group's median path in the shared embedding: each session's embedded "
+       "path (the first assess.dims coordinates of assess.embedding) resampled at assess.samples "
+       "equal fractions of its duration, its RMS distance from the coordinate-wise median over "
+       "every session, over the embedding's RMS radius; a demonstrator's value is the RMS over "
+       "their sessions. Lower = more skilled"},
+      {"variability", "", -1, true, true,
+       "consistency across one's own sessions: each session's active span in channel space (each "
+       "channel group divided by its RMS radius over the dataset) resampled at assess.samples equal "
+       "fractions of its active time, its RMS distance from the coordinate-wise median of the same "
+       "demonstrator's sessions; a demonstrator's value is the RMS over their sessions. Needs two "
+       "sessions. Lower = more skilled",
+       false},
+      {"task_time", "s", -1, true, true,
+       "active time t_end - t_start: from the first to the last sample at which some channel group "
+       "moves faster than assess.idle_fraction times its reference speed (the median over the "
+       "dataset's sessions of each session's 95th-percentile speed of that group), on the denoised "
+       "trajectory: idle head and tail are left out. Lower = more skilled"},
+      {"idle_time", "s", -1, false, true,
+       "hesitation time inside the active span: the total length of the pauses, runs in which "
+       "every group moves slower than that idle speed for at least assess.idle_min_s. Lower = more "
+       "skilled"},
+      {"economy", "", +1, true, true,
+       "economy of motion: the geometric mean over channel groups of L~_g / L_g, where L_g = "
+       "sum |q_g(t+1) - q_g(t)| is the group's path length over the active span and L~_g the median "
+       "of it over the dataset's sessions (the median demonstration); 1 = as long as the median "
+       "demonstration, 0.5 = twice as long. Higher = more skilled"},
+      {"sparc", "", +1, false, true,
+       "smoothness, spectral arc length (Balasubramanian, Melendez-Calderon, Roby-Brami & Burdet "
+       "2015) of each group's speed over the active span of the denoised trajectory: the magnitude "
+       "spectrum (zero-padded to 2^(ceil(log2 n) + 4) points, normalised by its maximum) over "
+       "0..assess.sparc_cutoff_hz up to the last frequency whose amplitude reaches "
+       "assess.sparc_amplitude, SPARC = -sum sqrt((df / f_c)^2 + dV^2); mean over groups. Nearer "
+       "0 = smoother = more skilled"},
+      {"ldlj", "", +1, false, true,
+       "smoothness, log dimensionless jerk (Hogan & Sternad 2009; Balasubramanian et al. 2015) of "
+       "each group's velocity v over the active span: -ln( T^3 / v_peak^2 * integral "
+       "|d^2 v / dt^2|^2 dt ); mean over groups. Higher = smoother = more skilled"},
+      {"submovements", "", -1, false, true,
+       "number of sub-movements: peaks of each group's speed over the active span whose prominence "
+       "(scipy's definition) is at least assess.peak_prominence times the group's reference speed "
+       "and whose height is above the idle speed, summed over groups. Lower = more skilled"},
+      {"tremor", "", -1, true, true,
+       "hand tremor while holding and positioning, on the logged (not denoised) samples of the "
+       "active span at which the group moves slower than assess.tremor_slow_fraction times its "
+       "reference speed: per channel group the median distance of those samples from their local "
+       "trend (a quartic Savitzky-Golay fit over assess.tremor_window_s, which follows voluntary "
+       "motion and leaves what is faster, the band denoising removes), over the median of that "
+       "among the dataset's sessions; the geometric mean over groups. 1 = as much as the median "
+       "session. Lower = more skilled"},
+  };
+  return features;
+}
+
+const char* kPathLengthFormula =
+    "path length of channel group g over the active span, sum |q_g(t+1) - q_g(t)| in the group's "
+    "units: rad for joints (channels in rad or deg, or with joint limits), m for a tool tip "
+    "(channels <stem>_x, _y, _z with a length unit). Reported, not in the default score (economy "
+    "holds it). Lower = more skilled";
+
+bool KnownFeature(const std::string& name) {
+  if (name.rfind("path_length:", 0) == 0) return name.size() > 12;
+  for (const auto& f : FixedFeatures()) {
+    if (f.name == name) return true;
+  }
+  return false;
+}
+
+// The level order of the labels; `note` explains when there is none.
+std::vector<std::string> OrderLevels(const std::vector<std::string>& labels,
+                                     const std::vector<std::string>& skill_levels,
+                                     const std::string& skilled_label, std::string* note) {
+  std::set<std::string> present(labels.begin(), labels.end());
+  present.erase("");
+  std::vector<std::string> levels;
+  if (!skill_levels.empty()) {
+    for (const auto& l : skill_levels) {
+      if (present.count(l)) levels.push_back(l);
+    }
+    for (const auto& l : present) {
+      if (std::find(skill_levels.begin(), skill_levels.end(), l) == skill_levels.end()) {
+        *note = "label '" + l + "' is not in skill_levels; its demonstrators are not assessed against labels";
+      }
+    }
+  } else if (present.size() == 2 && present.count(skilled_label)) {
+    for (const auto& l : present) {
+      if (l != skilled_label) levels.push_back(l);
+    }
+    levels.push_back(skilled_label);
+  } else if (present.size() >= 2) {
+    std::string list;
+    for (const auto& l : present) list += (list.empty() ? "" : ", ") + l;
+    *note = "the skill labels (" + list +
+            ") have no order: add `skill_levels: [lowest, ..., highest]` to dataset.yaml (or set "
+            "assess.skilled_label to one of two labels) to assess against them";
+  }
+  if (levels.size() < 2) levels.clear();
+  return levels;
+}
+
+// The sentence on whether a combined score reaches the best single feature
+// by one measure; "" when the measure is not available.
+std::string CompareWithBest(const std::string& measure, double combined, double supervised,
+                            const std::vector<FeatureAgreement>& agreement,
+                            double FeatureAgreement::*field) {
+  double best = -std::numeric_limits<double>::infinity();
+  std::string best_name;
+  for (const auto& a : agreement) {
+    if (std::isfinite(a.*field) && a.*field > best) {
+      best = a.*field;
+      best_name = a.name;
+    }
+  }
+  if (best_name.empty() || !std::isfinite(combined)) return "";
+  auto judge = [&](double value) {
+    return Fixed(value, 3) + (value >= best - 1e-9 ? " is at least as good as " : " is NOT as good as ") +
+           "the best single feature, " + best_name + " (" + Fixed(best, 3) + ")";
+  };
+  std::string text = measure + ": the combined score's " + judge(combined);
+  if (std::isfinite(supervised)) text += "; the supervised model's (held out) " + judge(supervised);
+  return text;
 }
 
 }  // namespace
 
 bool AssessOptions::Check(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    *error = message;
+    return false;
+  };
   if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
-    *error = "assess.embedding = " + embedding + ": must be svd, isomap or stisomap";
-    return false;
+    return fail("assess.embedding = " + embedding + ": must be svd, isomap or stisomap");
   }
-  if (dims < 1) {
-    *error = "assess.dims = " + std::to_string(dims) + ": must be >= 1";
-    return false;
+  const auto features = ScoreFeatures();
+  if (features.empty()) return fail("assess.score_features is empty: name at least one feature");
+  for (const auto& name : features) {
+    if (!KnownFeature(name)) {
+      std::string known;
+      for (const auto& f : FixedFeatures()) known += (known.empty() ? "" : ", ") + f.name;
+      return fail("assess.score_features: unknown feature '" + name + "' (known: " + known +
+                  ", path_length:<group>)");
+    }
   }
-  if (samples < 2) {
-    *error = "assess.samples = " + std::to_string(samples) + ": must be >= 2";
-    return false;
+  if (!(prior_reliability > 0 && prior_reliability < 1)) {
+    return fail("assess.prior_reliability = " + Fixed(prior_reliability, 3) + ": must be in (0, 1)");
   }
-  if (!(residual_weight >= 0 && residual_weight <= 1)) {
-    *error = "assess.residual_weight = " + Fixed(residual_weight, 3) + ": must be in [0, 1]";
-    return false;
+  if (prior_reliability > max_reliability) {
+    return fail("assess.prior_reliability = " + Fixed(prior_reliability, 3) +
+                " exceeds assess.max_reliability = " + Fixed(max_reliability, 3));
   }
   return true;
 }
 
+KinematicsOptions AssessOptions::Kinematics() const {
+  KinematicsOptions k;
+  k.idle_fraction = idle_fraction;
+  k.idle_min_s = idle_min_s;
+  k.peak_prominence = peak_prominence;
+  k.sparc_cutoff_hz = sparc_cutoff_hz;
+  k.sparc_amplitude = sparc_amplitude;
+  return k;
+}
+
+std::vector<std::string> AssessOptions::ScoreFeatures() const { return SplitList(score_features); }
+
 const ParamTable<AssessOptions>& AssessParams() {
-  static const ParamTable<AssessOptions> table =
-      ParamTable<AssessOptions>("assess")
-          .Choice("embedding", &AssessOptions::embedding, {"svd", "isomap", "stisomap"},
-                  "shared embedding in which the consistency of each demonstrator's sessions is measured")
-          .Int("dims", &AssessOptions::dims, 1, 100,
-               "coordinates of the shared embedding used for the consistency")
-          .Int("samples", &AssessOptions::samples, 2, 10000,
-               "points each session is resampled to (equal fractions of its duration)")
-          .Double("residual_weight", &AssessOptions::residual_weight, 0, 1,
-                  "weight of the residual variance in the skill score (the spread gets the rest)")
-          .String("skilled_label", &AssessOptions::skilled_label,
-                  "skill label counted as skilled in AUC and accuracy");
+  using O = AssessOptions;
+  static const ParamTable<O> table =
+      ParamTable<O>("assess")
+          .Choice("embedding", &O::embedding, {"svd", "isomap", "stisomap"},
+                  "shared embedding in which the spread about the group's median path is measured")
+          .Int("dims", &O::dims, 1, 100, "coordinates of the shared embedding used for the spread")
+          .Int("samples", &O::samples, 2, 10000,
+               "points each session is resampled to for the median paths (equal fractions of its duration)")
+          .String("score_features", &O::score_features,
+                  "features combined into the skill score, comma-separated (see the features below)")
+          .Double("prior_reliability", &O::prior_reliability, 0, 1,
+                  "reliability assumed where it cannot be estimated (residual; one session per demonstrator)")
+          .Double("max_reliability", &O::max_reliability, 0, 0.999,
+                  "reliabilities above this count as this in the score's weights")
+          .Double("clip", &O::clip, 0.5, 100, "standardised features are clipped to +-clip")
+          .Double("idle_fraction", &O::idle_fraction, 0, 1,
+                  "idle: every channel group slower than this fraction of its reference speed")
+          .Double("idle_min_s", &O::idle_min_s, 0, 60, "shortest pause counted as idle time (s)")
+          .Double("peak_prominence", &O::peak_prominence, 0, 10,
+                  "a sub-movement's speed peak rises this fraction of the reference speed above its surroundings")
+          .Double("sparc_cutoff_hz", &O::sparc_cutoff_hz, 0.1, 1000, "SPARC: highest frequency considered (Hz)")
+          .Double("sparc_amplitude", &O::sparc_amplitude, 0, 1,
+                  "SPARC: amplitude threshold of the adaptive cutoff frequency")
+          .Double("tremor_window_s", &O::tremor_window_s, 0.01, 10,
+                  "tremor: width of the local quartic trend the logged samples are compared with (s)")
+          .Double("tremor_slow_fraction", &O::tremor_slow_fraction, 0, 10,
+                  "tremor: measured where a group moves slower than this fraction of its reference speed")
+          .Int("max_points", &O::max_points, 0, 100000000,
+               "points of a demonstrator's own ST-Isomap embedding beyond which sessions are thinned (0: never)")
+          .String("skilled_label", &O::skilled_label,
+                  "with two skill labels and no skill_levels in dataset.yaml: the skilled one")
+          .Bool("supervised", &O::supervised,
+                "fit the ordinal model to ordered skill labels (evaluated leave-one-demonstrator-out)")
+          .Bool("signed_weights", &O::signed_weights,
+                "the supervised model's weights keep each feature's meaning (no feature counts the wrong way)");
   return table;
 }
 
-std::vector<double> SessionSpread(const Trajectories& trajectories, const MethodEmbedding& shared,
-                                  const std::vector<std::string>& demonstrators,
-                                  const AssessOptions& options) {
-  const int dims = options.dims;
+std::vector<FeatureDef> Features(const std::vector<ChannelGroup>& groups) {
+  std::vector<FeatureDef> features = FixedFeatures();
+  for (const auto& g : groups) {
+    features.push_back({"path_length:" + g.name, g.unit, -1, true, true, kPathLengthFormula});
+  }
+  return features;
+}
+
+std::string FeatureDocumentation() {
+  std::string text;
+  for (const auto& f : FixedFeatures()) {
+    text += f.name + (f.unit.empty() ? "" : " [" + f.unit + "]") + ": " + f.formula + ".\n";
+  }
+  text += std::string("path_length:<group>: ") + kPathLengthFormula + ".\n";
+  text +=
+      "score: z_j = (T(x_j) - median) / (1.4826 MAD) over the demonstrators (T = log for ratio "
+      "scales), clipped to +-assess.clip; w_j = sqrt(r_j) / (1 - r_j) with r_j the reliability of a "
+      "demonstrator's mean, ICC(1,k) = 1 - MS_within / MS_between over their sessions (capped at "
+      "assess.max_reliability; assess.prior_reliability where not estimable); score = sum_j w_j s_j "
+      "z_j / sum_j w_j over the features measured, s_j = +1 where higher means more skilled, -1 "
+      "where lower does. Higher = more skilled.\n";
+  text +=
+      "supervised: where the labels are ordered, a proportional-odds logistic model P(level <= k) = "
+      "sigma(theta_k - sum_j w_j s_j z_j) with penalty (lambda / 2)|w|^2, w >= 0 "
+      "(assess.signed_weights), lambda from {0.01, 0.1, 1, 10, 100} by an inner cross-validation "
+      "(held-out log loss), evaluated leave-one-demonstrator-out: AUC of the highest level against "
+      "the lowest, Spearman's rho against the level order and the ratings, accuracy of the "
+      "predicted levels.\n";
+  return text;
+}
+
+std::vector<EmbeddedPath> EmbeddedPaths(const Trajectories& trajectories, const MethodEmbedding& shared,
+                                        int dims) {
   if (dims > shared.coords.cols()) {
     throw InputError("assess.dims", "= " + std::to_string(dims) + " but the shared embedding has " +
                                         std::to_string(shared.coords.cols()) + " coordinates");
@@ -109,7 +295,6 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
   const std::vector<int> session_of = trajectories.SessionOfSample();
   const std::vector<int> offsets = trajectories.SessionOffsets();
   const int sessions = static_cast<int>(trajectories.sessions.size());
-  // The embedded samples of each session, in time order.
   std::vector<std::vector<std::pair<std::int64_t, Eigen::Index>>> members(sessions);
   for (Eigen::Index p = 0; p < static_cast<Eigen::Index>(shared.point_index.size()); ++p) {
     const std::int64_t row = shared.point_index[p];
@@ -118,50 +303,46 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
     }
     members[session_of[row]].push_back({row, p});
   }
-  const Eigen::MatrixXd y = shared.coords.leftCols(dims);
-  const Eigen::RowVectorXd centre = y.colwise().mean();
-  const double radius = std::sqrt((y.rowwise() - centre).rowwise().squaredNorm().mean());
-  std::vector<Eigen::MatrixXd> paths(sessions);
-  std::vector<bool> usable(sessions, false);
+  std::vector<EmbeddedPath> paths(sessions);
   for (int s = 0; s < sessions; ++s) {
     auto& m = members[s];
-    if (m.size() < 2) continue;
     std::sort(m.begin(), m.end());
-    std::vector<double> time;
-    Eigen::MatrixXd path(static_cast<Eigen::Index>(m.size()), dims);
+    EmbeddedPath& path = paths[s];
+    path.coords.resize(static_cast<Eigen::Index>(m.size()), dims);
     for (std::size_t i = 0; i < m.size(); ++i) {
-      time.push_back(trajectories.sessions[s].time_s(m[i].first - offsets[s]));
-      path.row(static_cast<Eigen::Index>(i)) = y.row(m[i].second);
-    }
-    paths[s] = Resample(time, path, options.samples);
-    usable[s] = true;
-  }
-  // The consensus: the median over sessions at each fraction.
-  Eigen::MatrixXd consensus(options.samples, dims);
-  for (int k = 0; k < options.samples; ++k) {
-    for (int c = 0; c < dims; ++c) {
-      std::vector<double> v;
-      for (int s = 0; s < sessions; ++s) {
-        if (usable[s]) v.push_back(paths[s](k, c));
-      }
-      consensus(k, c) = v.empty() ? kNaN : Median(v);
+      path.time_s.push_back(trajectories.sessions[s].time_s(m[i].first - offsets[s]));
+      path.coords.row(static_cast<Eigen::Index>(i)) = shared.coords.row(m[i].second).head(dims);
     }
   }
+  return paths;
+}
+
+std::vector<double> SessionSpread(const Trajectories& trajectories, const MethodEmbedding& shared,
+                                  const std::vector<std::string>& demonstrators,
+                                  const AssessOptions& options) {
+  const std::vector<EmbeddedPath> paths = EmbeddedPaths(trajectories, shared, options.dims);
+  SkillModel model;
+  model.samples = options.samples;
+  model.dims = options.dims;
+  SetReferences(trajectories, nullptr, paths, &model);
   std::vector<double> spread;
   for (const auto& who : demonstrators) {
     double sum = 0;
     int count = 0;
-    for (int s = 0; s < sessions; ++s) {
-      if (!usable[s] || trajectories.sessions[s].demonstrator != who) continue;
-      sum += (paths[s] - consensus).rowwise().squaredNorm().mean();
+    for (std::size_t s = 0; s < paths.size(); ++s) {
+      if (paths[s].coords.rows() < 2 || trajectories.sessions[s].demonstrator != who) continue;
+      sum += std::pow(RmsDistance(ResampleByTime(paths[s].time_s, paths[s].coords, model.samples),
+                                  model.consensus),
+                      2);
       ++count;
     }
-    spread.push_back(count > 0 && radius > 0 ? std::sqrt(sum / count) / radius : kNaN);
+    spread.push_back(count > 0 && model.embedding_radius > 0 ? std::sqrt(sum / count) / model.embedding_radius
+                                                             : kNaN);
   }
   return spread;
 }
 
-ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions& reused,
+ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions& reused, int thin,
                                Reporter& reporter, std::string* note) {
   NeighboursOptions neighbours = reused.neighbours;
   std::vector<std::string> notes;
@@ -178,272 +359,410 @@ ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions
     neighbours.st_K = std::max(1, sessions_count);
     notes.push_back("neighbours.st_K capped at the demonstrator's session count");
   }
+  Trajectories own = sessions;
+  if (thin > 1) {
+    // Every thin-th sample, with the temporal windows (in samples) shrunk
+    // alike so that they span the same time.
+    for (Session& s : own.sessions) {
+      const Eigen::Index kept = (s.q.rows() + thin - 1) / thin;
+      Eigen::VectorXd time(kept);
+      Eigen::MatrixXd q(kept, s.q.cols());
+      for (Eigen::Index i = 0; i < kept; ++i) {
+        time[i] = s.time_s[i * thin];
+        q.row(i) = s.q.row(i * thin);
+      }
+      s.time_s = std::move(time);
+      s.q = std::move(q);
+    }
+    neighbours.st_window = std::max(1, static_cast<int>(std::lround(neighbours.st_window / double(thin))));
+    neighbours.st_trivial_window =
+        std::max(1, static_cast<int>(std::lround(neighbours.st_trivial_window / double(thin))));
+    notes.push_back("each demonstrator's sessions thinned to every " + std::to_string(thin) +
+                    "th sample for their own embedding (assess.max_points), ST windows shrunk alike");
+  }
   if (note != nullptr) {
     note->clear();
     for (const auto& n : notes) *note += (note->empty() ? "" : "; ") + n;
   }
-  const Eigen::MatrixXd points = NeighbourSpace(sessions, neighbours);
-  const NeighbourGraph graph = BuildStGraph(points, sessions.SessionOffsets(), neighbours, reporter);
-  EmbedOptions embed = reused.embed;
-  embed.dims = std::min(embed.dims, std::max(1, graph.vertices() - 1));
-  const MethodEmbedding embedding = EmbedGraph(graph, embed, reporter, "stisomap");
-  ResidualCurve curve = GraphResidualVariance(graph, embedding, reused.residual, reporter);
+  const Eigen::MatrixXd points = NeighbourSpace(own, neighbours);
+  const NeighbourGraph graph = BuildStGraph(points, own.SessionOffsets(), neighbours, reporter);
+  RequireConnected(graph, "stisomap (one demonstrator)");
+  const int dims = std::min(reused.embed.dims, std::max(1, graph.vertices() - 1));
+  // Exact: the geodesic matrix serves both the MDS and the residual.
+  const GeodesicMatrix geodesics = AllPairsGeodesics(graph, "stisomap", reporter);
+  const MdsResult mds = ClassicalMds(geodesics, dims, reporter);
+  ResidualCurve curve = ResidualVariance(MatrixDistances(geodesics), mds.coords, reused.residual, reporter);
   // A demonstrator with fewer points than dmax gets a curve padded with its
   // last value, so every curve has dmax entries.
   if (!curve.r.empty()) {
     curve.r.resize(reused.embed.dims, curve.r.back());
     curve.standard_error.resize(reused.embed.dims, 0.0);
+    curve.elbow = ElbowDimension(curve.r, reused.residual.elbow_drop);
   }
   return curve;
 }
 
-// (x - mean) / standard deviation over the entries; false (and unchanged)
-// when there are fewer than three or they do not vary.
-static bool StandardiseInPlace(std::vector<double>* values) {
-  const std::size_t n = values->size();
-  if (n < 3) return false;
-  const double mean = std::accumulate(values->begin(), values->end(), 0.0) / n;
-  double ss = 0;
-  for (double v : *values) ss += (v - mean) * (v - mean);
-  const double sd = std::sqrt(ss / (n - 1));
-  if (!(sd > 1e-12)) return false;
-  for (double& v : *values) v = (v - mean) / sd;
-  return true;
-}
-
-double RocAuc(const std::vector<double>& scores, const std::vector<bool>& positive) {
-  double wins = 0;
-  long pairs = 0;
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    if (!positive[i]) continue;
-    for (std::size_t j = 0; j < scores.size(); ++j) {
-      if (positive[j]) continue;
-      ++pairs;
-      wins += scores[i] > scores[j] ? 1.0 : scores[i] == scores[j] ? 0.5 : 0.0;
-    }
-  }
-  return pairs > 0 ? wins / pairs : kNaN;
-}
-
-double FitThreshold(const std::vector<double>& scores, const std::vector<bool>& positive) {
-  std::vector<double> sorted = scores;
-  std::sort(sorted.begin(), sorted.end());
-  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
-  if (sorted.empty()) return kNaN;
-  // Candidates: below every score, between neighbours, above every score.
-  std::vector<double> candidates{sorted.front() - 1.0};
-  for (std::size_t i = 0; i + 1 < sorted.size(); ++i) candidates.push_back((sorted[i] + sorted[i + 1]) / 2);
-  candidates.push_back(sorted.back() + 1.0);
-  std::vector<int> correct;
-  for (double t : candidates) {
-    int c = 0;
-    for (std::size_t i = 0; i < scores.size(); ++i) c += (scores[i] >= t) == positive[i] ? 1 : 0;
-    correct.push_back(c);
-  }
-  const int best = *std::max_element(correct.begin(), correct.end());
-  std::vector<double> good;
-  for (std::size_t i = 0; i < candidates.size(); ++i) {
-    if (correct[i] == best) good.push_back(candidates[i]);
-  }
-  return good[good.size() / 2];
-}
-
 Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddings,
-                     const ReusedOptions& reused, const AssessOptions& options, Reporter& reporter) {
+                     const ReusedOptions& reused, const AssessOptions& options, Reporter& reporter,
+                     const Trajectories* raw) {
   if (trajectories.sessions.empty()) throw InputError("trajectories", "has no sessions to assess");
+  std::string check;
+  if (!options.Check(&check)) throw InputError("assess parameters", check);
   Assessment result;
   result.dmax = reused.embed.dims;
   result.embedding = options.embedding;
-  const MethodEmbedding& shared = embeddings.Method(options.embedding);
+  nlohmann::json notes = nlohmann::json::array();
+  auto note = [&](const std::string& text) {
+    if (!text.empty() && std::find(notes.begin(), notes.end(), text) == notes.end()) notes.push_back(text);
+  };
 
   // Demonstrators in order of first appearance, with their sessions.
   std::vector<std::string> names;
-  std::map<std::string, std::vector<int>> sessions_of;
+  std::vector<std::vector<int>> members;
+  std::map<std::string, int> index_of;
+  std::vector<int> demonstrator_of;
   for (int s = 0; s < static_cast<int>(trajectories.sessions.size()); ++s) {
     const std::string& who = trajectories.sessions[s].demonstrator;
-    if (!sessions_of.count(who)) names.push_back(who);
-    sessions_of[who].push_back(s);
+    auto it = index_of.find(who);
+    if (it == index_of.end()) {
+      it = index_of.emplace(who, static_cast<int>(names.size())).first;
+      names.push_back(who);
+      members.emplace_back();
+    }
+    members[it->second].push_back(s);
+    demonstrator_of.push_back(it->second);
   }
-  const std::vector<double> spread = SessionSpread(trajectories, shared, names, options);
+  const int m = static_cast<int>(names.size());
 
-  nlohmann::json notes = nlohmann::json::array();
-  const double w = options.residual_weight;
-  std::vector<double> log_retained, log_spread;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    reporter.Progress(static_cast<double>(i) / names.size(), "embedding " + names[i] + "'s sessions");
-    if (reporter.Cancelled()) throw Cancelled();
-    const Trajectories own = SessionsOf(trajectories, sessions_of[names[i]]);
-    DemonstratorSkill d;
-    d.demonstrator = names[i];
-    std::map<std::string, int> label_votes;
-    for (const auto& s : own.sessions) {
-      d.sessions.push_back(s.id);
-      if (!s.skill.empty()) ++label_votes[s.skill];
-    }
-    for (const auto& [label, votes] : label_votes) {
-      if (d.label.empty() || votes > label_votes[d.label]) d.label = label;
-    }
-    if (label_votes.size() > 1) {
-      notes.push_back(d.demonstrator + "'s sessions carry different skill labels; " + d.label +
-                      " (the most common) is used");
-    }
-    d.points = own.TotalSamples();
-    std::string note;
-    const ResidualCurve curve = OwnResidualCurve(own, reused, reporter, &note);
-    if (!note.empty() && std::find(notes.begin(), notes.end(), note) == notes.end()) notes.push_back(note);
-    d.residual = curve.r;
-    d.elbow = curve.elbow;
-    d.residual_2d = d.residual.size() >= 2 ? d.residual[1] : d.residual.front();
-    d.retained = d.residual.size() >= 2
-                     ? std::accumulate(d.residual.begin() + 1, d.residual.end(), 0.0) /
-                           static_cast<double>(d.residual.size() - 1)
-                     : d.residual.front();
-    d.spread = spread[i];
-    log_retained.push_back(std::log10(std::max(d.retained, kFloor)));
-    log_spread.push_back(std::log10(std::max(std::isfinite(d.spread) ? d.spread : 1.0, kFloor)));
-    d.threshold = kNaN;
-    result.demonstrators.push_back(std::move(d));
+  // The model's references and every feature.
+  const std::vector<EmbeddedPath> paths =
+      EmbeddedPaths(trajectories, embeddings.Method(options.embedding), options.dims);
+  SkillModel model;
+  model.kinematics = options.Kinematics();
+  model.samples = options.samples;
+  model.embedding = options.embedding;
+  model.dims = options.dims;
+  model.clip = options.clip;
+  model.tremor_window_s = options.tremor_window_s;
+  model.tremor_slow_fraction = options.tremor_slow_fraction;
+  SetReferences(trajectories, raw, paths, &model);
+  model.features = Features(model.groups);
+  int most_points = 0;
+  for (const auto& own : members) {
+    int points = 0;
+    for (int s : own) points += static_cast<int>(trajectories.sessions[s].q.rows());
+    most_points = std::max(most_points, points);
   }
-  // Each term is standardised across the demonstrators assessed, so that
-  // neither dominates by its scale: the residual's logarithm spans decades
-  // where one demonstrator's curve happens to vanish, the spread's a
-  // fraction of one.
-  std::vector<double> z_retained = log_retained, z_spread = log_spread;
-  const bool standardised = StandardiseInPlace(&z_retained) && StandardiseInPlace(&z_spread);
-  if (standardised) {
-    log_retained = z_retained;
-    log_spread = z_spread;
-  }
-  for (std::size_t i = 0; i < result.demonstrators.size(); ++i) {
-    result.demonstrators[i].score = -(w * log_retained[i] + (1 - w) * log_spread[i]);
-  }
-  reporter.Progress(1.0, "scoring");
+  model.thin = options.max_points > 0 ? std::max(1, (most_points + options.max_points - 1) / options.max_points) : 1;
+  const FeatureMatrix fm = MeasureFeatures(model, trajectories, raw, paths, members, reused, reporter);
+  if (raw == nullptr) note("no logged sessions given: tremor not measured");
+  for (const auto& n : fm.notes) note(n);
+  const int f = static_cast<int>(model.features.size());
+  std::vector<std::string> feature_names;
+  for (const auto& def : model.features) feature_names.push_back(def.name);
 
-  // Ranks: most skilled first (ties broken by name).
+  // The score: standardised, signed, weighted by reliability.
+  std::vector<bool> in_score(f, false);
+  for (const auto& name : options.ScoreFeatures()) {
+    const int j = static_cast<int>(std::find(feature_names.begin(), feature_names.end(), name) -
+                                   feature_names.begin());
+    if (j >= f) {
+      std::string groups;
+      for (const auto& g : model.groups) groups += (groups.empty() ? "" : ", ") + g.name;
+      throw InputError("assess.score_features", "'" + name + "' is not a feature of this dataset (channel groups: " +
+                                                    groups + ")");
+    }
+    in_score[j] = true;
+  }
+  model.scale.resize(f);
+  model.reliability.assign(f, kNaN);
+  model.weight.assign(f, 0.0);
+  bool prior_used = false;
+  for (int j = 0; j < f; ++j) {
+    std::vector<double> values;
+    for (int d = 0; d < m; ++d) values.push_back(model.Transformed(j, fm.demonstrator(d, j)));
+    model.scale[j] = RobustLocationScale(values);
+    if (model.features[j].per_session && model.features[j].replicated) {
+      std::vector<double> session_values;
+      for (Eigen::Index s = 0; s < fm.session.rows(); ++s) {
+        session_values.push_back(model.Transformed(j, fm.session(s, j)));
+      }
+      model.reliability[j] = MeanReliability(session_values, demonstrator_of, m);
+    }
+    if (!in_score[j]) continue;
+    double r = model.reliability[j];
+    if (!std::isfinite(r)) {
+      r = options.prior_reliability;
+      prior_used = true;
+    }
+    r = std::min(r, options.max_reliability);
+    model.weight[j] = std::sqrt(r) / (1 - r);
+  }
+  double total_weight = 0;
+  for (int j = 0; j < f; ++j) total_weight += model.weight[j];
+  if (!(total_weight > 0)) {
+    for (int j = 0; j < f; ++j) model.weight[j] = in_score[j] ? 1.0 : 0.0;
+    note("no score feature separates demonstrators more than it varies between their sessions; the "
+         "score features are weighted equally");
+  }
+  if (prior_used) {
+    note("reliability not estimable for some score features (a demonstrator's set of sessions, or one "
+         "session each): assess.prior_reliability = " + Fixed(options.prior_reliability, 2) + " used");
+  }
+
+  // Demonstrators: labels, ratings, features, score.
+  for (int d = 0; d < m; ++d) {
+    DemonstratorSkill skill;
+    skill.demonstrator = names[d];
+    std::map<std::string, int> votes;
+    std::vector<double> ratings;
+    for (int s : members[d]) {
+      const Session& session = trajectories.sessions[s];
+      skill.sessions.push_back(session.id);
+      skill.points += session.q.rows();
+      if (!session.skill.empty()) ++votes[session.skill];
+      ratings.push_back(session.rating);
+    }
+    for (const auto& [label, count] : votes) {
+      if (skill.label.empty() || count > votes[skill.label]) skill.label = label;
+    }
+    if (votes.size() > 1) {
+      note(skill.demonstrator + "'s sessions carry different skill labels; " + skill.label +
+           " (the most common) is used");
+    }
+    double rating_sum = 0;
+    int rated = 0;
+    for (double r : ratings) {
+      if (std::isfinite(r)) rating_sum += r, ++rated;
+    }
+    skill.rating = rated > 0 ? rating_sum / rated : kNaN;
+    skill.residual = fm.curves[d].r;
+    if (skill.residual.empty()) skill.residual.assign(result.dmax, kNaN);
+    skill.elbow = fm.curves[d].elbow;
+    skill.features.resize(f);
+    for (int j = 0; j < f; ++j) skill.features[j] = fm.demonstrator(d, j);
+    skill.residual_2d = skill.features[kResidual2d];
+    skill.retained = skill.features[kResidual];
+    skill.spread = skill.features[kSpread];
+    skill.score = model.Score(skill.features, &skill.contributions);
+    skill.supervised_score = kNaN;
+    result.demonstrators.push_back(std::move(skill));
+  }
+  // Sessions: their own features (a set's features at their demonstrator's
+  // value in the score).
+  for (Eigen::Index s = 0; s < fm.session.rows(); ++s) {
+    SessionSkill k;
+    const Session& session = trajectories.sessions[s];
+    k.id = session.id;
+    k.demonstrator = session.demonstrator;
+    k.rating = session.rating;
+    k.features.resize(f);
+    std::vector<double> row(f);
+    for (int j = 0; j < f; ++j) {
+      k.features[j] = fm.session(s, j);
+      row[j] = model.features[j].per_session ? fm.session(s, j) : fm.demonstrator(demonstrator_of[s], j);
+    }
+    k.score = model.Score(row, nullptr);
+    result.sessions.push_back(std::move(k));
+  }
+
+  // The level order.
+  std::vector<std::string> labels;
+  for (const auto& d : result.demonstrators) labels.push_back(d.label);
+  std::string order_note;
+  result.levels = OrderLevels(labels, trajectories.skill_levels, options.skilled_label, &order_note);
+  note(order_note);
+  model.levels = result.levels;
+  const int k_levels = static_cast<int>(result.levels.size());
+  std::vector<int> level_of(m, -1);
+  for (int d = 0; d < m; ++d) {
+    const auto it = std::find(result.levels.begin(), result.levels.end(), result.demonstrators[d].label);
+    if (it != result.levels.end()) level_of[d] = static_cast<int>(it - result.levels.begin());
+  }
+  std::vector<double> level_value(m, kNaN), rating(m, kNaN);
+  std::vector<bool> extreme(m, false), highest(m, false);
+  for (int d = 0; d < m; ++d) {
+    if (level_of[d] >= 0) level_value[d] = level_of[d];
+    extreme[d] = level_of[d] == 0 || (k_levels > 0 && level_of[d] == k_levels - 1);
+    highest[d] = k_levels > 0 && level_of[d] == k_levels - 1;
+    rating[d] = result.demonstrators[d].rating;
+  }
+  // AUC of the highest level against the lowest, over those two only.
+  auto auc_of = [&](const std::vector<double>& values) {
+    if (k_levels < 2) return kNaN;
+    std::vector<double> v;
+    std::vector<bool> positive;
+    for (int d = 0; d < m; ++d) {
+      if (!extreme[d]) continue;
+      v.push_back(values[d]);
+      positive.push_back(highest[d]);
+    }
+    return RocAuc(v, positive);
+  };
+  auto level_rho = [&](const std::vector<double>& values) {
+    return k_levels < 2 ? kNaN : Spearman(values, level_value);
+  };
+
+  // Baselines: every feature alone, its sign fixed by its meaning.
+  result.feature_names = feature_names;
+  for (int j = 0; j < f; ++j) {
+    FeatureAgreement a;
+    a.name = feature_names[j];
+    a.in_score = in_score[j];
+    a.reliability = model.reliability[j];
+    a.weight = model.weight[j];
+    a.supervised_weight = kNaN;
+    std::vector<double> signed_values(m);
+    for (int d = 0; d < m; ++d) signed_values[d] = model.features[j].better * fm.demonstrator(d, j);
+    a.auc = auc_of(signed_values);
+    a.spearman_level = level_rho(signed_values);
+    a.spearman_rating = Spearman(signed_values, rating);
+    result.agreement.push_back(a);
+  }
+  std::vector<double> scores(m);
+  for (int d = 0; d < m; ++d) scores[d] = result.demonstrators[d].score;
+  result.auc = auc_of(scores);
+  result.spearman_level = level_rho(scores);
+  result.spearman_rating = Spearman(scores, rating);
+  {
+    std::vector<double> session_scores, session_ratings;
+    for (const auto& s : result.sessions) {
+      session_scores.push_back(s.score);
+      session_ratings.push_back(s.rating);
+    }
+    const double rho = Spearman(session_scores, session_ratings);
+    if (std::isfinite(rho)) result.info["session_spearman_rating"] = rho;
+  }
+
+  // The supervised model.
+  result.accuracy = result.supervised_auc = result.supervised_spearman_level =
+      result.supervised_spearman_rating = kNaN;
+  int labelled = 0;
+  for (int d = 0; d < m; ++d) labelled += level_of[d] >= 0 ? 1 : 0;
+  if (options.supervised && k_levels >= 2 && labelled >= 3) {
+    reporter.Progress(0.96, "supervised model, leave one demonstrator out");
+    for (int j = 0; j < f; ++j) {
+      if (in_score[j]) model.supervised_columns.push_back(j);
+    }
+    const SupervisedResult sup = EvaluateSupervised(model, fm.demonstrator, level_of, options.signed_weights);
+    model.supervised = true;
+    model.ordinal = sup.final_model;
+    model.supervised_scale = sup.final_scale;
+    int correct = 0;
+    std::vector<double> held(m, kNaN);
+    for (int d = 0; d < m; ++d) {
+      DemonstratorSkill& skill = result.demonstrators[d];
+      if (level_of[d] >= 0) {
+        held[d] = sup.held_out_score[d];
+        skill.supervised_score = held[d];
+        if (sup.held_out_level[d] >= 0) {
+          skill.level = result.levels[sup.held_out_level[d]];
+          correct += sup.held_out_level[d] == level_of[d] ? 1 : 0;
+        } else {
+          skill.level = "not assessed (the others carry one level only)";
+        }
+      } else {
+        // Not labelled: the model fitted on every labelled demonstrator.
+        skill.supervised_score = model.SupervisedScore(skill.features);
+        skill.level = result.levels[model.ordinal.Predict(skill.supervised_score)];
+      }
+    }
+    result.folds = sup.folds;
+    if (sup.folds > 0) result.accuracy = static_cast<double>(correct) / sup.folds;
+    result.supervised_auc = auc_of(held);
+    result.supervised_spearman_level = level_rho(held);
+    result.supervised_spearman_rating = Spearman(held, rating);
+    for (std::size_t k = 0; k < model.supervised_columns.size(); ++k) {
+      result.agreement[model.supervised_columns[k]].supervised_weight = model.ordinal.weights[k];
+    }
+    std::map<double, int> chosen;
+    for (double l : sup.lambdas) ++chosen[l];
+    nlohmann::json lambdas = nlohmann::json::object();
+    for (const auto& [l, count] : chosen) lambdas[Fixed(l, 2)] = count;
+    result.info["supervised_lambdas"] = lambdas;
+    result.info["supervised_final_lambda"] = model.ordinal.lambda;
+  } else if (options.supervised && k_levels >= 2) {
+    note("fewer than three labelled demonstrators: no supervised model");
+  }
+
+  // The verdict: the combined scores against the best single feature.
+  {
+    std::vector<std::string> lines;
+    for (const auto& line :
+         {CompareWithBest("AUC (highest level against lowest)", result.auc, result.supervised_auc,
+                          result.agreement, &FeatureAgreement::auc),
+          // With two levels Spearman's rho against them is the AUC rescaled
+          // (up to ties among the scores): only AUC is judged.
+          k_levels > 2 ? CompareWithBest("Spearman against the level order", result.spearman_level,
+                                         result.supervised_spearman_level, result.agreement,
+                                         &FeatureAgreement::spearman_level)
+                       : std::string(),
+          CompareWithBest("Spearman against the ratings", result.spearman_rating,
+                          result.supervised_spearman_rating, result.agreement,
+                          &FeatureAgreement::spearman_rating)}) {
+      if (!line.empty()) lines.push_back(line);
+    }
+    for (std::size_t i = 0; i < lines.size(); ++i) result.verdict += (i ? ". " : "") + lines[i];
+    if (!result.verdict.empty()) result.verdict += ".";
+  }
+
+  // Most skilled first.
   auto& ds = result.demonstrators;
   std::sort(ds.begin(), ds.end(), [](const DemonstratorSkill& a, const DemonstratorSkill& b) {
-    return a.score != b.score ? a.score > b.score : a.demonstrator < b.demonstrator;
+    const double sa = std::isfinite(a.score) ? a.score : -1e300, sb = std::isfinite(b.score) ? b.score : -1e300;
+    return sa != sb ? sa > sb : a.demonstrator < b.demonstrator;
   });
-  const int m = static_cast<int>(ds.size());
-  for (int i = 0; i < m; ++i) ds[i].rank = i + 1;
-
-  // Against the labels, where there are some.
-  std::vector<std::string> labels;
-  for (const auto& d : ds) {
-    if (!d.label.empty() && std::find(labels.begin(), labels.end(), d.label) == labels.end()) {
-      labels.push_back(d.label);
-    }
-  }
-  std::sort(labels.begin(), labels.end());
-  const bool named = std::find(labels.begin(), labels.end(), options.skilled_label) != labels.end();
-  const bool learned = !named && labels.size() == 2;
-  // The label that scores higher on average among `members` (learned case).
-  auto higher_label = [&](const std::vector<int>& members) -> std::string {
-    std::map<std::string, std::pair<double, int>> sum;
-    for (int i : members) {
-      sum[ds[i].label].first += ds[i].score;
-      sum[ds[i].label].second += 1;
-    }
-    if (sum.size() != 2) return "";
-    const auto& a = *sum.begin();
-    const auto& b = *std::next(sum.begin());
-    return a.second.first / a.second.second >= b.second.first / b.second.second ? a.first : b.first;
-  };
-  std::vector<int> labelled;
   for (int i = 0; i < m; ++i) {
-    if (!ds[i].label.empty()) labelled.push_back(i);
+    ds[i].rank = i + 1;
+    if (ds[i].level.empty()) ds[i].level = "rank " + std::to_string(i + 1) + " of " + std::to_string(m);
   }
-  const std::string positive = named ? options.skilled_label : learned ? higher_label(labelled) : "";
-  result.auc = kNaN;
-  result.accuracy = kNaN;
-  if (!positive.empty()) {
-    result.positive_label = positive;
-    auto negative_of = [&](const std::string& pos) {
-      if (labels.size() == 2) return labels[0] == pos ? labels[1] : labels[0];
-      return "not " + pos;
-    };
-    // Leave one demonstrator out: the threshold (and, when learned, which
-    // label is skilled) comes from the others only.
-    int correct = 0;
-    for (int h : labelled) {
-      std::vector<int> train;
-      for (int i : labelled) {
-        if (i != h) train.push_back(i);
-      }
-      const std::string pos = named ? positive : higher_label(train);
-      std::vector<double> scores;
-      std::vector<bool> is_pos;
-      for (int i : train) {
-        scores.push_back(ds[i].score);
-        is_pos.push_back(ds[i].label == pos);
-      }
-      const bool both = std::count(is_pos.begin(), is_pos.end(), true) > 0 &&
-                        std::count(is_pos.begin(), is_pos.end(), false) > 0;
-      if (pos.empty() || !both) {
-        ds[h].level = "not assessed (the others carry one label only)";
-        continue;
-      }
-      ds[h].threshold = FitThreshold(scores, is_pos);
-      const bool predicted = ds[h].score >= ds[h].threshold;
-      ds[h].level = predicted ? pos : negative_of(pos);
-      ++result.folds;
-      correct += predicted == (ds[h].label == pos) ? 1 : 0;
-    }
-    if (result.folds > 0) result.accuracy = static_cast<double>(correct) / result.folds;
-    std::vector<double> scores;
-    std::vector<bool> is_pos;
-    for (int i : labelled) {
-      scores.push_back(ds[i].score);
-      is_pos.push_back(ds[i].label == positive);
-    }
-    result.auc = RocAuc(scores, is_pos);
-    // Demonstrators without a label get the threshold fitted on every
-    // labelled one.
-    const double all_threshold = FitThreshold(scores, is_pos);
-    for (auto& d : ds) {
-      if (!d.label.empty()) continue;
-      d.threshold = all_threshold;
-      d.level = d.score >= all_threshold ? positive : negative_of(positive);
-    }
-    if (learned) {
-      notes.push_back("assess.skilled_label '" + options.skilled_label +
-                      "' is no label of this dataset; the skilled one of the two labels is the one "
-                      "whose other demonstrators score higher, fold by fold");
-    }
-  } else {
-    for (auto& d : ds) d.level = "rank " + std::to_string(d.rank) + " of " + std::to_string(m);
-    if (!labels.empty()) {
-      notes.push_back("labels present but none is '" + options.skilled_label +
-                      "' and there are not exactly two: ranking only");
-    }
-  }
+  result.positive_label = k_levels >= 2 ? result.levels.back() : "";
 
-  result.score_rule = std::string("score = -(") + Fixed(w, 2) + (standardised ? " z(log10 R) + " : " log10 R + ") +
-                      Fixed(1 - w, 2) + (standardised ? " z(log10 spread))" : " log10 spread)") +
-                      (standardised ? ", z = standardised across the demonstrators assessed" : "") +
-                      ": R = mean residual variance R(d), d = 2.." +
-                      std::to_string(result.dmax) +
-                      ", of the demonstrator's sessions embedded alone with ST-Isomap; spread = "
-                      "RMS distance of their sessions from the median path in the " +
-                      options.embedding + " embedding (" + std::to_string(options.dims) +
-                      " coordinates, sessions resampled at " + std::to_string(options.samples) +
-                      " fractions of their duration) over that embedding's RMS radius; "
-                      "higher = more skilled";
-  result.info = {{"neighbours", NeighboursParams().ToJson(reused.neighbours)},
-                 {"embed", EmbedParams().ToJson(reused.embed)},
-                 {"residual", ResidualParams().ToJson(reused.residual)},
-                 {"notes", notes}};
-  if (result.labelled() && result.folds > 0) {
-    const int correct = static_cast<int>(std::lround(result.accuracy * result.folds));
-    result.summary = "assessed " + std::to_string(m) + " demonstrators against their labels: AUC " +
-                     Fixed(result.auc, 2) + ", accuracy " + std::to_string(correct) + "/" +
-                     std::to_string(result.folds) + " (leave-one-demonstrator-out); most skilled: " +
-                     ds.front().demonstrator;
+  // Words.
+  std::string weights;
+  for (int j = 0; j < f; ++j) {
+    if (in_score[j]) weights += (weights.empty() ? "" : ", ") + feature_names[j] + " " + Fixed(model.weight[j], 2);
+  }
+  result.score_rule =
+      "score = sum_j w_j s_j z_j / sum_j w_j over the features measured: z_j the feature standardised "
+      "across the demonstrators (median, 1.4826 MAD; log scale for ratio scales; clipped to +-" +
+      Fixed(options.clip, 1) + "), s_j its sign by meaning, w_j = sqrt(r_j) / (1 - r_j) from its "
+      "reliability r_j across each demonstrator's sessions; weights: " + weights +
+      "; higher = more skilled";
+  nlohmann::json feature_docs = nlohmann::json::object();
+  for (const auto& def : model.features) feature_docs[def.name] = def.formula;
+  result.info["neighbours"] = NeighboursParams().ToJson(reused.neighbours);
+  result.info["embed"] = EmbedParams().ToJson(reused.embed);
+  result.info["residual"] = ResidualParams().ToJson(reused.residual);
+  result.info["features"] = feature_docs;
+  result.info["notes"] = notes;
+  result.model = model.ToJson();
+  std::string best_name;
+  double best_auc = -1;
+  for (const auto& a : result.agreement) {
+    if (std::isfinite(a.auc) && a.auc > best_auc) best_auc = a.auc, best_name = a.name;
+  }
+  const std::string who = Counted(m, "demonstrator", "demonstrators") + " (" +
+                          Counted(static_cast<long long>(trajectories.sessions.size()), "session", "sessions") +
+                          ") on " + Counted(static_cast<long long>(options.ScoreFeatures().size()), "feature",
+                                            "features");
+  if (result.labelled()) {
+    result.summary = "assessed " + who + " against " + std::to_string(k_levels) + " levels: AUC " +
+                     Fixed(result.auc, 2) + ", Spearman " + Fixed(result.spearman_level, 2);
+    if (result.folds > 0) {
+      const int correct = static_cast<int>(std::lround(result.accuracy * result.folds));
+      result.summary += "; supervised (leave-one-demonstrator-out) AUC " + Fixed(result.supervised_auc, 2) +
+                        ", accuracy " + std::to_string(correct) + "/" + std::to_string(result.folds);
+    }
+    if (!best_name.empty()) result.summary += "; best single feature " + best_name + " (AUC " + Fixed(best_auc, 2) + ")";
+    result.summary += "; most skilled: " + ds.front().demonstrator;
   } else {
-    result.summary = "ranked " + std::to_string(m) + " demonstrators by skill score" +
-                     (labels.empty() ? " (no skill labels)" : "") + "; most skilled: " +
+    bool any_label = false;
+    for (const auto& l : labels) any_label = any_label || !l.empty();
+    result.summary = "ranked " + who + (any_label ? "" : " (no skill labels)") + "; most skilled: " +
                      ds.front().demonstrator;
   }
+  reporter.Progress(1.0, "scored");
   return result;
 }
 
