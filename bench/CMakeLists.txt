@@ -15,3 +15,9 @@ add_executable(rerun_bench rerun_bench.cc)
 target_compile_definitions(rerun_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
 add_dependencies(rerun_bench demoplan)
+
+if(NOT TARGET demoplan_skill_sweep)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/sweep ${CMAKE_BINARY_DIR}/tests/sweep)
+endif()
+add_executable(assess_sweep assess_sweep.cc)
+target_link_libraries(assess_sweep PRIVATE demoplan_skill_sweep)
