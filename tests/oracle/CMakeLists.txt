@@ -7,3 +7,5 @@ demoplan_test(oracle default_dataset_test SOURCES default_dataset_test.cc
   LINK demoplan::ingest demoplan::denoise demoplan::neighbours demoplan::embed demoplan::residual)
 demoplan_test(oracle stisomap_geodesics_test SOURCES stisomap_geodesics_test.cc
   LINK demoplan::embed demoplan::neighbours)
+demoplan_test(oracle assess_oracle_test SOURCES assess_oracle_test.cc
+  LINK demoplan::assess demoplan_skill_sweep nlohmann_json::nlohmann_json)
