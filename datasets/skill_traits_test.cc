@@ -55,9 +55,15 @@ TEST(SkillTraits, OnlyTheChosenTraitsDifferBetweenTheGroups) {
         EXPECT_EQ(SamePath(e, i), t == "timing" || t == "tremor") << seed << " " << t;
         EXPECT_EQ(e.tremor == i.tremor, t == "timing" || t == "path") << seed << " " << t;
         // Where a trait differs, the skilled group has less of it.
-        if (t == "tremor" || t == "all") EXPECT_LT(e.tremor, i.tremor);
-        if (t == "timing" || t == "all") EXPECT_LT(e.slowdown, i.slowdown);
-        if (t == "path" || t == "all") EXPECT_LT(e.path_spread, i.path_spread);
+        if (t == "tremor" || t == "all") {
+          EXPECT_LT(e.tremor, i.tremor);
+        }
+        if (t == "timing" || t == "all") {
+          EXPECT_LT(e.slowdown, i.slowdown);
+        }
+        if (t == "path" || t == "all") {
+          EXPECT_LT(e.path_spread, i.path_spread);
+        }
         EXPECT_EQ(e.speed_spread, i.speed_spread);  // a person's pace is no skill trait
       }
     }

@@ -309,7 +309,9 @@ TEST(Assess, OrderedLevelsRatingsAndEachFeatureAlone) {
   EXPECT_NEAR(a.agreement[f].spearman_rating, Spearman(feature, rating), 1e-12);
   // The mean rating of expert-1 takes the out-of-line session in.
   for (const auto& d : a.demonstrators) {
-    if (d.demonstrator == "expert-1") EXPECT_DOUBLE_EQ(d.rating, 4.0);
+    if (d.demonstrator == "expert-1") {
+      EXPECT_DOUBLE_EQ(d.rating, 4.0);
+    }
   }
 }
 
