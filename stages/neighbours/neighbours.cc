@@ -13,10 +13,13 @@
 
 #include <nanoflann.hpp>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
 #include "schemas/format.h"
+#include "stages/neighbours/st_search.h"
+#include "stages/neighbours/window_tree.h"
 
 namespace demoplan {
 
@@ -123,59 +126,12 @@ std::string SizesText(const std::vector<int>& sizes) {
   return s.str();
 }
 
-// For component `members` (vertex ids), its closest pair (p inside, q
-// outside) in `space`: through the global tree when the component is small
-// (among |C|+1 nearest rows of p one lies outside C), else through a tree
-// over the rows outside C.
-std::pair<int, int> NearestOutside(const RowMatrix& space, const KdTree& global,
-                                   const std::vector<int>& members,
-                                   const std::vector<int>& component_of, int component) {
-  const int n = static_cast<int>(space.rows());
-  const int dims = static_cast<int>(space.cols());
-  double best = std::numeric_limits<double>::infinity();
-  std::pair<int, int> pair{-1, -1};
-  const std::size_t want = members.size() + 1;
-  if (want <= 64) {
-    std::vector<std::uint32_t> idx(want);
-    std::vector<double> d2(want);
-    for (int p : members) {
-      const auto found = global.knnSearch(space.row(p).data(), want, idx.data(), d2.data());
-      for (std::size_t t = 0; t < found; ++t) {
-        const int q = static_cast<int>(idx[t]);
-        if (component_of[q] == component) continue;
-        if (d2[t] < best) {
-          best = d2[t];
-          pair = {p, q};
-        }
-        break;
-      }
-    }
-    return pair;
-  }
-  std::vector<int> outside;
-  outside.reserve(n - members.size());
-  for (int q = 0; q < n; ++q) {
-    if (component_of[q] != component) outside.push_back(q);
-  }
-  RowCloud cloud(space, &outside);
-  auto tree = MakeTree(cloud, dims);
-  for (int p : members) {
-    std::uint32_t idx = 0;
-    double d2 = 0;
-    if (tree->knnSearch(space.row(p).data(), 1, &idx, &d2) == 1 && d2 < best) {
-      best = d2;
-      pair = {p, outside[idx]};
-    }
-  }
-  return pair;
-}
-
 // The connectivity policy on a graph whose vertices are still the rows of
-// `space`. New edges are the closest pairs in `space` between components
-// (Boruvka rounds until one component is left), with lengths from `length`.
-void ApplyConnectivity(NeighbourGraph& g, const RowMatrix& space, const KdTree& tree,
-                       const std::function<double(int, int)>& length, const std::string& method,
-                       const std::string& policy, Reporter& reporter) {
+// `tree` (built on first use). New edges are the closest pairs between
+// components under the graph's own distance (Boruvka rounds until one
+// component is left; on ties the lowest rows).
+void ApplyConnectivity(NeighbourGraph& g, const std::function<const WindowTree&()>& tree,
+                       const std::string& method, const std::string& policy, Reporter& reporter) {
   const Components components = FindComponents(g);
   nlohmann::json& c = g.connectivity;
   c["policy"] = policy;
@@ -224,26 +180,42 @@ void ApplyConnectivity(NeighbourGraph& g, const RowMatrix& space, const KdTree& 
   }
 
   // connect
+  const WindowTree& search = tree();
   UnionFind uf(n);
   for (const Edge& e : EdgesOf(g)) uf.Unite(e.a, e.b);
   std::vector<Edge> added;
-  for (;;) {
+  tbb::enumerable_thread_specific<WindowTree::Scratch> scratch;
+  for (int round_number = 1;; ++round_number) {
+    if (reporter.Cancelled()) throw Cancelled();
     std::vector<int> root(n);
     std::map<int, std::vector<int>> members;
     for (int v = 0; v < n; ++v) members[root[v] = uf.Find(v)].push_back(v);
     if (members.size() <= 1) break;
+    reporter.Progress(0.9, method + ": joining " + WithThousands(static_cast<std::int64_t>(members.size())) +
+                               " components, round " + std::to_string(round_number));
     int largest = members.begin()->first;
     for (const auto& [r, m] : members) {
       if (m.size() > members[largest].size()) largest = r;
     }
-    std::vector<Edge> round;
+    std::vector<const std::vector<int>*> others;
     for (const auto& [r, m] : members) {
-      if (r == largest) continue;
-      const auto [p, q] = NearestOutside(space, tree, m, root, r);
-      if (p >= 0) round.push_back({p, q, length(p, q)});
+      if (r != largest) others.push_back(&m);
     }
-    if (round.empty()) throw std::logic_error("connectivity repair found no edge between components");
+    const std::vector<int> node_label = search.NodeLabels(root);
+    std::vector<Edge> round(others.size(), Edge{-1, -1, 0.0});
+    tbb::parallel_for(std::size_t{0}, others.size(), [&](std::size_t k) {
+      WindowTree::Scratch& s = scratch.local();
+      double best = std::numeric_limits<double>::infinity();
+      for (int p : *others[k]) {
+        const auto [q, d] = search.NearestWithOtherLabel(p, root, node_label, best, s);
+        if (q >= 0) {
+          best = d;
+          round[k] = {p, q, d};
+        }
+      }
+    });
     for (const Edge& e : round) {
+      if (e.a < 0) throw std::logic_error("connectivity repair found no edge between components");
       if (uf.Unite(e.a, e.b)) added.push_back(e);
     }
   }
@@ -281,9 +253,14 @@ void ParallelRows(int n, Reporter& reporter, double from, double to, const std::
   }
 }
 
-// Session-start rows whose window is cut short are examined exhaustively
-// when there are at most this many of them (always with st_exact).
-constexpr int kHeadRowsAlwaysExamined = 128;
+// Approximate ST search: windowed distances computed per point before the
+// search stops opening the tree. Automatic: enough to pass every masked row
+// of each pick's session once, and the spatial list twice.
+std::int64_t StCandidateBudget(const NeighboursOptions& o) {
+  if (o.st_candidates > 0) return o.st_candidates;
+  return static_cast<std::int64_t>(o.st_K - 1) * (2 * o.st_trivial_window + 1) +
+         (o.st_spatial_edges ? 2 * o.k : 0) + 16;
+}
 
 }  // namespace
 
@@ -334,10 +311,12 @@ const ParamTable<NeighboursOptions>& NeighboursParams() {
                   "ST-Isomap c_atn: adjacent temporal edges are divided by this")
           .Bool("st_spatial_edges", &O::st_spatial_edges,
                 "add the k nearest neighbours (windowed distance) to the ST-Isomap graph")
-          .Int("st_candidates", &O::st_candidates, 0, 100000,
-               "k-d tree candidates per point before exact windowed distances; 0: automatic")
           .Bool("st_exact", &O::st_exact,
-                "grow candidate lists until every correspondence is provably the nearest");
+                "exact ST-Isomap correspondences (the definition); false: a bounded search "
+                "that reports the points it could not certify")
+          .Int("st_candidates", &O::st_candidates, 0, 100000,
+               "st_exact = false: windowed distances computed per point before the search "
+               "stops; 0: automatic");
   return table;
 }
 
@@ -429,8 +408,17 @@ NeighbourGraph BuildSpatialGraph(const Eigen::MatrixXd& points, const Neighbours
   found.clear();
   NeighbourGraph g = ToCsr(n, edges);
   reporter.Progress(0.85, "isomap: connectivity");
+  std::unique_ptr<WindowedRows> euclidean_rows;  // w = 1: the Euclidean distance
+  std::unique_ptr<WindowTree> euclidean;
   ApplyConnectivity(
-      g, space, *tree, [&space](int a, int b) { return (space.row(a) - space.row(b)).norm(); },
+      g,
+      [&]() -> const WindowTree& {
+        if (!euclidean) {
+          euclidean_rows = std::make_unique<WindowedRows>(points, std::vector<int>{0, n}, 1);
+          euclidean = std::make_unique<WindowTree>(*euclidean_rows);
+        }
+        return *euclidean;
+      },
       "isomap", options.connect, reporter);
   return g;
 }
@@ -446,224 +434,21 @@ double WindowedDistance(const Eigen::MatrixXd& points, const std::vector<int>& s
   return sum / m;
 }
 
-namespace {
-
-// What ST-Isomap chose for one point.
-struct StChoice {
-  std::vector<std::pair<int, double>> picks;    // correspondences, in pick order
-  std::vector<std::pair<int, double>> spatial;  // k nearest by windowed distance
-  bool certified = false;
-};
-
-// nanoflann result set: the `capacity` nearest rows outside the excluded
-// interval [lo, hi] (a point's own trivial window, masked anyway), sorted.
-class KnnOutside {
- public:
-  KnnOutside(std::size_t capacity, int lo, int hi) : capacity_(capacity), lo_(lo), hi_(hi) {
-    rows_.reserve(capacity);
-    dist2_.reserve(capacity);
-  }
-  std::size_t size() const { return rows_.size(); }
-  bool full() const { return rows_.size() == capacity_; }
-  double worstDist() const {
-    return full() ? dist2_.back() : std::numeric_limits<double>::max();
-  }
-  bool addPoint(double dist2, std::uint32_t row) {
-    if (static_cast<int>(row) >= lo_ && static_cast<int>(row) <= hi_) return true;
-    if (full() && dist2 >= dist2_.back()) return true;
-    const auto at = std::upper_bound(dist2_.begin(), dist2_.end(), dist2) - dist2_.begin();
-    if (full()) {
-      rows_.pop_back();
-      dist2_.pop_back();
-    }
-    rows_.insert(rows_.begin() + at, row);
-    dist2_.insert(dist2_.begin() + at, dist2);
-    return true;
-  }
-  const std::vector<std::uint32_t>& rows() const { return rows_; }
-  const std::vector<double>& dist2() const { return dist2_; }
-
- private:
-  std::size_t capacity_;
-  int lo_, hi_;
-  std::vector<std::uint32_t> rows_;
-  std::vector<double> dist2_;
-};
-
-class StSearch {
- public:
-  StSearch(const Eigen::MatrixXd& points, const std::vector<int>& offsets,
-           const NeighboursOptions& options)
-      : x_(points), options_(options), n_(static_cast<int>(points.rows())) {
-    const int c = static_cast<int>(points.cols());
-    const int w = options.st_window;
-    start_.resize(n_);
-    end_.resize(n_);
-    for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
-      for (int r = offsets[s]; r < offsets[s + 1]; ++r) {
-        start_[r] = offsets[s];
-        end_[r] = offsets[s + 1];
-        if (r - offsets[s] < w - 1) heads_.push_back(r);
-      }
-    }
-    // z_i = [x_i, x_{i-1}, ..., x_{i-w+1}] / sqrt(w), the session's first
-    // sample standing in before its start.
-    stacked_.resize(n_, static_cast<Eigen::Index>(w) * c);
-    const double scale = 1.0 / std::sqrt(static_cast<double>(w));
-    for (int r = 0; r < n_; ++r) {
-      for (int l = 0; l < w; ++l) {
-        stacked_.row(r).segment(static_cast<Eigen::Index>(l) * c, c) =
-            x_.row(std::max(r - l, start_[r])) * scale;
-      }
-    }
-    cloud_ = std::make_unique<RowCloud>(stacked_);
-    tree_ = MakeTree(*cloud_, static_cast<int>(stacked_.cols()));
-    examine_heads_ = options.st_exact || static_cast<int>(heads_.size()) <= kHeadRowsAlwaysExamined;
-    // Each pick masks up to 2 tvwin + 1 rows of its session, of which about
-    // a quarter lie ahead of the next session's nearest row in the list.
-    const int automatic = (options.st_K - 1) * (options.st_trivial_window + 1) / 2 + 16;
-    pick_candidates_ = std::max(1, options.st_candidates > 0 ? options.st_candidates : automatic);
-    spatial_candidates_ = 2 * options.k + 8;
-  }
-
-  const RowMatrix& stacked() const { return stacked_; }
-  const KdTree& tree() const { return *tree_; }
-  int initial_candidates() const { return pick_candidates_; }
-  bool examine_heads() const { return examine_heads_; }
-
-  double Distance(int i, int j) const {
-    const int m = std::min({options_.st_window, i - start_[i] + 1, j - start_[j] + 1});
-    double sum = 0;
-    for (int l = 0; l < m; ++l) sum += (x_.row(i - l) - x_.row(j - l)).norm();
-    return sum / m;
-  }
-
-  // The choice for point i, retrying with lists twice as long while it is
-  // incomplete (or, with st_exact, uncertified). `retries` counts them.
-  StChoice Choose(int i, int* retries) const {
-    for (int scale = 1;; scale *= 2) {
-      bool complete = false, exhaustive = false;
-      StChoice choice = ChooseAmong(i, scale, &complete, &exhaustive);
-      if (exhaustive || (complete && (choice.certified || !options_.st_exact))) return choice;
-      ++*retries;
-    }
-  }
-
- private:
-  bool IsHead(int r) const { return r - start_[r] < options_.st_window - 1; }
-
-  StChoice ChooseAmong(int i, int scale, bool* complete, bool* exhaustive) const {
-    const int wanted = options_.st_K - 1;
-    const bool spatial = options_.st_spatial_edges;
-    const int tv = options_.st_trivial_window;
-    const int own_lo = std::max(start_[i], i - tv), own_hi = std::min(end_[i] - 1, i + tv);
-    const int outside_own = n_ - (own_hi - own_lo + 1);
-    const double inv_sqrt_w = 1.0 / std::sqrt(static_cast<double>(options_.st_window));
-    const long pick_list = static_cast<long>(pick_candidates_) * scale;
-    const long spatial_list = static_cast<long>(spatial_candidates_) * scale;
-
-    std::vector<std::pair<double, int>> scored;  // (windowed distance, row)
-    double pick_bound = std::numeric_limits<double>::infinity();
-    double spatial_bound = std::numeric_limits<double>::infinity();
-    *exhaustive = (IsHead(i) && examine_heads_) || (wanted > 0 && pick_list >= outside_own) ||
-                  (spatial && spatial_list >= n_ - 1);
-    if (*exhaustive) {
-      scored.reserve(n_ - 1);
-      for (int j = 0; j < n_; ++j) {
-        if (j != i) scored.push_back({Distance(i, j), j});
-      }
-    } else {
-      std::vector<int> rows;
-      if (wanted > 0) {
-        // Rows of the own trivial window are masked: leave them out of the
-        // list so that it holds only rows that can be picked.
-        KnnOutside result(static_cast<std::size_t>(pick_list), own_lo, own_hi);
-        tree_->findNeighbors(result, stacked_.row(i).data(), nanoflann::SearchParams());
-        rows.insert(rows.end(), result.rows().begin(), result.rows().end());
-        if (result.full()) pick_bound = std::sqrt(result.dist2().back()) * inv_sqrt_w;
-      }
-      if (spatial) {
-        KnnOutside result(static_cast<std::size_t>(spatial_list) + 1, i, i);
-        tree_->findNeighbors(result, stacked_.row(i).data(), nanoflann::SearchParams());
-        rows.insert(rows.end(), result.rows().begin(), result.rows().end());
-        if (result.full()) spatial_bound = std::sqrt(result.dist2().back()) * inv_sqrt_w;
-      }
-      if (examine_heads_) rows.insert(rows.end(), heads_.begin(), heads_.end());
-      std::sort(rows.begin(), rows.end());
-      rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-      scored.reserve(rows.size());
-      for (int j : rows) {
-        if (j != i) scored.push_back({Distance(i, j), j});
-      }
-    }
-    std::sort(scored.begin(), scored.end());
-
-    StChoice choice;
-    // Masked rows: a union of intervals [lo, hi] of stacked rows.
-    std::vector<std::pair<int, int>> masked{{own_lo, own_hi}};
-    for (const auto& [d, j] : scored) {
-      if (static_cast<int>(choice.picks.size()) >= wanted) break;
-      const bool is_masked = std::any_of(masked.begin(), masked.end(),
-                                         [j](const auto& m) { return m.first <= j && j <= m.second; });
-      if (is_masked) continue;
-      choice.picks.push_back({j, d});
-      masked.push_back({std::max(start_[j], j - tv), std::min(end_[j] - 1, j + tv)});
-    }
-    if (spatial) {
-      for (std::size_t t = 0; t < scored.size() && static_cast<int>(t) < options_.k; ++t) {
-        choice.spatial.push_back({scored[t].second, scored[t].first});
-      }
-    }
-    // Complete: K-1 picks, or every row that could be picked was listed.
-    *complete = *exhaustive || static_cast<int>(choice.picks.size()) >= wanted ||
-                pick_bound == std::numeric_limits<double>::infinity();
-    if (*exhaustive) {
-      choice.certified = true;
-      return choice;
-    }
-    // A row outside a list has D >= its bound (R / sqrt(w) <= D), except a
-    // session-start row, which is covered only when examined explicitly.
-    bool ok = *complete && !IsHead(i) && examine_heads_;
-    for (const auto& p : choice.picks) ok = ok && p.second < pick_bound;
-    for (const auto& p : choice.spatial) ok = ok && p.second < spatial_bound;
-    choice.certified = ok;
-    return choice;
-  }
-
-  const Eigen::MatrixXd& x_;
-  const NeighboursOptions& options_;
-  int n_;
-  std::vector<int> start_, end_, heads_;
-  RowMatrix stacked_;
-  std::unique_ptr<RowCloud> cloud_;
-  std::unique_ptr<KdTree> tree_;
-  bool examine_heads_ = false;
-  int pick_candidates_ = 1;
-  int spatial_candidates_ = 1;
-};
-
-}  // namespace
-
 NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int>& session_offsets,
                             const NeighboursOptions& options, Reporter& reporter) {
   const int n = static_cast<int>(points.rows());
   if (session_offsets.empty() || session_offsets.front() != 0 || session_offsets.back() != n) {
     throw std::logic_error("BuildStGraph: session offsets do not cover the points");
   }
-  StSearch search(points, session_offsets, options);
-  reporter.Progress(0.05, "stisomap: k-d tree over window-stacked samples built");
-
-  std::vector<StChoice> choices(n);
-  std::vector<int> retries(n, 0);
-  ParallelRows(n, reporter, 0.05, 0.8, "stisomap: spatio-temporal correspondences",
-               [&](int i) { choices[i] = search.Choose(i, &retries[i]); });
+  const WindowedRows rows(points, session_offsets, options.st_window);
+  const std::int64_t budget = StCandidateBudget(options);
+  StSearchStats stats;
+  std::vector<StChoice> choices = ChooseStCorrespondences(rows, options, budget, reporter, &stats);
 
   std::vector<Edge> edges;
-  NeighbourGraph g;
-  int certified = 0;
   for (std::size_t s = 0; s + 1 < session_offsets.size(); ++s) {
     for (int i = session_offsets[s]; i + 1 < session_offsets[s + 1]; ++i) {
-      edges.push_back({i, i + 1, search.Distance(i, i + 1) / options.st_c_atn});
+      edges.push_back({i, i + 1, rows.Distance(i, i + 1) / options.st_c_atn});
     }
   }
   std::vector<std::array<std::int64_t, 2>> correspondences;
@@ -673,19 +458,24 @@ NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int
       correspondences.push_back({i, j});
     }
     for (const auto& [j, d] : choices[i].spatial) edges.push_back({i, j, d});
-    certified += choices[i].certified;
   }
   choices.clear();
-  g = ToCsr(n, edges);
+  NeighbourGraph g = ToCsr(n, edges);
   g.correspondences = std::move(correspondences);
   reporter.Progress(0.85, "stisomap: connectivity");
+  std::unique_ptr<WindowTree> tree;
   ApplyConnectivity(
-      g, search.stacked(), search.tree(), [&search](int a, int b) { return search.Distance(a, b); },
+      g,
+      [&]() -> const WindowTree& {
+        if (!tree) tree = std::make_unique<WindowTree>(rows);
+        return *tree;
+      },
       "stisomap", options.connect, reporter);
-  g.connectivity["st_candidates"] = search.initial_candidates();
-  g.connectivity["st_retries"] = std::accumulate(retries.begin(), retries.end(), 0);
-  g.connectivity["st_certified"] = n > 0 ? static_cast<double>(certified) / n : 1.0;
-  g.connectivity["st_session_starts_examined"] = search.examine_heads();
+  g.connectivity["st_mode"] = options.st_exact ? "exact" : "approximate";
+  if (!options.st_exact) g.connectivity["st_candidates"] = budget;
+  g.connectivity["st_uncertified"] = stats.uncertified;
+  g.connectivity["st_certified"] = n > 0 ? static_cast<double>(n - stats.uncertified) / n : 1.0;
+  g.connectivity["st_distances_per_point"] = n > 0 ? static_cast<double>(stats.evaluated) / n : 0.0;
   return g;
 }
 
@@ -708,7 +498,21 @@ Graphs BuildGraphs(const Trajectories& trajectories, const NeighboursOptions& op
   for (const auto& [method, g] : graphs.methods) {
     summary << (first ? "" : "; ") << method << ": " << WithThousands(g.vertices()) << " points, "
             << WithThousands(g.edges() / 2) << " edges";
-    if (method == "stisomap") summary << ", " << WithThousands(g.correspondences.size()) << " correspondences";
+    if (method == "stisomap") {
+      summary << ", " << WithThousands(g.correspondences.size());
+      if (options.st_exact) {
+        summary << " exact correspondences";
+      } else {
+        const std::int64_t uncertified = g.connectivity.value("st_uncertified", std::int64_t{0});
+        summary << " APPROXIMATE correspondences (neighbours.st_exact = false): "
+                << WithThousands(uncertified) << " of " << WithThousands(g.vertices())
+                << " points not certified";
+        reporter.Warn("stisomap correspondences are approximate (neighbours.st_exact = false): " +
+                      WithThousands(uncertified) + " of " + WithThousands(g.vertices()) +
+                      " points could not be certified as the definition's nearest non-trivial "
+                      "neighbours");
+      }
+    }
     const int components = g.connectivity.value("components", 1);
     if (components > 1) {
       summary << ", " << components << " components ";

@@ -13,7 +13,7 @@
 
 namespace demoplan {
 
-constexpr int kNeighboursStageVersion = 1;
+constexpr int kNeighboursStageVersion = 2;
 
 struct NeighboursOptions {
   // Spatial neighbours per point. Larger k connects more of the data but
@@ -44,13 +44,15 @@ struct NeighboursOptions {
   double st_c_atn = 1.0;
   // Add the k nearest neighbours (by windowed distance) as plain edges too.
   bool st_spatial_edges = false;
-  // Candidates per point (outside its own trivial window) taken from the
-  // k-d tree over window-stacked vectors before exact windowed distances
-  // are computed; 0 chooses (K - 1)(tvwin + 1) / 2 + 16.
+  // The correspondences are the exact definition, found by a search that
+  // proves each choice (see BuildStGraph). false: the search stops after
+  // st_candidates windowed distances per point and takes the nearest rows
+  // it has seen; points whose choice it could not prove are counted and the
+  // stage's summary says so.
+  bool st_exact = true;
+  // st_exact = false: windowed distances computed per point before the
+  // search stops; 0 chooses (K - 1)(2 tvwin + 1) + 16 (+ 2k with spatial edges).
   int st_candidates = 0;
-  // Grow a point's candidate list until the choice is provably the one an
-  // exhaustive search makes (see BuildStGraph).
-  bool st_exact = false;
 
   bool Check(std::string* error) const;
 };
@@ -84,25 +86,15 @@ double WindowedDistance(const Eigen::MatrixXd& points, const std::vector<int>& s
 // connectivity policy. The chosen correspondences (i picked j, in pick
 // order) are stored in `correspondences`.
 //
-// Search: no N x N matrix. Each point's candidates are its nearest rows
-// outside its own trivial window in a k-d tree over window-stacked vectors
-// z_i = [x_i, ..., x_{i-w+1}] / sqrt(w) (a session's first sample repeated
-// before its start), whose distance is the root mean square R of the w
-// aligned distances, bounding the windowed (mean) distance D:
-// R / sqrt(w) <= D <= R. The choice among the candidates uses exact windowed
-// distances (spatial edges take a second list, own window included). It can
-// miss a true nearest non-trivial neighbour j when j is not among the
-// candidates although it is nearer than a chosen one: when the aligned
-// distances over the window are very uneven (trajectories that cross rather
-// than run alongside), when the rows masked by earlier picks crowd the list,
-// or when i or j lies within w-1 samples of its session start (padding; such
-// rows are examined exhaustively when there are at most 128 of them). A point
-// whose list runs out before K-1 picks is searched again with a list twice as
-// long. With st_exact every choice is certified: the lists grow until each
-// chosen D is below R_last / sqrt(w) (R_last: the last listed row's stacked
-// distance), with session-start rows always examined exhaustively.
-// connectivity["st_certified"] reports the fraction of points whose choice
-// is certified either way.
+// Search: no N x N matrix. A k-d tree over window-stacked samples with
+// lower bounds of the windowed distance (WindowTree) streams each point's
+// rows in increasing windowed distance (ties: lower row first), and the
+// definition walks that stream until it has K-1 picks (and k spatial
+// neighbours): exactly the rows an exhaustive search chooses. Points are
+// searched in parallel; the result does not depend on the thread count.
+// With st_exact = false a point's search stops after st_candidates distances,
+// and connectivity["st_uncertified"] counts the points whose choice was then
+// not proven ("st_certified" is the proven fraction).
 NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int>& session_offsets,
                             const NeighboursOptions& options, Reporter& reporter);
 

@@ -245,20 +245,24 @@ TEST_P(StAgainstBruteForce, CorrespondencesAndEdgesEqualTheDefinition) {
 INSTANTIATE_TEST_SUITE_P(Neighbours, StAgainstBruteForce,
                          ::testing::Combine(::testing::Bool(), ::testing::Bool()));
 
-TEST(Neighbours, ExactStSearchMatchesBruteForceWithTinyCandidateLists) {
-  // Candidate lists far too short for the masking: the exact mode must
-  // grow them until each pick is proven.
+TEST(Neighbours, ApproximateStSearchKeepsItsCertifiedChoicesExact) {
+  // A budget far too small for the masking: the choices it could prove are
+  // still the definition's, the others are counted.
   const Trajectories t = Demonstrations(5, 60, 5);
   NeighboursOptions o;
   o.st_K = 5;
   o.st_trivial_window = 12;
-  o.st_candidates = 2;
-  o.st_exact = true;
+  o.st_candidates = 3;
+  o.st_exact = false;
   const Eigen::MatrixXd x = NeighbourSpace(t, o);
   const auto offsets = t.SessionOffsets();
   const NeighbourGraph g = BuildStGraph(x, offsets, o, SilentReporter());
-  EXPECT_EQ(g.correspondences, StByBruteForce(x, offsets, o).correspondences);
-  EXPECT_GT(g.connectivity["st_retries"].get<int>(), 0);
+  EXPECT_GT(g.connectivity["st_uncertified"].get<int>(), 0);
+  EXPECT_LT(g.connectivity["st_certified"].get<double>(), 1.0);
+  o.st_exact = true;
+  const NeighbourGraph exact = BuildStGraph(x, offsets, o, SilentReporter());
+  EXPECT_EQ(exact.correspondences, StByBruteForce(x, offsets, o).correspondences);
+  EXPECT_EQ(exact.connectivity["st_uncertified"], 0);
 }
 
 TEST(Neighbours, NoTwoCorrespondencesOfOnePointLieWithinTheTrivialWindow) {

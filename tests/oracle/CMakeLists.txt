@@ -9,3 +9,5 @@ demoplan_test(oracle stisomap_geodesics_test SOURCES stisomap_geodesics_test.cc
   LINK demoplan::embed demoplan::neighbours)
 demoplan_test(oracle assess_oracle_test SOURCES assess_oracle_test.cc
   LINK demoplan::assess demoplan_skill_sweep nlohmann_json::nlohmann_json)
+demoplan_test(oracle st_definition_test SOURCES st_definition_test.cc
+  LINK demoplan::datasets demoplan::ingest demoplan::denoise demoplan::neighbours TBB::tbb)

@@ -1,0 +1,60 @@
+#ifndef DEMOPLAN_STAGES_NEIGHBOURS_ST_SEARCH_H_
+#define DEMOPLAN_STAGES_NEIGHBOURS_ST_SEARCH_H_
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "schemas/reporter.h"
+#include "stages/neighbours/neighbours.h"
+#include "stages/neighbours/window_tree.h"
+
+namespace demoplan {
+
+// What ST-Isomap chose for one point.
+struct StChoice {
+  std::vector<std::pair<int, double>> picks;    // correspondences, in pick order
+  std::vector<std::pair<int, double>> spatial;  // k nearest by windowed distance
+  bool certified = true;
+  std::int64_t evaluated = 0;  // windowed distances computed
+};
+
+// How the choices were found.
+struct StSearchStats {
+  std::int64_t evaluated = 0;     // windowed distances computed, all points
+  std::int64_t uncertified = 0;   // approximate mode: choices not proven
+};
+
+// Jenkins & Mataric's choice for every row of `rows`: K-1 non-trivial
+// correspondences (and, with st_spatial_edges, the k nearest rows), as
+// DESIGN section 2 defines them; ties go to the lower row.
+//
+// Exact mode. The windowed distance is a mean over lags of Euclidean
+// distances of aligned samples, so D(i, j) <= tau implies
+// |x_{i-l} - x_{j-l}| <= tau for some lag l < m. All rows within tau of i
+// are therefore found from Euclidean balls of radius tau around i's own
+// window samples x_i .. x_{i-m+1} (a k-d tree over the samples, nanoflann),
+// each hit shifted forward by its lag. Walking those rows in increasing
+// distance gives the definition's choice as soon as the walk completes
+// within tau, since it then saw the whole sorted prefix the exhaustive
+// walk sees; otherwise tau doubles. Points of a session are taken in order,
+// each starting from the radius its predecessor needed and reusing the
+// balls of the samples they share, which is what makes this fast on
+// demonstrations. A point that would need very large balls is searched
+// through the WindowTree instead, which streams rows in increasing
+// distance directly.
+//
+// Approximate mode (st_exact = false): every point through the WindowTree
+// with a budget of distances; choices found after the budget ran out are
+// counted as uncertified.
+//
+// Parallel over pieces of sessions; the result does not depend on the
+// thread count or on the search's radii, only on the definition.
+std::vector<StChoice> ChooseStCorrespondences(const WindowedRows& rows,
+                                              const NeighboursOptions& options,
+                                              std::int64_t budget, Reporter& reporter,
+                                              StSearchStats* stats);
+
+}  // namespace demoplan
+
+#endif  // DEMOPLAN_STAGES_NEIGHBOURS_ST_SEARCH_H_
