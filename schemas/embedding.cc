@@ -27,6 +27,10 @@ Artifact Embeddings::ToArtifact() const {
       a.PutMatrix(m + "/components", e.components);
     }
     if (!e.landmarks.empty()) a.PutInts(m + "/landmarks", e.landmarks);
+    if (!e.landmark_partners.empty()) {
+      a.PutInts(m + "/landmark_partners", e.landmark_partners);
+      a.PutMatrixF(m + "/landmark_distances", e.landmark_distances);
+    }
     info[m] = e.info;
   }
   a.meta()["dmax"] = dmax;
@@ -54,6 +58,14 @@ Embeddings Embeddings::FromArtifact(const Artifact& a) {
       e.components = a.GetMatrix(m + "/components");
     }
     if (a.Has(m + "/landmarks")) e.landmarks = a.GetInts(m + "/landmarks");
+    if (a.Has(m + "/landmark_partners")) {
+      e.landmark_partners = a.GetInts(m + "/landmark_partners");
+      e.landmark_distances = a.GetMatrixF(m + "/landmark_distances");
+      if (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
+          e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size())) {
+        throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
+      }
+    }
     if (a.meta().contains("info") && a.meta()["info"].contains(m)) e.info = a.meta()["info"][m];
     if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
       throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");

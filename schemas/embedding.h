@@ -38,6 +38,11 @@ struct MethodEmbedding {
   Eigen::MatrixXd components;
   // Landmark MDS only: the landmarks, as indices into point_index.
   std::vector<std::int64_t> landmarks;
+  // Landmark MDS only: a seeded sample of points (indices into point_index)
+  // and the geodesic distances from each landmark to each of them
+  // (landmarks x partners), for the residual stage's sampled pairs.
+  std::vector<std::int64_t> landmark_partners;
+  Eigen::MatrixXf landmark_distances;
   // How it was computed: "exact" or "landmark", landmark count, solver.
   nlohmann::json info = nlohmann::json::object();
 };

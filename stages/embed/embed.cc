@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <functional>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,6 +18,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include "schemas/error.h"
 #include "schemas/format.h"
@@ -29,6 +33,29 @@ constexpr std::int32_t kSettled = -2;
 void ThrowIfCancelled(Reporter& reporter) {
   if (reporter.Cancelled()) throw Cancelled();
 }
+
+// One reporter shared by work running at the same time: calls in turn.
+class SerialReporter : public Reporter {
+ public:
+  explicit SerialReporter(Reporter& inner) : inner_(inner) {}
+  void Progress(double fraction, std::string_view what) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inner_.Progress(fraction, what);
+  }
+  void Info(std::string_view message) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inner_.Info(message);
+  }
+  void Warn(std::string_view message) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inner_.Warn(message);
+  }
+  bool Cancelled() const override { return inner_.Cancelled(); }
+
+ private:
+  Reporter& inner_;
+  std::mutex mutex_;
+};
 
 // Sources of the all-pairs computation are taken in a fixed pseudo-random
 // order, in batches of this many; a source may reuse the rows of earlier
@@ -52,6 +79,21 @@ std::vector<int> ScatteredOrder(int n) {
   return order;
 }
 
+// `count` distinct values of 0..n-1 drawn uniformly (partial Fisher-Yates
+// over mt19937_64 with a multiply-shift bound, the same on every platform).
+std::vector<int> SeededSample(int n, int count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x5eed);
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  for (int k = 0; k < count; ++k) {
+    const auto pick = static_cast<std::uint64_t>(
+        (static_cast<unsigned __int128>(rng()) * static_cast<std::uint64_t>(n - k)) >> 64);
+    std::swap(all[k], all[k + static_cast<int>(pick)]);
+  }
+  all.resize(count);
+  return all;
+}
+
 // Dijkstra from one source that reuses finished rows of the geodesic matrix.
 // When a vertex u whose row is finished is settled at distance d(s, u), every
 // vertex t gets d(s, u) + D(u, t) as an upper bound and u's edges are not
@@ -63,9 +105,11 @@ std::vector<int> ScatteredOrder(int n) {
 // only the few vertices between them are settled.
 class ReusingShortestPaths {
  public:
-  ReusingShortestPaths(const NeighbourGraph& graph, const GeodesicMatrix& matrix,
-                       const std::vector<char>& finished)
-      : graph_(graph), matrix_(matrix), finished_(finished) {}
+  // row_of[v] >= 0: vertex v's distances are finished, in that row of `rows`.
+  ReusingShortestPaths(const NeighbourGraph& graph, const GeodesicMatrix& rows,
+                       const std::vector<std::int32_t>& row_of)
+      : graph_(graph), rows_(rows), row_of_(row_of),
+        keep_(rows.single_precision() ? kFloatKeep : kDoubleKeep) {}
 
   void From(int source, double* dist) {
     const int n = graph_.vertices();
@@ -82,18 +126,18 @@ class ReusingShortestPaths {
       heap_.pop_back();
       if (top.key != dist[top.vertex]) continue;  // lowered since it was pushed
       const int u = top.vertex;
-      if (finished_[u]) {
-        if (matrix_.single_precision()) {
-          LowerThrough(top.key, matrix_.RowF(u), dist, n);
+      if (const std::int32_t row = row_of_[u]; row >= 0) {
+        if (rows_.single_precision()) {
+          LowerThrough(top.key, rows_.RowF(row), dist, n);
         } else {
-          LowerThrough(top.key, matrix_.RowD(u), dist, n);
+          LowerThrough(top.key, rows_.RowD(row), dist, n);
         }
         continue;
       }
       for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
         const std::int32_t v = indices[e];
         const double candidate = top.key + weights[e];
-        if (candidate < dist[v]) {
+        if (candidate < dist[v] * keep_) {
           dist[v] = candidate;
           heap_.push_back({candidate, v});
           std::push_heap(heap_.begin(), heap_.end(), Later);
@@ -107,6 +151,13 @@ class ReusingShortestPaths {
     double key;
     std::int32_t vertex;
   };
+  // A bound through a finished row carries that row's rounding (float32:
+  // 6e-8 relative; float64: sums in another order). An edge that beats it by
+  // less would only restore the rounding, yet it would put the vertex back
+  // into the heap and with it everything behind, which the bound spared: such
+  // a gain is not taken. Distances stay within this of exact.
+  static constexpr double kFloatKeep = 1 - 2.5e-7;
+  static constexpr double kDoubleKeep = 1 - 1e-12;
   // dist[t] = min(dist[t], through + row[t]) for every t.
   template <class T>
   static void LowerThrough(double through, const T* row, double* dist, int n) {
@@ -118,10 +169,46 @@ class ReusingShortestPaths {
   static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
 
   const NeighbourGraph& graph_;
-  const GeodesicMatrix& matrix_;
-  const std::vector<char>& finished_;
+  const GeodesicMatrix& rows_;
+  const std::vector<std::int32_t>& row_of_;
+  double keep_;
   std::vector<Entry> heap_;
 };
+
+// Rows of `matrix` from the vertices `sources`: source k's distances go to
+// row row_for[k]. Sources are taken in order, in batches; a search reuses
+// the rows of earlier batches only, so the result does not depend on the
+// thread count. after_batch(matrix, begin, end) runs once sources
+// [begin, end) are final.
+void ReusingRows(const NeighbourGraph& graph, const std::vector<int>& sources,
+                 const std::vector<int>& row_for, GeodesicMatrix& matrix, const std::string& what,
+                 Reporter& reporter, const RowsBatchDone& after_batch) {
+  const int n = graph.vertices();
+  const int count = static_cast<int>(sources.size());
+  std::vector<std::int32_t> row_of(n, -1);
+  tbb::enumerable_thread_specific<ReusingShortestPaths> paths(
+      [&] { return ReusingShortestPaths(graph, matrix, row_of); });
+  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  const int report_every = std::max(kGeodesicBatch, count / 50);
+  for (int begin = 0, reported = 0; begin < count; begin += kGeodesicBatch) {
+    ThrowIfCancelled(reporter);
+    const int end = std::min(count, begin + kGeodesicBatch);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+      ReusingShortestPaths& sp = paths.local();
+      std::vector<double>& row = rows.local();
+      for (int q = r.begin(); q < r.end(); ++q) {
+        sp.From(sources[q], row.data());
+        matrix.SetRow(row_for[q], row.data());
+      }
+    });
+    for (int q = begin; q < end; ++q) row_of[sources[q]] = row_for[q];
+    if (after_batch) after_batch(matrix, begin, end);
+    if (end - reported >= report_every || end == count) {
+      reporter.Progress(static_cast<double>(end) / count, what);
+      reported = end;
+    }
+  }
+}
 
 // y = -1/2 J D^2 J x without forming J D^2 J: centre x, multiply by the
 // squared distances, centre the result.
@@ -225,6 +312,12 @@ bool EmbedOptions::Check(std::string* error) const {
                 ": must be more than embed.dims = " + std::to_string(dims));
   }
   if (exact_limit < 1) return fail("embed.exact_limit = " + std::to_string(exact_limit) + ": must be >= 1");
+  if (landmark_rule != "random" && landmark_rule != "farthest") {
+    return fail("embed.landmark_rule = '" + landmark_rule + "': must be random or farthest");
+  }
+  if (landmark_partners < 0) {
+    return fail("embed.landmark_partners = " + std::to_string(landmark_partners) + ": must be >= 0");
+  }
   return true;
 }
 
@@ -241,7 +334,15 @@ const ParamTable<EmbedOptions>& EmbedParams() {
                "largest point count embedded exactly when embed.landmarks = auto "
                "(the geodesic matrix takes 4 N^2 bytes)")
           .Int("auto_landmarks", &EmbedOptions::auto_landmarks, 2, 1'000'000,
-               "landmark count used by embed.landmarks = auto above embed.exact_limit");
+               "landmark count used by embed.landmarks = auto above embed.exact_limit")
+          .Choice("landmark_rule", &EmbedOptions::landmark_rule, {"random", "farthest"},
+                  "landmarks drawn at random (seeded; computed in parallel) or farthest-point "
+                  "(sequential)")
+          .Int("seed", &EmbedOptions::seed, 0, 2'147'483'647,
+               "seed of the random landmarks and of the sampled points kept for the residual")
+          .Int("landmark_partners", &EmbedOptions::landmark_partners, 0, 100'000'000,
+               "landmark mode: points drawn at random whose distances to every landmark are "
+               "kept for the residual stage; 0: none");
   return table;
 }
 
@@ -417,8 +518,11 @@ T* LargeBlockAllocator<T>::allocate(std::size_t count) {
 template struct LargeBlockAllocator<float>;
 template struct LargeBlockAllocator<double>;
 
-GeodesicMatrix::GeodesicMatrix(int n, bool single_precision) : n_(n), single_(single_precision) {
-  const std::size_t cells = static_cast<std::size_t>(n) * n;
+GeodesicMatrix::GeodesicMatrix(int n, bool single_precision) : GeodesicMatrix(n, n, single_precision) {}
+
+GeodesicMatrix::GeodesicMatrix(int rows, int n, bool single_precision)
+    : n_(n), rows_(rows), single_(single_precision) {
+  const std::size_t cells = static_cast<std::size_t>(rows) * n;
   if (single_) {
     f_.resize(cells);
   } else {
@@ -465,35 +569,29 @@ GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string&
   RequireConnected(graph, method);
   const int n = graph.vertices();
   GeodesicMatrix matrix(n, n > kDoublePrecisionGeodesicLimit);
-  std::vector<char> finished(n, 0);
   const std::vector<int> sources = ScatteredOrder(n);
-  tbb::enumerable_thread_specific<ReusingShortestPaths> paths(
-      [&] { return ReusingShortestPaths(graph, matrix, finished); });
-  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
-  const std::string what = method + ": geodesic distances";
-  const int report_every = std::max(kGeodesicBatch, n / 50);
-  for (int begin = 0, reported = 0; begin < n; begin += kGeodesicBatch) {
-    ThrowIfCancelled(reporter);
-    const int end = std::min(n, begin + kGeodesicBatch);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
-      ReusingShortestPaths& sp = paths.local();
-      std::vector<double>& row = rows.local();
-      for (int q = r.begin(); q < r.end(); ++q) {
-        sp.From(sources[q], row.data());
-        matrix.SetRow(sources[q], row.data());
-      }
-    });
-    for (int q = begin; q < end; ++q) finished[sources[q]] = 1;
-    if (end - reported >= report_every || end == n) {
-      reporter.Progress(static_cast<double>(end) / n, what);
-      reported = end;
-    }
-  }
+  ReusingRows(graph, sources, sources, matrix, method + ": geodesic distances", reporter, {});
   // (i, j) and (j, i) were summed along different paths or in a different
   // order; both bound the same distance from above (up to rounding), so the
   // smaller is kept.
   matrix.SymmetriseByMinimum();
   return matrix;
+}
+
+
+GeodesicMatrix GeodesicRowsFrom(const NeighbourGraph& graph, const std::vector<int>& sources,
+                                const std::string& what, Reporter& reporter,
+                                const RowsBatchDone& after_batch) {
+  RequireConnected(graph, what);
+  const int n = graph.vertices();
+  for (int s : sources) {
+    if (s < 0 || s >= n) throw std::logic_error("GeodesicRowsFrom: source out of range");
+  }
+  GeodesicMatrix rows(static_cast<int>(sources.size()), n, n > kDoublePrecisionGeodesicLimit);
+  std::vector<int> row_for(sources.size());
+  for (std::size_t k = 0; k < sources.size(); ++k) row_for[k] = static_cast<int>(k);
+  ReusingRows(graph, sources, row_for, rows, what, reporter, after_batch);
+  return rows;
 }
 
 // ---------------------------------------------------------------------------
@@ -568,6 +666,35 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
     if ((k + 1) % 16 == 0 || k + 1 == count) {
       reporter.Progress(static_cast<double>(k + 1) / count, "farthest-point landmarks");
     }
+  }
+  return result;
+}
+
+Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t seed,
+                          Reporter& reporter) {
+  RequireConnected(graph, "landmarks");
+  const int n = graph.vertices();
+  count = std::min(count, n);
+  Landmarks result;
+  result.vertices = SeededSample(n, count, seed);
+  result.distances.resize(count, n);
+  std::vector<int> order;
+  const NeighbourGraph local = LocalityOrdered(graph, &order);
+  std::vector<int> rank(n);
+  for (int i = 0; i < n; ++i) rank[order[i]] = i;
+  tbb::enumerable_thread_specific<ShortestPaths> paths([&local] { return ShortestPaths(local); });
+  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  const int chunk = std::max(16, count / 20);
+  for (int begin = 0; begin < count; begin += chunk) {
+    ThrowIfCancelled(reporter);
+    const int end = std::min(count, begin + chunk);
+    tbb::parallel_for(begin, end, [&](int k) {
+      std::vector<double>& row = rows.local();
+      paths.local().From(rank[result.vertices[k]], row.data());
+      float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
+      for (int j = 0; j < n; ++j) out[order[j]] = static_cast<float>(row[j]);
+    });
+    reporter.Progress(static_cast<double>(end) / count, "random landmarks");
   }
   return result;
 }
@@ -654,14 +781,29 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
     info["mode"] = "exact";
     info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
   } else {
-    const Landmarks chosen = FarthestPointLandmarks(graph, landmarks, reporter);
+    const bool random = options.landmark_rule == "random";
+    const Landmarks chosen = random ? RandomLandmarks(graph, landmarks, options.seed, reporter)
+                                    : FarthestPointLandmarks(graph, landmarks, reporter);
     ThrowIfCancelled(reporter);
     mds = LandmarkMds(chosen, options.dims, reporter);
     embedding.landmarks.assign(chosen.vertices.begin(), chosen.vertices.end());
     info["mode"] = "landmark";
     info["landmarks"] = chosen.vertices.size();
-    info["landmark_rule"] = "farthest point, starting from the vertex farthest from vertex 0";
+    info["landmark_rule"] = random ? "uniform at random, embed.seed = " + std::to_string(options.seed)
+                                   : "farthest point, starting from the vertex farthest from vertex 0";
     info["geodesic_storage"] = "float32";
+    // The residual stage's pairs: landmark x a seeded sample of points.
+    const int partners = std::min(options.landmark_partners, n);
+    if (partners > 0) {
+      std::vector<int> sample = SeededSample(n, partners, static_cast<std::uint64_t>(options.seed) + 1);
+      std::sort(sample.begin(), sample.end());
+      embedding.landmark_partners.assign(sample.begin(), sample.end());
+      embedding.landmark_distances.resize(static_cast<Eigen::Index>(chosen.vertices.size()), partners);
+      for (Eigen::Index k = 0; k < embedding.landmark_distances.rows(); ++k) {
+        for (int p = 0; p < partners; ++p) embedding.landmark_distances(k, p) = chosen.distances(k, sample[p]);
+      }
+      info["landmark_partners"] = partners;
+    }
   }
   info["solver"] = mds.solver;
   embedding.coords = std::move(mds.coords);
@@ -729,9 +871,21 @@ Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
                                       WithThousands(stacked.rows()) + " rows");
       }
     }
-    MethodEmbedding e = EmbedGraph(graph, options, reporter, method);
+  }
+  // The methods are independent: embedded at the same time, each using
+  // both cores where its own work allows.
+  std::map<std::string, MethodEmbedding> embedded;
+  for (const auto& [method, graph] : graphs.methods) embedded[method];
+  SerialReporter shared(reporter);
+  tbb::task_group group;
+  for (const auto& [method, graph] : graphs.methods) {
+    MethodEmbedding* out = &embedded.at(method);
+    group.run([&, out, m = method, g = &graph] { *out = EmbedGraph(*g, options, shared, m); });
+  }
+  group.wait();
+  for (auto& [method, e] : embedded) {
     summary << ", " << method << " (" << e.info["mode"].get<std::string>() << ", "
-            << WithThousands(graph.vertices()) << " points";
+            << WithThousands(graphs.methods.at(method).vertices()) << " points";
     if (e.info.contains("landmarks")) summary << ", " << e.info["landmarks"].get<int>() << " landmarks";
     summary << ")";
     result.methods[method] = std::move(e);

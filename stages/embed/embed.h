@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <functional>
 #include <new>
 #include <utility>
 #include <string>
@@ -35,11 +36,24 @@ struct EmbedOptions {
   int exact_limit = 12000;
   // Landmark count chosen by `landmarks = auto` for larger graphs.
   int auto_landmarks = 300;
+  // How landmarks are chosen: "random" (a seeded uniform draw; their
+  // geodesic rows are independent, so they are computed in parallel, and
+  // they are a random sample of sources for the residual stage) or
+  // "farthest" (farthest-point, de Silva & Tenenbaum's MaxMin; sequential).
+  std::string landmark_rule = "random";
+  // Seed of the random landmarks and of the partner sample.
+  int seed = 1;
+  // Landmark mode: the geodesic distances from every landmark to this many
+  // points drawn at random (seeded) are kept in the artifact, so that the
+  // residual stage samples its pairs from them instead of searching the
+  // graph again; 0 keeps none.
+  int landmark_partners = 20'000;
 
   bool Check(std::string* error) const;
 };
 
-// Declares embed.dims, embed.landmarks, embed.exact_limit, embed.auto_landmarks.
+// Declares embed.dims, embed.landmarks, embed.exact_limit, embed.auto_landmarks,
+// embed.landmark_rule, embed.seed, embed.landmark_partners.
 const ParamTable<EmbedOptions>& EmbedParams();
 
 // ---------------------------------------------------------------------------
@@ -110,8 +124,11 @@ class GeodesicMatrix {
  public:
   GeodesicMatrix() = default;
   GeodesicMatrix(int n, bool single_precision);
+  // `rows` rows of n distances each (rows of a subset of sources).
+  GeodesicMatrix(int rows, int n, bool single_precision);
 
   int size() const { return n_; }
+  int rows() const { return rows_; }
   bool single_precision() const { return single_; }
   double operator()(int i, int j) const {
     const std::size_t at = static_cast<std::size_t>(i) * n_ + j;
@@ -126,7 +143,7 @@ class GeodesicMatrix {
   std::size_t Bytes() const { return f_.size() * sizeof(float) + d_.size() * sizeof(double); }
 
  private:
-  int n_ = 0;
+  int n_ = 0, rows_ = 0;
   bool single_ = false;
   std::vector<float, LargeBlockAllocator<float>> f_;
   std::vector<double, LargeBlockAllocator<double>> d_;
@@ -148,6 +165,18 @@ constexpr int kDoublePrecisionGeodesicLimit = 4096;
 // disconnected; `method` names the graph in that message.
 GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
                                  Reporter& reporter);
+
+// Geodesic rows from the vertices `sources` (row k from sources[k]) by the
+// same row-reusing search: sources in the given order, in batches, each
+// search reusing the rows of earlier batches. Exact as AllPairsGeodesics is;
+// float32 above kDoublePrecisionGeodesicLimit vertices; independent of the
+// thread count. after_batch(rows, begin, end), when given, runs (on the
+// calling thread) as soon as rows [begin, end) are final. `what` names the
+// graph in messages and progress.
+using RowsBatchDone = std::function<void(const GeodesicMatrix& rows, int begin, int end)>;
+GeodesicMatrix GeodesicRowsFrom(const NeighbourGraph& graph, const std::vector<int>& sources,
+                                const std::string& what, Reporter& reporter,
+                                const RowsBatchDone& after_batch = {});
 
 // ---------------------------------------------------------------------------
 // Multidimensional scaling.
@@ -182,6 +211,12 @@ struct Landmarks {
 };
 Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter);
 
+// `count` distinct vertices drawn uniformly at random (seeded; the same on
+// every platform) and their geodesic rows, computed in parallel (de Silva &
+// Tenenbaum 2004 take random landmarks too).
+Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t seed,
+                          Reporter& reporter);
+
 // Landmark MDS (de Silva & Tenenbaum 2004): classical MDS of the landmarks'
 // mutual distances, distance-based triangulation of every other point, then
 // a PCA alignment of the result (centred, axes by decreasing variance).
@@ -192,7 +227,9 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
 // The methods.
 
 // Isomap / ST-Isomap from the method's graph: geodesics and classical MDS,
-// exact or landmark as the options say. point_index is the graph's.
+// exact or landmark as the options say. point_index is the graph's. In
+// landmark mode the landmarks' distances to a seeded sample of points are
+// kept (MethodEmbedding::landmark_partners, landmark_distances).
 // Throws InputError for a disconnected graph. `method` names it in
 // messages and info.
 MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,
@@ -205,7 +242,8 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
 MethodEmbedding EmbedSvd(const Eigen::MatrixXd& points, int dims);
 
 // The stage: SVD of every stacked sample, and Isomap / ST-Isomap from
-// whichever of the graphs "isomap", "stisomap" are present.
+// whichever of the graphs "isomap", "stisomap" are present, the methods in
+// parallel.
 Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
                     const EmbedOptions& options, Reporter& reporter);
 

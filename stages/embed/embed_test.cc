@@ -132,6 +132,81 @@ TEST(Embed, AllPairsGeodesicsDoNotDependOnTheThreadCount) {
   }
 }
 
+// Rows from a subset of sources, in the order given, are the Floyd-Warshall
+// rows of those sources, whatever the thread count.
+TEST(Embed, GeodesicRowsFromEqualFloydWarshallRows) {
+  for (unsigned seed : {11u, 12u, 13u}) {
+    const Eigen::MatrixXd x = RandomPoints(260, 3, seed);
+    const NeighbourGraph g = KnnGraph(x, 5 + seed % 3);
+    const Eigen::MatrixXd expected = FloydWarshall(g);
+    std::mt19937 rng(seed);
+    std::vector<int> sources;
+    for (int k = 0; k < 90; ++k) sources.push_back(static_cast<int>(rng() % 260));  // repeats too
+    int batches = 0;
+    const GeodesicMatrix rows = GeodesicRowsFrom(g, sources, "isomap", SilentReporter(),
+                                                 [&](const GeodesicMatrix&, int, int) { ++batches; });
+    ASSERT_EQ(rows.rows(), 90);
+    ASSERT_EQ(rows.size(), 260);
+    EXPECT_GT(batches, 0);
+    for (int k = 0; k < 90; ++k) {
+      for (int j = 0; j < 260; ++j) {
+        ASSERT_NEAR(rows(k, j), expected(sources[k], j), 1e-12 * (1 + expected(sources[k], j)))
+            << "seed " << seed << ", row " << k << ", column " << j;
+      }
+    }
+    GeodesicMatrix one;
+    {
+      tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+      one = GeodesicRowsFrom(g, sources, "isomap", SilentReporter());
+    }
+    for (int k = 0; k < 90; ++k) {
+      for (int j = 0; j < 260; ++j) ASSERT_EQ(one(k, j), rows(k, j));
+    }
+  }
+}
+
+// Random landmarks are distinct, seeded, and carry plain Dijkstra rows; in
+// landmark mode the embedding keeps their distances to a seeded sample of
+// points, which must be the same geodesics.
+TEST(Embed, RandomLandmarksAndTheirKeptPartnersAreGeodesicRows) {
+  const Eigen::MatrixXd x = RandomPoints(700, 3, 21);
+  const NeighbourGraph g = KnnGraph(x, 6);
+  const Landmarks a = RandomLandmarks(g, 50, 3, SilentReporter());
+  const Landmarks b = RandomLandmarks(g, 50, 3, SilentReporter());
+  const Landmarks c = RandomLandmarks(g, 50, 4, SilentReporter());
+  EXPECT_EQ(a.vertices, b.vertices);
+  EXPECT_NE(a.vertices, c.vertices);
+  EXPECT_EQ(std::set<int>(a.vertices.begin(), a.vertices.end()).size(), 50u);
+  ShortestPaths paths(g);
+  std::vector<double> row(700);
+  for (int k = 0; k < 50; ++k) {
+    paths.From(a.vertices[k], row.data());
+    for (int j = 0; j < 700; ++j) {
+      ASSERT_NEAR(a.distances(k, j), row[j], 1e-6 * (1 + row[j]));
+    }
+  }
+  EmbedOptions o;
+  o.dims = 3;
+  o.landmarks = 40;
+  o.landmark_partners = 120;
+  o.seed = 5;
+  const MethodEmbedding e = EmbedGraph(g, o, SilentReporter());
+  ASSERT_EQ(e.landmarks.size(), 40u);
+  ASSERT_EQ(e.landmark_partners.size(), 120u);
+  ASSERT_EQ(e.landmark_distances.rows(), 40);
+  ASSERT_EQ(e.landmark_distances.cols(), 120);
+  EXPECT_TRUE(std::is_sorted(e.landmark_partners.begin(), e.landmark_partners.end()));
+  EXPECT_EQ(std::set<std::int64_t>(e.landmark_partners.begin(), e.landmark_partners.end()).size(), 120u);
+  for (int k = 0; k < 40; ++k) {
+    paths.From(static_cast<int>(e.landmarks[k]), row.data());
+    for (int p = 0; p < 120; ++p) {
+      ASSERT_NEAR(e.landmark_distances(k, p), row[e.landmark_partners[p]], 1e-6 * (1 + row[e.landmark_partners[p]]));
+    }
+  }
+  o.landmark_partners = 0;
+  EXPECT_TRUE(EmbedGraph(g, o, SilentReporter()).landmark_partners.empty());
+}
+
 TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {
   // Two triangles, not joined.
   const NeighbourGraph g = FromEdges(6, {{0, 1, 1}, {1, 2, 1}, {0, 2, 1}, {3, 4, 1}, {4, 5, 1}, {3, 5, 1}});
