@@ -79,6 +79,13 @@ struct SourceTask {
   int block = 0;     // jackknife group (sampled mode)
 };
 
+// A sampled set's partner: its position in the set and, for fixed pairs,
+// its column of FixedPairs::distances.
+struct Partner {
+  int position = 0;
+  int column = -1;
+};
+
 std::string Fixed(double x, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
@@ -98,6 +105,7 @@ bool ResidualOptions::Check(std::string* error) const {
                 std::to_string(2 * kJackknifeGroups) + " (the standard error uses " +
                 std::to_string(kJackknifeGroups) + " groups of sources)");
   }
+  if (partners < 0) return fail("residual.partners = " + std::to_string(partners) + ": must be >= 0");
   if (!(elbow_drop > 0 && elbow_drop < 1)) {
     return fail("residual.elbow_drop = " + std::to_string(elbow_drop) + ": must be in (0, 1)");
   }
@@ -111,14 +119,37 @@ const ParamTable<ResidualOptions>& ResidualParams() {
                "every pair is used while a point set has at most this many pairs; above, "
                "pairs are sampled by source")
           .Int("sources", &ResidualOptions::sources, 2 * kJackknifeGroups, 1'000'000,
-               "sampled mode: source points drawn, each paired with every other point")
+               "sampled mode: source points drawn for the largest point set (a smaller set: a "
+               "proportional share, at least 40)")
+          .Int("partners", &ResidualOptions::partners, 0, 2'000'000'000,
+               "sampled mode: partners drawn for each source from its point set; 0: every other "
+               "point")
           .Int("seed", &ResidualOptions::seed, 0, 2'147'483'647, "seed of the sampled sources")
           .Double("elbow_drop", &ResidualOptions::elbow_drop, 1e-6, 0.999999,
                   "elbow: the smallest d with R(d) - R(d+1) below this");
   return table;
 }
 
-// Dijkstra runs over the breadth-first renumbered graph (see
+void ReferenceDistances::Rows(const std::vector<int>& sources, const RowUse& use,
+                              Reporter& reporter) const {
+  tbb::enumerable_thread_specific<std::vector<double>> rows([this] { return std::vector<double>(size()); });
+  const int count = static_cast<int>(sources.size());
+  const int chunk = std::max(64, count / 50);
+  for (int begin = 0; begin < count; begin += chunk) {
+    if (reporter.Cancelled()) throw Cancelled();
+    const int end = std::min(count, begin + chunk);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+      std::vector<double>& row = rows.local();
+      for (int k = r.begin(); k < r.end(); ++k) {
+        Row(sources[k], row.data());
+        use(k, row.data());
+      }
+    });
+    reporter.Progress(static_cast<double>(end) / count, "residual variance");
+  }
+}
+
+// Searches run over the breadth-first renumbered graph (see
 // LocalityOrdered); rows are put back in the original order.
 struct GraphGeodesics::Workspaces {
   explicit Workspaces(const NeighbourGraph& graph)
@@ -135,8 +166,8 @@ struct GraphGeodesics::Workspaces {
   tbb::enumerable_thread_specific<std::vector<double>> rows;
 };
 
-GraphGeodesics::GraphGeodesics(const NeighbourGraph& graph)
-    : graph_(graph), workspaces_(std::make_unique<Workspaces>(graph)) {}
+GraphGeodesics::GraphGeodesics(const NeighbourGraph& graph, std::string method)
+    : graph_(graph), method_(std::move(method)), workspaces_(std::make_unique<Workspaces>(graph)) {}
 
 GraphGeodesics::~GraphGeodesics() = default;
 
@@ -145,6 +176,27 @@ void GraphGeodesics::Row(int source, double* dist) const {
   workspaces_->paths.local().From(workspaces_->rank[source], row.data());
   const std::vector<int>& order = workspaces_->order;
   for (std::size_t j = 0; j < order.size(); ++j) dist[order[j]] = row[j];
+}
+
+void GraphGeodesics::Rows(const std::vector<int>& sources, const RowUse& use,
+                          Reporter& reporter) const {
+  const Workspaces& w = *workspaces_;
+  std::vector<int> local(sources.size());
+  for (std::size_t k = 0; k < sources.size(); ++k) local[k] = w.rank[sources[k]];
+  const int n = size();
+  tbb::enumerable_thread_specific<std::vector<double>> buffers([n] { return std::vector<double>(n); });
+  // Each batch is handed on as soon as it is final; the rows stay for the
+  // later batches' searches to reuse.
+  GeodesicRowsFrom(w.local, local, method_ + ": geodesic rows for the residual", reporter,
+                          [&](const GeodesicMatrix& rows, int begin, int end) {
+                            tbb::parallel_for(begin, end, [&](int k) {
+                              std::vector<double>& dist = buffers.local();
+                              for (int t = 0; t < n; ++t) {
+                                dist[w.order[t]] = rows.single_precision() ? rows.RowF(k)[t] : rows.RowD(k)[t];
+                              }
+                              use(k, dist.data());
+                            });
+                          });
 }
 
 void MatrixDistances::Row(int source, double* dist) const {
@@ -168,7 +220,9 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
                                                   const Eigen::MatrixXd& coords,
                                                   const std::vector<std::vector<int>>& point_sets,
                                                   const ResidualOptions& options,
-                                                  Reporter& reporter) {
+                                                  Reporter& reporter,
+                                                  std::vector<std::vector<int>>* sampled_sources,
+                                                  const FixedPairs* fixed) {
   const int n = reference.size();
   const int dmax = static_cast<int>(coords.cols());
   if (coords.rows() != n) {
@@ -176,10 +230,37 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
   }
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> y = coords;
 
+  // One seeded random order of every point: a sampled set's sources are its
+  // first members in it, so that sets share sources (and rows).
+  std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull);
+  std::vector<int> order(n);
+  for (int p = 0; p < n; ++p) order[p] = p;
+  for (int k = 0; k + 1 < n; ++k) {
+    std::swap(order[k], order[k + static_cast<int>(Below(rng, static_cast<std::uint64_t>(n - k)))]);
+  }
+  std::vector<int> rank(n);
+  for (int k = 0; k < n; ++k) rank[order[k]] = k;
+
+  // Fixed pairs: the row of each fixed source, the column of each partner.
+  std::vector<int> fixed_row(n, -1), fixed_column(n, -1);
+  if (fixed) {
+    if (fixed->distances.rows() != static_cast<Eigen::Index>(fixed->sources.size()) ||
+        fixed->distances.cols() != static_cast<Eigen::Index>(fixed->partners.size())) {
+      throw std::logic_error("ResidualVarianceCurves: fixed pairs are not sources x partners");
+    }
+    for (std::size_t k = 0; k < fixed->sources.size(); ++k) fixed_row.at(fixed->sources[k]) = static_cast<int>(k);
+    for (std::size_t c = 0; c < fixed->partners.size(); ++c) fixed_column.at(fixed->partners[c]) = static_cast<int>(c);
+  }
+
   // Which rows each set needs, and in which mode.
   const int sets = static_cast<int>(point_sets.size());
   std::vector<ResidualCurve> curves(sets);
-  std::map<int, std::vector<SourceTask>> by_source;  // point -> tasks, in point order
+  std::vector<std::vector<Partner>> partners(sets);  // sampled sets
+  std::map<int, std::vector<SourceTask>> by_source;  // point -> tasks needing its row
+  std::vector<std::pair<int, SourceTask>> fixed_tasks;  // (fixed row, task)
+  std::size_t largest = 0;
+  for (const auto& set : point_sets) largest = std::max(largest, set.size());
+  if (sampled_sources) sampled_sources->assign(sets, {});
   for (int s = 0; s < sets; ++s) {
     const auto& set = point_sets[s];
     const std::int64_t m = static_cast<std::int64_t>(set.size());
@@ -190,85 +271,141 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
     ResidualCurve& curve = curves[s];
     curve.points = m;
     const std::int64_t all_pairs = m * (m - 1) / 2;
-    if (all_pairs <= options.pair_limit || m <= options.sources) {
+    // Sources: `sources` for the largest set, a proportional share (at
+    // least two per jackknife group) for a smaller one.
+    const std::int64_t share = std::max<std::int64_t>(
+        2 * kJackknifeGroups,
+        (static_cast<std::int64_t>(options.sources) * m + static_cast<std::int64_t>(largest) - 1) /
+            static_cast<std::int64_t>(largest));
+    const bool affordable = m * static_cast<std::int64_t>(n) <= 2 * static_cast<std::int64_t>(options.pair_limit);
+    if ((all_pairs <= options.pair_limit && affordable) || m <= share) {
       curve.pairs = all_pairs;
       for (int a = 0; a + 1 < m; ++a) by_source[set[a]].push_back({s, a, 0});
-    } else {
-      curve.sampled = true;
-      std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + s);
-      std::vector<int> order(m);
-      for (int a = 0; a < m; ++a) order[a] = a;
-      for (int k = 0; k < options.sources; ++k) {
-        const int pick = k + static_cast<int>(Below(rng, static_cast<std::uint64_t>(m - k)));
-        std::swap(order[k], order[pick]);
-        by_source[set[order[k]]].push_back({s, order[k], k % kJackknifeGroups});
+      continue;
+    }
+    curve.sampled = true;
+    // Fixed pairs, when the set holds enough of their sources.
+    std::vector<int> fixed_sources;  // positions in the set
+    if (fixed) {
+      for (int a = 0; a < m; ++a) {
+        if (fixed_row[set[a]] >= 0) fixed_sources.push_back(a);
       }
-      curve.pairs = static_cast<std::int64_t>(options.sources) * (m - 1);
+      std::sort(fixed_sources.begin(), fixed_sources.end(),
+                [&](int a, int b) { return fixed_row[set[a]] < fixed_row[set[b]]; });
+    }
+    if (static_cast<int>(fixed_sources.size()) >= 2 * kJackknifeGroups) {
+      for (int b = 0; b < m; ++b) {
+        if (fixed_column[set[b]] >= 0) partners[s].push_back({b, fixed_column[set[b]]});
+      }
+      curve.pairs = 0;
+      for (int k = 0; k < static_cast<int>(fixed_sources.size()); ++k) {
+        const int a = fixed_sources[k];
+        fixed_tasks.push_back({fixed_row[set[a]], {s, a, k % kJackknifeGroups}});
+        curve.pairs += static_cast<std::int64_t>(partners[s].size()) - (fixed_column[set[a]] >= 0);
+        if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
+      }
+      continue;
+    }
+    std::vector<int> by_rank(m);
+    for (int a = 0; a < m; ++a) by_rank[a] = a;
+    std::sort(by_rank.begin(), by_rank.end(), [&](int a, int b) { return rank[set[a]] < rank[set[b]]; });
+    by_rank.resize(share);
+    // Partners: a seeded draw from the set.
+    const std::int64_t wanted = options.partners > 0 ? std::min<std::int64_t>(options.partners, m) : m;
+    std::vector<int> pool(m);
+    for (int a = 0; a < m; ++a) pool[a] = a;
+    if (wanted < m) {
+      std::mt19937_64 draw(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 1 + s);
+      for (std::int64_t k = 0; k < wanted; ++k) {
+        std::swap(pool[k], pool[k + static_cast<std::int64_t>(Below(draw, static_cast<std::uint64_t>(m - k)))]);
+      }
+      pool.resize(wanted);
+      std::sort(pool.begin(), pool.end());
+    }
+    std::vector<char> is_partner(m, 0);
+    for (int b : pool) {
+      partners[s].push_back({b, -1});
+      is_partner[b] = 1;
+    }
+    curve.pairs = 0;
+    for (int k = 0; k < static_cast<int>(share); ++k) {
+      const int a = by_rank[k];
+      by_source[set[a]].push_back({s, a, k % kJackknifeGroups});
+      curve.pairs += static_cast<std::int64_t>(partners[s].size()) - is_partner[a];
+      if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
     }
   }
 
-  // Rows in parallel; each task's moments kept apart and merged in a fixed
-  // order afterwards, so that the result does not depend on the threads.
+  // Tasks: those needing a row of the reference, in the random order (their
+  // searches then reuse one another best), then those on fixed pairs. Each
+  // task's moments are kept apart and merged in task order afterwards, so
+  // that the result does not depend on the threads.
   std::vector<int> sources;
+  for (const auto& [point, list] : by_source) sources.push_back(point);
+  std::sort(sources.begin(), sources.end(), [&](int a, int b) { return rank[a] < rank[b]; });
   std::vector<std::size_t> first_task;
   std::vector<SourceTask> tasks;
-  for (const auto& [point, list] : by_source) {
-    sources.push_back(point);
+  for (int point : sources) {
     first_task.push_back(tasks.size());
+    const auto& list = by_source[point];
     tasks.insert(tasks.end(), list.begin(), list.end());
   }
   first_task.push_back(tasks.size());
+  const std::size_t row_tasks = tasks.size();
+  for (const auto& [row, task] : fixed_tasks) tasks.push_back(task);
   std::vector<Moments> task_moments(tasks.size() * dmax);
-  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
   tbb::enumerable_thread_specific<std::vector<RowSums>> sums([dmax] { return std::vector<RowSums>(dmax); });
-  const int count = static_cast<int>(sources.size());
-  const int chunk = std::max(64, count / 50);
-  for (int begin = 0; begin < count; begin += chunk) {
-    if (reporter.Cancelled()) throw Cancelled();
-    const int end = std::min(count, begin + chunk);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 2), [&](const tbb::blocked_range<int>& r) {
-      std::vector<double>& row = rows.local();
-      std::vector<RowSums>& acc = sums.local();
-      for (int k = r.begin(); k < r.end(); ++k) {
-        const int i = sources[k];
-        reference.Row(i, row.data());
-        const double* yi = y.row(i).data();
-        for (std::size_t t = first_task[k]; t < first_task[k + 1]; ++t) {
-          const SourceTask& task = tasks[t];
-          const auto& set = point_sets[task.set];
-          std::fill(acc.begin(), acc.end(), RowSums{});
-          const bool sampled = curves[task.set].sampled;
-          const int m = static_cast<int>(set.size());
-          for (int b = sampled ? 0 : task.position + 1; b < m; ++b) {
-            if (b == task.position) continue;
-            const int j = set[b];
-            const double x = row[j];
-            if (!std::isfinite(x)) {
-              throw InputError("residual", "point " + std::to_string(j) +
-                                               " cannot be reached from point " +
-                                               std::to_string(i) + " (disconnected graph)");
-            }
-            const double* yj = y.row(j).data();
-            double squared = 0;
-            for (int d = 0; d < dmax; ++d) {
-              const double diff = yi[d] - yj[d];
-              squared += diff * diff;
-              const double e = std::sqrt(squared);
-              RowSums& s = acc[d];
-              s.n += 1;
-              s.sx += x;
-              s.sy += e;
-              s.sxx += x * x;
-              s.syy += e * e;
-              s.sxy += x * e;
-            }
-          }
-          for (int d = 0; d < dmax; ++d) task_moments[t * dmax + d] = acc[d].ToMoments();
-        }
+  // Moments of one task; distance(b, column) gives the reference distance
+  // to set member b.
+  auto accumulate = [&](std::size_t t, int i, auto distance) {
+    std::vector<RowSums>& acc = sums.local();
+    const SourceTask& task = tasks[t];
+    const auto& set = point_sets[task.set];
+    const double* yi = y.row(i).data();
+    std::fill(acc.begin(), acc.end(), RowSums{});
+    auto pair_with = [&](int b, int column) {
+      const int j = set[b];
+      const double x = distance(j, column);
+      if (!std::isfinite(x)) {
+        throw InputError("residual", "point " + std::to_string(j) + " cannot be reached from point " +
+                                         std::to_string(i) + " (disconnected graph)");
       }
-    });
-    reporter.Progress(static_cast<double>(end) / count, "residual variance");
+      const double* yj = y.row(j).data();
+      double squared = 0;
+      for (int d = 0; d < dmax; ++d) {
+        const double diff = yi[d] - yj[d];
+        squared += diff * diff;
+        const double e = std::sqrt(squared);
+        RowSums& r = acc[d];
+        r.n += 1;
+        r.sx += x;
+        r.sy += e;
+        r.sxx += x * x;
+        r.syy += e * e;
+        r.sxy += x * e;
+      }
+    };
+    if (curves[task.set].sampled) {
+      for (const Partner& p : partners[task.set]) {
+        if (p.position != task.position) pair_with(p.position, p.column);
+      }
+    } else {
+      for (int b = task.position + 1; b < static_cast<int>(set.size()); ++b) pair_with(b, -1);
+    }
+    for (int d = 0; d < dmax; ++d) task_moments[t * dmax + d] = acc[d].ToMoments();
+  };
+  if (!sources.empty()) {
+    reference.Rows(sources, [&](int k, const double* row) {
+      for (std::size_t t = first_task[k]; t < first_task[k + 1]; ++t) {
+        accumulate(t, sources[k], [row](int j, int) { return row[j]; });
+      }
+    }, reporter);
   }
+  tbb::parallel_for(std::size_t{0}, fixed_tasks.size(), [&](std::size_t f) {
+    const int row = fixed_tasks[f].first;
+    accumulate(row_tasks + f, fixed->sources[row],
+               [&](int, int column) { return static_cast<double>(fixed->distances(row, column)); });
+  });
 
   // Merge: per set, per jackknife group, in task order.
   std::vector<std::vector<Moments>> blocks(
@@ -348,6 +485,7 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
   Residuals result;
   result.dmax = embeddings.dmax;
   std::vector<std::string> small_groups;
+  nlohmann::json samples = nlohmann::json::object();
   int method_index = 0;
   for (const auto& [method, e] : embeddings.methods) {
     ++method_index;
@@ -382,11 +520,16 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
     }
 
     std::vector<ResidualCurve> curves;
+    std::vector<std::vector<int>> sources;
+    bool fixed_used = false;
+    std::vector<std::int64_t> landmark_rows;
+    for (std::int64_t l : e.landmarks) landmark_rows.push_back(e.point_index.at(l));
+    std::sort(landmark_rows.begin(), landmark_rows.end());
     if (method == "svd") {
       Eigen::MatrixXd original(n, stacked.cols());
       for (int i = 0; i < n; ++i) original.row(i) = stacked.row(e.point_index[i]);
       curves = ResidualVarianceCurves(EuclideanDistances(original), e.coords, point_sets, options,
-                                      reporter);
+                                      reporter, &sources);
     } else {
       auto g = graphs.methods.find(method);
       if (g == graphs.methods.end()) {
@@ -398,8 +541,37 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
                                           "' graph (its points differ)");
       }
       RequireConnected(g->second, method);
-      curves = ResidualVarianceCurves(GraphGeodesics(g->second), e.coords, point_sets, options,
-                                      reporter);
+      // Landmark MDS kept its random landmarks' distances to a random
+      // sample of points: those pairs need no search of the graph.
+      FixedPairs landmark_pairs;
+      if (!e.landmark_partners.empty()) {
+        landmark_pairs.sources.assign(e.landmarks.begin(), e.landmarks.end());
+        landmark_pairs.partners.assign(e.landmark_partners.begin(), e.landmark_partners.end());
+        landmark_pairs.distances = e.landmark_distances;
+      }
+      curves = ResidualVarianceCurves(GraphGeodesics(g->second, method), e.coords, point_sets,
+                                      options, reporter, &sources,
+                                      e.landmark_partners.empty() ? nullptr : &landmark_pairs);
+      fixed_used = !e.landmark_partners.empty();
+    }
+    // Which pairs were sampled: each sampled set's sources (trajectory rows)
+    // and partners per source.
+    for (std::size_t k = 0; k < curves.size(); ++k) {
+      if (!curves[k].sampled) continue;
+      std::vector<std::int64_t> rows;
+      for (int p : sources[k]) rows.push_back(e.point_index[p]);
+      const std::string set = k == 0 ? "overall" : set_labels[k - 1];
+      samples[method][set] = {{"source_rows", rows},
+                              {"sources", rows.size()},
+                              {"pairs", curves[k].pairs}};
+      if (fixed_used && !rows.empty() &&
+          std::binary_search(landmark_rows.begin(), landmark_rows.end(), rows.front())) {
+        samples[method][set]["from"] =
+            "the embed stage's random landmarks and their distances to its " +
+            std::to_string(e.landmark_partners.size()) + " random points";
+      } else {
+        samples[method][set]["from"] = "graph searches from the sources";
+      }
     }
     MethodResidual res;
     res.overall = curves[0];
@@ -428,12 +600,20 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
       {"isomap_variants", "geodesic distances of the method's graph against Euclidean distances "
                           "of the d-dimensional embedding"},
       {"groups", "points of the sessions with that skill label, within the common embedding"},
-      {"sampling", "above residual.pair_limit pairs: residual.sources sources drawn without "
-                   "replacement, each paired with every other point; standard error by the "
-                   "delete-a-group jackknife over 20 groups of sources"},
+      {"sampling", "above residual.pair_limit pairs (or when a set's rows would exceed twice "
+                   "that): for a landmark embedding with kept distances, its random landmarks in "
+                   "the set are the sources and its random points in the set their partners; "
+                   "otherwise the set's first members in one random order of all points "
+                   "(residual.seed) are its sources, residual.sources for all points and a "
+                   "proportional share (at least 40) for a group, each paired with "
+                   "residual.partners members of its set drawn at random (0: every other "
+                   "member); standard error by the delete-a-group jackknife over 20 groups of "
+                   "sources; `samples` lists each sampled set's sources"},
       {"pair_limit", options.pair_limit},
       {"sources", options.sources},
+      {"partners", options.partners},
       {"seed", options.seed},
+      {"samples", samples},
       {"groups_left_out", small_groups}};
 
   std::ostringstream summary;

@@ -111,6 +111,120 @@ TEST(Residual, SampledPairsAreSeededAndWithinTheirStandardError) {
   }
 }
 
+// 1 - rho^2 over a list of pairs, straight from the formula.
+double PairsResidual(const GeodesicMatrix& reference, const Eigen::MatrixXd& y, int d,
+                     const std::vector<std::pair<int, int>>& pairs) {
+  const double n = static_cast<double>(pairs.size());
+  double ma = 0, mb = 0;
+  for (const auto& [i, j] : pairs) {
+    ma += reference(i, j) / n;
+    mb += (y.row(i).head(d) - y.row(j).head(d)).norm() / n;
+  }
+  double sab = 0, saa = 0, sbb = 0;
+  for (const auto& [i, j] : pairs) {
+    const double a = reference(i, j) - ma, b = (y.row(i).head(d) - y.row(j).head(d)).norm() - mb;
+    sab += a * b;
+    saa += a * a;
+    sbb += b * b;
+  }
+  return 1 - sab * sab / (saa * sbb);
+}
+
+// Sampled with every partner: the curve is the formula over exactly the
+// pairs (source, other point) of the sources it reports, for every set.
+TEST(Residual, SampledCurvesAreTheFormulaOverTheReportedSources) {
+  for (unsigned seed : {3u, 4u}) {
+    const World w = MakeWorld(700, seed);
+    std::vector<int> odd, low;
+    for (int i = 0; i < 700; ++i) {
+      if (i % 2) odd.push_back(i);
+      if (w.x(i, 0) < 0.3) low.push_back(i);
+    }
+    const std::vector<std::vector<int>> sets{Range(700), odd, low};
+    ResidualOptions o;
+    o.pair_limit = 1000;
+    o.sources = 80;
+    o.partners = 0;
+    o.seed = static_cast<int>(seed);
+    std::vector<std::vector<int>> sources;
+    const auto curves = ResidualVarianceCurves(GraphGeodesics(w.graph), w.embedding.coords, sets, o,
+                                               SilentReporter(), &sources);
+    ASSERT_EQ(curves.size(), 3u);
+    ASSERT_EQ(sources.size(), 3u);
+    EXPECT_EQ(sources[0].size(), 80u);
+    for (std::size_t s = 0; s < sets.size(); ++s) {
+      ASSERT_TRUE(curves[s].sampled);
+      ASSERT_GE(sources[s].size(), 40u);
+      const std::set<int> members(sets[s].begin(), sets[s].end());
+      std::vector<std::pair<int, int>> pairs;
+      for (int i : sources[s]) {
+        ASSERT_TRUE(members.count(i)) << "source " << i << " is not in set " << s;
+        for (int j : sets[s]) {
+          if (j != i) pairs.push_back({i, j});
+        }
+      }
+      EXPECT_EQ(curves[s].pairs, static_cast<std::int64_t>(pairs.size()));
+      for (int d = 1; d <= 4; ++d) {
+        EXPECT_NEAR(curves[s].r[d - 1], PairsResidual(w.geodesics, w.embedding.coords, d, pairs), 1e-10)
+            << "seed " << seed << ", set " << s << ", d = " << d;
+      }
+    }
+    // Every set takes its first members in one order of all points, so the
+    // odd sources of the whole set and the odd set's sources are prefixes of
+    // the same sequence: one holds the other (the rows are shared).
+    std::set<int> a, b(sources[1].begin(), sources[1].end());
+    for (int i : sources[0]) {
+      if (i % 2) a.insert(i);
+    }
+    EXPECT_TRUE(std::includes(a.begin(), a.end(), b.begin(), b.end()) ||
+                std::includes(b.begin(), b.end(), a.begin(), a.end()));
+    EXPECT_FALSE(a.empty());
+  }
+}
+
+// Fixed pairs (landmarks x kept points) give the formula over exactly those
+// pairs, and need no row of the reference.
+TEST(Residual, FixedPairsAreTheFormulaOverThosePairs) {
+  const World w = MakeWorld(800, 9);
+  std::mt19937 rng(9);
+  std::vector<int> all = Range(800);
+  std::shuffle(all.begin(), all.end(), rng);
+  FixedPairs fixed;
+  fixed.sources.assign(all.begin(), all.begin() + 60);
+  fixed.partners.assign(all.begin() + 30, all.begin() + 330);  // 30 sources are partners too
+  std::sort(fixed.partners.begin(), fixed.partners.end());
+  fixed.distances.resize(60, 300);
+  for (int k = 0; k < 60; ++k) {
+    for (int p = 0; p < 300; ++p) fixed.distances(k, p) = static_cast<float>(w.geodesics(fixed.sources[k], fixed.partners[p]));
+  }
+  // A reference whose rows must not be read.
+  struct NoRows : ReferenceDistances {
+    int size() const override { return 800; }
+    void Row(int, double*) const override { ADD_FAILURE() << "a row was computed"; }
+  } no_rows;
+  ResidualOptions o;
+  o.pair_limit = 1000;
+  std::vector<std::vector<int>> sources;
+  const auto curves = ResidualVarianceCurves(no_rows, w.embedding.coords, {Range(800)}, o,
+                                             SilentReporter(), &sources, &fixed);
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_TRUE(curves[0].sampled);
+  EXPECT_EQ(std::set<int>(sources[0].begin(), sources[0].end()),
+            std::set<int>(fixed.sources.begin(), fixed.sources.end()));
+  std::vector<std::pair<int, int>> pairs;
+  for (int i : fixed.sources) {
+    for (int j : fixed.partners) {
+      if (j != i) pairs.push_back({i, j});
+    }
+  }
+  EXPECT_EQ(curves[0].pairs, static_cast<std::int64_t>(pairs.size()));
+  for (int d = 1; d <= 4; ++d) {
+    // The kept distances are float32.
+    EXPECT_NEAR(curves[0].r[d - 1], PairsResidual(w.geodesics, w.embedding.coords, d, pairs), 1e-6);
+    EXPECT_GT(curves[0].standard_error[d - 1], 0);
+  }
+}
+
 TEST(Residual, SvdResidualIsTheReprojectionResidual) {
   Eigen::MatrixXd x = RandomPoints(250, 5, 3);
   x.col(0) *= 4;
