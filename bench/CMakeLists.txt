@@ -21,3 +21,8 @@ if(NOT TARGET demoplan_skill_sweep)
 endif()
 add_executable(assess_sweep assess_sweep.cc)
 target_link_libraries(assess_sweep PRIVATE demoplan_skill_sweep)
+add_executable(pipeline_bench pipeline_bench.cc)
+target_link_libraries(pipeline_bench PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(pipeline_bench PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+add_dependencies(pipeline_bench demoplan)

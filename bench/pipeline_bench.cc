@@ -1,0 +1,209 @@
+// Whole `demoplan` processes on simulated demonstration data, as a user runs
+// them: each command is a child process whose wall time and peak resident
+// memory are measured here (wait4), and each stage's seconds are read from
+// the run record it writes.
+//
+//   pipeline_bench [--only lab|residual] [--dataset DIR] [--keep DIR]
+//
+// lab:      `demoplan simulate --scenario wam-touch3 --experienced 50
+//           --inexperienced 50 --sessions 10` (1,000 sessions), then the full
+//           default `demoplan run`; targets < 60 s wall, < 2 GiB peak, and
+//           the neighbours stage (both graphs, exact) < 10 s.
+// residual: 60 sessions of the same scenario (about 10,000 points after
+//           denoising), `demoplan run --until residual` (svd, isomap and
+//           stisomap, all exact) against scikit-learn's Isomap alone on the
+//           same denoised points (n_neighbors = neighbours.k); target >= 10x
+//           faster and less memory.
+// --dataset uses an existing dataset for the lab run instead of simulating.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Process {
+  double seconds = 0;
+  double peak_mib = 0;
+  int status = -1;
+  std::string out;  // standard output
+};
+
+// Runs argv as a child process (standard output captured, standard error
+// to a log file) and measures it.
+Process Run(const std::vector<std::string>& argv, const fs::path& log) {
+  int fds[2];
+  if (pipe(fds) != 0) std::abort();
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    dup2(fds[1], 1);
+    if (FILE* err = std::fopen(log.c_str(), "w")) dup2(fileno(err), 2);
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  Process p;
+  char buf[4096];
+  for (ssize_t got; (got = read(fds[0], buf, sizeof buf)) > 0;) p.out.append(buf, got);
+  close(fds[0]);
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  p.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  p.peak_mib = usage.ru_maxrss / 1024.0;
+  p.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return p;
+}
+
+Process MustRun(const std::vector<std::string>& argv, const fs::path& log) {
+  Process p = Run(argv, log);
+  if (p.status != 0) {
+    std::string command;
+    for (const std::string& a : argv) command += a + " ";
+    std::fprintf(stderr, "failed (exit %d): %s\nsee %s\n", p.status, command.c_str(), log.c_str());
+    std::exit(1);
+  }
+  return p;
+}
+
+// The newest run record of a workdir.
+nlohmann::json LastRunRecord(const fs::path& workdir) {
+  fs::path newest;
+  for (const auto& entry : fs::directory_iterator(workdir / "runs")) {
+    if (entry.path().extension() == ".json" && entry.path() > newest) newest = entry.path();
+  }
+  std::ifstream in(newest);
+  return nlohmann::json::parse(in);
+}
+
+double PrintStages(const nlohmann::json& record, const std::string& name) {
+  double found = 0;
+  for (const auto& stage : record.at("stages")) {
+    const double s = stage.at("seconds").get<double>();
+    std::printf("    %-11s %8.2f s  %s\n", stage.at("name").get<std::string>().c_str(), s,
+                stage.value("summary", "").substr(0, 110).c_str());
+    if (stage.at("name") == name) found = s;
+  }
+  return found;
+}
+
+fs::path Simulate(const fs::path& out, int experienced, int inexperienced, int sessions,
+                  const fs::path& logs) {
+  MustRun({DEMOPLAN_BINARY, "simulate", "--scenario", "wam-touch3", "--experienced",
+           std::to_string(experienced), "--inexperienced", std::to_string(inexperienced),
+           "--sessions", std::to_string(sessions), "--out", out.string()},
+          logs / "simulate.log");
+  return out;
+}
+
+const char* Met(bool ok) { return ok ? "met" : "NOT met"; }
+
+void Lab(const fs::path& root, fs::path dataset) {
+  std::printf("\n== lab scale: full default `demoplan run` on 1,000 wam-touch3 sessions ==\n");
+  if (dataset.empty()) dataset = Simulate(root / "wam1000", 50, 50, 10, root);
+  const fs::path work = root / "w_lab";
+  const Process run = MustRun({DEMOPLAN_BINARY, "run", "--quiet", "--dataset", dataset.string(),
+                               "--workdir", work.string()},
+                              root / "lab_run.log");
+  const nlohmann::json record = LastRunRecord(work);
+  std::printf("  stages (run record %s):\n", record.value("run_id", "").c_str());
+  const double neighbours = PrintStages(record, "neighbours");
+  std::printf("  whole process: %.1f s wall (target < 60 s: %s, ratio %.2f), peak %.0f MiB "
+              "(target < 2048 MiB: %s, ratio %.2f)\n",
+              run.seconds, Met(run.seconds < 60), run.seconds / 60, run.peak_mib,
+              Met(run.peak_mib < 2048), run.peak_mib / 2048);
+  std::printf("  neighbours, both graphs, exact: %.2f s (target < 10 s: %s, ratio %.2f)\n",
+              neighbours, Met(neighbours < 10), neighbours / 10);
+}
+
+void Residual(const fs::path& root) {
+  std::printf("\n== N ~ 10,000: `demoplan run --until residual` against scikit-learn's Isomap ==\n");
+  const fs::path dataset = Simulate(root / "wam60", 3, 3, 10, root);
+  const fs::path work = root / "w_residual";
+  const Process run = MustRun({DEMOPLAN_BINARY, "run", "--quiet", "--until", "residual",
+                               "--dataset", dataset.string(), "--workdir", work.string()},
+                              root / "residual_run.log");
+  const nlohmann::json record = LastRunRecord(work);
+  std::printf("  stages (run record %s):\n", record.value("run_id", "").c_str());
+  PrintStages(record, "");
+  const int k = record.at("params").at("neighbours.k").get<int>();
+  // The denoised points, the same the graphs were built from.
+  std::string denoised;
+  for (const auto& stage : record.at("stages")) {
+    if (stage.at("name") == "denoise") denoised = stage.at("key").get<std::string>();
+  }
+  const fs::path h5 = work / "store" / "trajectories" / (denoised + ".h5");
+  const fs::path csv = root / "denoised.csv";
+  const fs::path script = root / "to_csv.py";
+  {
+    std::ofstream out(script);
+    out << "import sys, h5py, numpy as np\n"
+           "q = h5py.File(sys.argv[1], 'r')['q'][:]\n"
+           "np.savetxt(sys.argv[2], q, delimiter=',', fmt='%.17g')\n"
+           "print(q.shape[0])\n";
+  }
+  const Process convert = MustRun({"/usr/bin/python3", script.string(), h5.string(), csv.string()},
+                                  root / "to_csv.log");
+  const int points = std::atoi(convert.out.c_str());
+  const Process sk = MustRun({"/usr/bin/python3", DEMOPLAN_SOURCE_DIR "/tests/oracle/isomap_oracle.py",
+                              csv.string(), std::to_string(k), "2", "-"},
+                             root / "sklearn.log");
+  double fit = 0, fit_kib = 0;
+  std::sscanf(sk.out.c_str(), "seconds %lf peak_kib %lf", &fit, &fit_kib);
+  std::printf("  %d points, neighbours.k = %d\n", points, k);
+  std::printf("  demoplan run --until residual: %.2f s wall, peak %.0f MiB\n", run.seconds, run.peak_mib);
+  std::printf("  scikit-learn Isomap(n_neighbors=%d, n_components=2): fit %.2f s, process %.2f s "
+              "wall, peak %.0f MiB\n", k, fit, sk.seconds, sk.peak_mib);
+  const double ratio = fit / run.seconds;
+  std::printf("  speed: scikit-learn's fit alone / demoplan's whole process = %.2fx (target >= 10x: %s)\n",
+              ratio, Met(ratio >= 10));
+  std::printf("  memory: demoplan / scikit-learn = %.2f (target < 1: %s)\n", run.peak_mib / sk.peak_mib,
+              Met(run.peak_mib < sk.peak_mib));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string only;
+  fs::path dataset, keep;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--only") {
+      only = argv[i + 1];
+    } else if (flag == "--dataset") {
+      dataset = argv[i + 1];
+    } else if (flag == "--keep") {
+      keep = argv[i + 1];
+    } else {
+      std::fprintf(stderr, "usage: pipeline_bench [--only lab|residual] [--dataset DIR] [--keep DIR]\n");
+      return 2;
+    }
+  }
+  const fs::path root = keep.empty() ? fs::temp_directory_path() /
+                                           ("demoplan_pipeline_bench_" + std::to_string(getpid()))
+                                     : keep;
+  fs::remove_all(root);
+  fs::create_directories(root);
+  std::printf("cores: %u (std::thread::hardware_concurrency)\n", std::thread::hardware_concurrency());
+  if (only.empty() || only == "residual") Residual(root);
+  if (only.empty() || only == "lab") Lab(root, dataset);
+  if (keep.empty()) fs::remove_all(root);
+  return 0;
+}
