@@ -37,6 +37,7 @@ namespace {
 struct Process {
   double seconds = 0;
   double peak_mib = 0;
+  double cpu_seconds = 0;  // user + system, the child and its children
   int status = -1;
   std::string out;  // standard output
 };
@@ -68,6 +69,8 @@ Process Run(const std::vector<std::string>& argv, const fs::path& log) {
   wait4(pid, &status, 0, &usage);
   p.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   p.peak_mib = usage.ru_maxrss / 1024.0;
+  p.cpu_seconds = usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
+                  usage.ru_stime.tv_usec * 1e-6;
   p.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return p;
 }
@@ -113,6 +116,12 @@ fs::path Simulate(const fs::path& out, int experienced, int inexperienced, int s
   return out;
 }
 
+// Other work on the machine makes wall times longer: printed with each part.
+void PrintLoad() {
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) == 3) std::printf("  load average: %.2f %.2f %.2f\n", load[0], load[1], load[2]);
+}
+
 const char* Met(bool ok) { return ok ? "met" : "NOT met"; }
 
 void Lab(const fs::path& root, fs::path dataset) {
@@ -125,12 +134,13 @@ void Lab(const fs::path& root, fs::path dataset) {
   const nlohmann::json record = LastRunRecord(work);
   std::printf("  stages (run record %s):\n", record.value("run_id", "").c_str());
   const double neighbours = PrintStages(record, "neighbours");
-  std::printf("  whole process: %.1f s wall (target < 60 s: %s, ratio %.2f), peak %.0f MiB "
-              "(target < 2048 MiB: %s, ratio %.2f)\n",
-              run.seconds, Met(run.seconds < 60), run.seconds / 60, run.peak_mib,
+  std::printf("  whole process: %.1f s wall, %.1f s CPU (target < 60 s wall: %s, ratio %.2f), peak "
+              "%.0f MiB (target < 2048 MiB: %s, ratio %.2f)\n",
+              run.seconds, run.cpu_seconds, Met(run.seconds < 60), run.seconds / 60, run.peak_mib,
               Met(run.peak_mib < 2048), run.peak_mib / 2048);
   std::printf("  neighbours, both graphs, exact: %.2f s (target < 10 s: %s, ratio %.2f)\n",
               neighbours, Met(neighbours < 10), neighbours / 10);
+  PrintLoad();
 }
 
 void Residual(const fs::path& root) {
@@ -168,14 +178,16 @@ void Residual(const fs::path& root) {
   double fit = 0, fit_kib = 0;
   std::sscanf(sk.out.c_str(), "seconds %lf peak_kib %lf", &fit, &fit_kib);
   std::printf("  %d points, neighbours.k = %d\n", points, k);
-  std::printf("  demoplan run --until residual: %.2f s wall, peak %.0f MiB\n", run.seconds, run.peak_mib);
+  std::printf("  demoplan run --until residual: %.2f s wall, %.2f s CPU, peak %.0f MiB\n", run.seconds,
+              run.cpu_seconds, run.peak_mib);
   std::printf("  scikit-learn Isomap(n_neighbors=%d, n_components=2): fit %.2f s, process %.2f s "
-              "wall, peak %.0f MiB\n", k, fit, sk.seconds, sk.peak_mib);
+              "wall, %.2f s CPU, peak %.0f MiB\n", k, fit, sk.seconds, sk.cpu_seconds, sk.peak_mib);
   const double ratio = fit / run.seconds;
   std::printf("  speed: scikit-learn's fit alone / demoplan's whole process = %.2fx (target >= 10x: %s)\n",
               ratio, Met(ratio >= 10));
   std::printf("  memory: demoplan / scikit-learn = %.2f (target < 1: %s)\n", run.peak_mib / sk.peak_mib,
               Met(run.peak_mib < sk.peak_mib));
+  PrintLoad();
 }
 
 }  // namespace
