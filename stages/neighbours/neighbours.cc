@@ -243,14 +243,7 @@ constexpr int kBlock = 8192;
 template <class Fn>
 void ParallelRows(int n, Reporter& reporter, double from, double to, const std::string& what,
                   Fn&& fn) {
-  for (int begin = 0; begin < n; begin += kBlock) {
-    if (reporter.Cancelled()) throw Cancelled();
-    reporter.Progress(from + (to - from) * begin / std::max(n, 1), what);
-    const int end = std::min(n, begin + kBlock);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 64), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i != r.end(); ++i) fn(i);
-    });
-  }
+  InBlocks(n, kBlock, reporter, from, to, what, fn, 64);
 }
 
 // Approximate ST search: windowed distances computed per point before the

@@ -199,19 +199,6 @@ class MeanSearch {
   MeanTree index_;
 };
 
-template <class Fn>
-void InBlocks(int count, int block, Reporter& reporter, double from, double to,
-              const std::string& what, Fn&& fn) {
-  for (int begin = 0; begin < count; begin += block) {
-    if (reporter.Cancelled()) throw Cancelled();
-    reporter.Progress(from + (to - from) * begin / std::max(count, 1), what);
-    const int end = std::min(count, begin + block);
-    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
-      for (int k = r.begin(); k != r.end(); ++k) fn(k);
-    });
-  }
-}
-
 }  // namespace
 
 std::vector<StChoice> ChooseStCorrespondences(const WindowedRows& rows,

@@ -1,15 +1,36 @@
 #ifndef DEMOPLAN_STAGES_NEIGHBOURS_ST_SEARCH_H_
 #define DEMOPLAN_STAGES_NEIGHBOURS_ST_SEARCH_H_
 
+#include <algorithm>
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "schemas/error.h"
 #include "schemas/reporter.h"
 #include "stages/neighbours/neighbours.h"
 #include "stages/neighbours/window_tree.h"
 
 namespace demoplan {
+
+// fn(k) for k in [0, count), in parallel within blocks of `block`; progress
+// from `from` to `to` and a cancellation check between blocks.
+template <class Fn>
+void InBlocks(int count, int block, Reporter& reporter, double from, double to,
+              const std::string& what, Fn&& fn, int grain = 1) {
+  for (int begin = 0; begin < count; begin += block) {
+    if (reporter.Cancelled()) throw Cancelled();
+    reporter.Progress(from + (to - from) * begin / std::max(count, 1), what);
+    const int end = std::min(count, begin + block);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, grain), [&](const tbb::blocked_range<int>& r) {
+      for (int k = r.begin(); k != r.end(); ++k) fn(k);
+    });
+  }
+}
 
 // What ST-Isomap chose for one point.
 struct StChoice {
