@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "schemas/error.h"
+#include "tests/fixtures/st_brute_force.h"
 
 namespace demoplan {
 namespace {
@@ -72,22 +73,15 @@ Trajectories Demonstrations(int sessions, int samples, unsigned seed) {
   return t;
 }
 
-struct BruteForceSt {
-  std::vector<std::array<std::int64_t, 2>> correspondences;
-  std::map<std::pair<int, int>, double> edges;
-};
+using BruteForceSt = testing::StBruteForceGraph;
 
 // ST-Isomap from its definition with the full N x N windowed distance matrix.
 BruteForceSt StByBruteForce(const Eigen::MatrixXd& x, const std::vector<int>& offsets,
                             const NeighboursOptions& o) {
   const int n = static_cast<int>(x.rows());
-  std::vector<int> session(n), pos(n);
-  for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
-    for (int r = offsets[s]; r < offsets[s + 1]; ++r) {
-      session[r] = static_cast<int>(s);
-      pos[r] = r - offsets[s];
-    }
-  }
+  const testing::SessionPositions where(offsets);
+  const std::vector<int>& session = where.session;
+  const std::vector<int>& pos = where.pos;
   Eigen::MatrixXd d(n, n);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
@@ -98,11 +92,7 @@ BruteForceSt StByBruteForce(const Eigen::MatrixXd& x, const std::vector<int>& of
     }
   }
   BruteForceSt out;
-  auto add = [&out](int a, int b, double len) {
-    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
-    auto it = out.edges.find(key);
-    if (it == out.edges.end() || len < it->second) out.edges[key] = len;
-  };
+  auto add = [&out](int a, int b, double len) { out.Add(a, b, len); };
   for (int i = 0; i + 1 < n; ++i) {
     if (session[i] == session[i + 1]) add(i, i + 1, d(i, i + 1) / o.st_c_atn);
   }

@@ -22,16 +22,14 @@
 #include "stages/neighbours/neighbours.h"
 #include "schemas/format.h"
 #include "tests/fixtures/recorded.h"
+#include "tests/fixtures/st_brute_force.h"
 
 namespace demoplan {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Definition {
-  std::vector<std::array<std::int64_t, 2>> correspondences;
-  std::map<std::pair<int, int>, double> edges;
-};
+using Definition = testing::StBruteForceGraph;
 
 // The definition with nothing left out: every windowed distance of a point
 // (O(N) memory per point, O(N^2) time), sorted with ties to the lower row,
@@ -39,13 +37,9 @@ struct Definition {
 Definition StByDefinition(const Eigen::MatrixXd& x, const std::vector<int>& offsets,
                           const NeighboursOptions& o) {
   const int n = static_cast<int>(x.rows());
-  std::vector<int> session(n), pos(n);
-  for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
-    for (int r = offsets[s]; r < offsets[s + 1]; ++r) {
-      session[r] = static_cast<int>(s);
-      pos[r] = r - offsets[s];
-    }
-  }
+  const testing::SessionPositions where(offsets);
+  const std::vector<int>& session = where.session;
+  const std::vector<int>& pos = where.pos;
   auto windowed = [&](int i, int j) {
     const int m = std::min({o.st_window, pos[i] + 1, pos[j] + 1});
     double sum = 0;
@@ -53,11 +47,7 @@ Definition StByDefinition(const Eigen::MatrixXd& x, const std::vector<int>& offs
     return sum / m;
   };
   Definition out;
-  auto add = [&out](int a, int b, double length) {
-    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
-    auto it = out.edges.find(key);
-    if (it == out.edges.end() || length < it->second) out.edges[key] = length;
-  };
+  auto add = [&out](int a, int b, double length) { out.Add(a, b, length); };
   for (int i = 0; i + 1 < n; ++i) {
     if (session[i] == session[i + 1]) add(i, i + 1, windowed(i, i + 1) / o.st_c_atn);
   }
