@@ -50,3 +50,25 @@ endif()
 if(DEMOPLAN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+
+# ROS 1 bags: rosbag_storage with the sensor_msgs message headers. Their
+# catkin configs pull in ROS 2's ament through pluginlib, so the headers
+# and libraries are found directly.
+find_path(ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
+find_path(SENSOR_MSGS_INCLUDE_DIR sensor_msgs/JointState.h REQUIRED)
+find_path(PLUGINLIB_INCLUDE_DIR pluginlib/class_loader.hpp PATH_SUFFIXES pluginlib REQUIRED)
+find_path(CLASS_LOADER_INCLUDE_DIR class_loader/class_loader.hpp PATH_SUFFIXES class_loader REQUIRED)
+find_path(RCPPUTILS_INCLUDE_DIR rcpputils/shared_library.hpp PATH_SUFFIXES rcpputils REQUIRED)
+find_path(RCUTILS_INCLUDE_DIR rcutils/types.h PATH_SUFFIXES rcutils REQUIRED)
+find_path(AMENT_INDEX_INCLUDE_DIR ament_index_cpp/get_package_prefix.hpp PATH_SUFFIXES ament_index_cpp REQUIRED)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4 bz2)
+  find_library(DEMOPLAN_LIB_${lib} ${lib} REQUIRED)
+  list(APPEND DEMOPLAN_ROSBAG_LIBRARIES ${DEMOPLAN_LIB_${lib}})
+endforeach()
+add_library(demoplan_rosbag INTERFACE)
+target_include_directories(demoplan_rosbag SYSTEM INTERFACE
+  ${ROSBAG_INCLUDE_DIR} ${SENSOR_MSGS_INCLUDE_DIR} ${PLUGINLIB_INCLUDE_DIR}
+  ${CLASS_LOADER_INCLUDE_DIR} ${RCPPUTILS_INCLUDE_DIR} ${RCUTILS_INCLUDE_DIR}
+  ${AMENT_INDEX_INCLUDE_DIR})
+target_link_libraries(demoplan_rosbag INTERFACE ${DEMOPLAN_ROSBAG_LIBRARIES})
+add_library(demoplan::rosbag ALIAS demoplan_rosbag)

@@ -9,19 +9,25 @@
 #include "schemas/params.h"
 #include "schemas/reporter.h"
 #include "schemas/trajectories.h"
+#include "stages/ingest/session_log.h"
 
 namespace demoplan {
 
-constexpr int kIngestStageVersion = 2;
+constexpr int kIngestStageVersion = 3;
 
 struct IngestOptions {
   // HDF5 sessions (robot-learning layout data/demo_<i>/obs/<key>): the
-  // observation that holds the channels, samples x channels.
-  std::string hdf5_key = "joint_pos";
+  // observation that holds the channels, samples x channels; "auto" tries
+  // robomimic's robot0_joint_pos, then the names other converters use.
+  std::string hdf5_key = "auto";
   // The observation with each sample's time stamp (s); "" means the samples
   // are uniform at hdf5_rate_hz.
   std::string hdf5_time_key = "";
   double hdf5_rate_hz = 20.0;
+  // Datasets without dataset.yaml: a regular expression whose first group
+  // (or whole match) in a session file's name is its demonstrator; "": one
+  // demonstrator per file.
+  std::string demonstrator_pattern = "";
   // A session with fewer samples than this is refused.
   int min_samples = 10;
   // With a robot model whose joints the channels are: values beyond a
@@ -41,23 +47,16 @@ struct IngestOptions {
 
 const ParamTable<IngestOptions>& IngestParams();
 
-// One session's samples as read from its log, before any processing.
-struct SessionLog {
-  std::vector<std::string> channels;  // as the log names them
-  Eigen::VectorXd time_s;             // as logged
-  Eigen::MatrixXd values;             // samples x channels
-  std::vector<long> rows;             // CSV: the file row of each sample
-};
-
-// Reads a CSV session: a header row `time` then channel names, then one
-// row per sample. Every problem is an InputError naming `path`, the row and
-// the column (1-based; the header is row 1).
-SessionLog ReadCsvSession(const std::string& path, const IngestOptions& options = {});
-
-// Reads one demonstration of an HDF5 session file (data/demo_<demo>/obs/...).
-SessionLog ReadHdf5Session(const std::string& path, int demo, const IngestOptions& options);
-// The demo indices an HDF5 session file holds (data/demo_<i>), ascending.
-std::vector<int> Hdf5Demos(const std::string& path);
+// Whether `dataset` is a folder with a dataset.yaml.
+bool HasManifest(const std::string& dataset);
+// The folder sessions are read from and confined to: `dataset`, or for a
+// single session file its folder.
+std::string DatasetFolder(const std::string& dataset);
+// The dataset.yaml ingest infers for a folder of session logs (CSV, HDF5,
+// bags) or one session file without a manifest: one session per file or
+// HDF5 demo, the demonstrator from ingest.demonstrator_pattern or
+// robomimic's operator masks, the channels from the first log's header.
+std::string InferredManifestYaml(const std::string& dataset, const IngestOptions& options);
 
 // The ingest stage: reads `dataset_dir`/dataset.yaml and every session it
 // names, checks them, and returns them in the manifest's channel order,

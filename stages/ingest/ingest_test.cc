@@ -9,6 +9,7 @@
 #include <hdf5.h>
 
 #include "schemas/error.h"
+#include "stages/ingest/ingest_test_support.h"
 
 namespace demoplan {
 namespace {
@@ -17,35 +18,8 @@ namespace fs = std::filesystem;
 
 const std::string kSource = DEMOPLAN_SOURCE_DIR;
 
-// A dataset folder of its own for each test.
-class Dataset {
- public:
-  Dataset() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           (std::string("demoplan_ingest_") + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  ~Dataset() { fs::remove_all(dir_); }
-  std::string dir() const { return dir_.string(); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  std::string Write(const std::string& name, const std::string& text) const {
-    fs::create_directories((dir_ / name).parent_path());
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return Path(name);
-  }
-  // A manifest with two channels a, b and the given sessions block.
-  void Manifest(const std::string& sessions, const std::string& extra = "") const {
-    Write("dataset.yaml", "name: toy\n" + extra +
-                              "channels:\n  - {name: a, unit: rad}\n  - {name: b, unit: rad}\n"
-                              "sessions:\n" +
-                              sessions);
-  }
-
- private:
-  fs::path dir_;
-};
+using testing::Dataset;
+using testing::IngestError;
 
 std::string Csv(int rows, double t0 = 0.0, double dt = 0.01,
                 const std::string& header = "time,a,b") {
@@ -61,19 +35,6 @@ std::string Csv(int rows, double t0 = 0.0, double dt = 0.01,
 const char* kTwoSessions =
     "  - {file: s1.csv, demonstrator: alice, skill: experienced, task: reach}\n"
     "  - {file: s2.csv, demonstrator: bob, skill: inexperienced}\n";
-
-// Runs ingest and returns the InputError's message ("" when none).
-std::string IngestError(const Dataset& d, const IngestOptions& options = {}) {
-  try {
-    IngestDataset(d.dir(), options, SilentReporter());
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-#define EXPECT_CONTAINS(text, part) \
-  EXPECT_NE(std::string(text).find(part), std::string::npos) << "message: " << (text)
 
 TEST(Ingest, ReadsCsvSessionsWithTheirMetadata) {
   Dataset d;
@@ -443,9 +404,16 @@ TEST(IngestRefuses, MissingHdf5Key) {
   WriteHdf5(d.Path("demos.hdf5"), [](hid_t f) {
     PutMatrix(f, "data/demo_0/obs/eef_pos", Ramp(15, 0.1));
   });
-  const std::string e = IngestError(d);
+  IngestOptions named;
+  named.hdf5_key = "joint_pos";
+  const std::string e = IngestError(d, named);
   EXPECT_CONTAINS(e, d.Path("demos.hdf5") + ":data/demo_0/obs/joint_pos");
   EXPECT_CONTAINS(e, "missing HDF5 key 'joint_pos' (ingest.hdf5_key); data/demo_0/obs holds: eef_pos");
+  // The default tries the common names and says which.
+  const std::string automatic = IngestError(d);
+  EXPECT_CONTAINS(automatic, d.Path("demos.hdf5") + ":data/demo_0/obs: holds none of the joint-position "
+                             "keys ingest.hdf5_key = auto tries (robot0_joint_pos, joint_pos");
+  EXPECT_CONTAINS(automatic, "it holds: eef_pos; name the one to read with --set ingest.hdf5_key=KEY");
 }
 
 TEST(IngestRefuses, NanInAnHdf5Session) {

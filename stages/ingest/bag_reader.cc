@@ -1,0 +1,198 @@
+// ROS 1 bags of sensor_msgs/JointState, read through rosbag_storage
+// (bag_file.cc). Joints are matched by name; a session's time is the
+// messages' header stamps, or the bag's receive times where the stamps are
+// absent or do not increase.
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "schemas/error.h"
+#include "schemas/file_io.h"
+#include "schemas/format.h"
+#include "stages/ingest/bag_file.h"
+#include "stages/ingest/ingest.h"
+#include "stages/ingest/input_file.h"
+
+namespace demoplan {
+namespace {
+
+constexpr const char* kJointState = "sensor_msgs/JointState";
+
+std::string TopicList(const std::vector<BagTopic>& topics) {
+  std::string out;
+  for (const auto& t : topics) {
+    out += (out.empty() ? "" : ", ") + Excerpt(t.name) + " (" + Excerpt(t.type) + ", " +
+           Counted(t.messages, "message", "messages") + ")";
+    if (out.size() > 400) return out + ", ...";
+  }
+  return out;
+}
+
+std::string Names(const std::set<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) {
+    out += (out.empty() ? "" : ", ") + Excerpt(n);
+    if (out.size() > 300) return out + ", ...";
+  }
+  return out;
+}
+
+// The bag's topic, checked to carry JointState messages.
+void CheckTopic(const std::string& path, const std::string& topic, const IngestOptions& options) {
+  const std::vector<BagTopic> topics = BagTopics(path, options);
+  if (topics.empty()) throw InputError(path, "the bag holds no messages");
+  const auto it = std::find_if(topics.begin(), topics.end(),
+                               [&](const BagTopic& t) { return t.name == topic; });
+  if (it == topics.end()) {
+    throw InputError(path, "has no topic " + Excerpt(topic) + " (the manifest's `topic:`); it holds " +
+                               TopicList(topics));
+  }
+  if (it->type != kJointState) {
+    throw InputError(path + ":" + topic, "carries " + Excerpt(it->type) + " messages, expected " +
+                                             kJointState);
+  }
+  if (it->messages == 0) throw InputError(path + ":" + topic, "holds no messages");
+}
+
+}  // namespace
+
+std::vector<BagTopic> BagTopics(const std::string& path, const IngestOptions& options) {
+  ingest::CheckSessionFileSize(path, options);
+  std::vector<BagTopic> out;
+  for (auto& t : ingest::ListBagTopics(path, ingest::MaxFileBytes(options))) {
+    out.push_back({std::move(t.name), std::move(t.type), t.messages});
+  }
+  return out;
+}
+
+std::vector<std::string> BagJointNames(const std::string& path, const std::string& topic,
+                                       const IngestOptions& options) {
+  CheckTopic(path, topic, options);
+  std::vector<std::string> names;
+  ingest::ForEachJointState(path, topic, ingest::MaxFileBytes(options),
+                            [&](const ingest::JointStateMessage& m) {
+                              names = m.name;
+                              return names.empty();  // the first that names any joint
+                            });
+  if (names.empty()) throw InputError(path + ":" + topic, "no message names any joint");
+  return names;
+}
+
+SessionLog ReadBagSession(const std::string& path, const std::string& topic,
+                          const std::vector<std::string>& joints, const IngestOptions& options) {
+  CheckTopic(path, topic, options);
+  const std::string where = path + ":" + topic;
+  SessionLog log;
+  log.where = where;
+  log.channels = joints;
+  const bool joints_given = !joints.empty();
+  std::set<std::string> dropped;
+  long skipped = 0;
+  std::vector<double> values, stamps, receives;
+  ingest::ForEachJointState(
+      path, topic, ingest::MaxFileBytes(options), [&](const ingest::JointStateMessage& m) {
+        const std::string at = Place(where, m.number);
+        if (m.position.size() != m.name.size()) {
+          throw InputError(at, "names " + std::to_string(m.name.size()) + " joints and holds " +
+                                   std::to_string(m.position.size()) + " positions");
+        }
+        std::set<std::string> seen;
+        for (const auto& n : m.name) {
+          if (!seen.insert(n).second) throw InputError(at, "names joint '" + Excerpt(n) + "' twice");
+        }
+        if (log.channels.empty()) {
+          if (m.name.empty()) {
+            ++skipped;
+            return true;
+          }
+          if (m.name.size() > static_cast<std::size_t>(options.max_channels)) {
+            throw InputError(at, "names " + WithThousands(static_cast<long long>(m.name.size())) +
+                                     " joints, more than ingest.max_channels = " +
+                                     WithThousands(options.max_channels));
+          }
+          log.channels = m.name;
+        }
+        std::vector<int> index(log.channels.size(), -1);
+        std::size_t found = 0;
+        std::vector<std::string> extra;
+        for (std::size_t i = 0; i < m.name.size(); ++i) {
+          const auto it = std::find(log.channels.begin(), log.channels.end(), m.name[i]);
+          if (it == log.channels.end()) {
+            extra.push_back(m.name[i]);
+          } else {
+            index[it - log.channels.begin()] = static_cast<int>(i);
+            ++found;
+          }
+        }
+        // A message of none of the joints is another device's on the same
+        // topic (a gripper's).
+        if (found == 0) {
+          ++skipped;
+          return true;
+        }
+        dropped.insert(extra.begin(), extra.end());
+        for (std::size_t k = 0; k < index.size(); ++k) {
+          if (index[k] < 0) {
+            throw InputError(at, "lacks joint '" + Excerpt(log.channels[k]) + "', which " +
+                                     (joints_given ? "the dataset's channels name"
+                                                   : "the first message names"));
+          }
+        }
+        if (static_cast<long>(stamps.size()) >= options.max_samples) {
+          throw InputError(at, "the session holds more than ingest.max_samples = " +
+                                   WithThousands(options.max_samples) + " samples");
+        }
+        for (std::size_t k = 0; k < index.size(); ++k) {
+          const double v = m.position[index[k]];
+          if (!std::isfinite(v)) {
+            throw InputError(at, std::string(std::isnan(v) ? "NaN" : "infinite") + " position of joint '" +
+                                     Excerpt(log.channels[k]) + "'");
+          }
+          values.push_back(v);
+        }
+        stamps.push_back(m.stamp_s);
+        receives.push_back(m.receive_s);
+        log.rows.push_back(m.number);
+        return true;
+      });
+  if (stamps.empty()) {
+    throw InputError(where, "no message holds the joints " + Names({log.channels.begin(), log.channels.end()}));
+  }
+  const std::size_t n = stamps.size();
+  // Header stamps are the time the sensor read the joints; the receive time
+  // adds the transport's jitter, so it is only the fallback.
+  std::string fallback;
+  for (std::size_t i = 0; i < n && fallback.empty(); ++i) {
+    if (stamps[i] <= 0) {
+      fallback = "message " + std::to_string(log.rows[i]) + " has no header stamp";
+    } else if (i > 0 && stamps[i] <= stamps[i - 1]) {
+      fallback = "header stamps do not increase at message " + std::to_string(log.rows[i]);
+    }
+  }
+  std::vector<double>& times = fallback.empty() ? stamps : receives;
+  if (!fallback.empty()) {
+    for (std::size_t i = 1; i < n; ++i) {
+      if (receives[i] <= receives[i - 1]) {
+        throw InputError(Place(where, log.rows[i]),
+                         fallback + ", and the bag's receive time repeats here too: no time "
+                                    "stamp orders the samples");
+      }
+    }
+    log.notes.push_back(where + ": " + fallback + "; the session uses the bag's receive times");
+  }
+  if (!dropped.empty()) {
+    log.notes.push_back(where + ": dropped " + Counted(static_cast<long long>(dropped.size()), "joint", "joints") +
+                        " the dataset does not use: " + Names(dropped));
+  }
+  if (skipped > 0) {
+    log.notes.push_back(where + ": skipped " + Counted(skipped, "message", "messages") +
+                        " holding none of the dataset's joints");
+  }
+  log.time_s = Eigen::Map<Eigen::VectorXd>(times.data(), n);
+  log.values = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values.data(), n, log.channels.size());
+  return log;
+}
+
+}  // namespace demoplan
