@@ -37,7 +37,7 @@ demoplan_library(pipeline
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
   SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc cli_simulate.cc cli_assess.cc
-          cli_compare.cc cli_export.cc
+          cli_compare.cc cli_export.cc cli_init.cc
   PUBLIC_LINK demoplan::pipeline demoplan::datasets CLI11::CLI11)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -35,6 +35,7 @@ std::vector<CommandDef> Commands() {
       {"assess", "print the skill assessment of the newest run's demonstrators", SetupAssess},
       {"simulate", "write a synthetic demonstration dataset (wam-touch3, planar-slot, ...)",
        SetupSimulate},
+      {"init", "write the dataset.yaml inferred for a folder of session logs", SetupInit},
   };
 }
 

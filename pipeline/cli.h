@@ -41,6 +41,7 @@ std::function<int()> SetupReport(CLI::App& app);
 std::function<int()> SetupExport(CLI::App& app);
 std::function<int()> SetupSweepTable(CLI::App& app);
 std::function<int()> SetupSimulate(CLI::App& app);
+std::function<int()> SetupInit(CLI::App& app);
 
 // Runs the command line; returns the process exit code.
 int RunCommandLine(int argc, char** argv);

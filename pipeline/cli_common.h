@@ -10,6 +10,11 @@ namespace demoplan {
 std::string DefaultDatasetDir();
 inline constexpr const char* kDefaultWorkdir = "work";
 
+struct RunRequest;
+// For a dataset without dataset.yaml: prints the manifest ingest infers and
+// writes it to <workdir>/dataset.inferred.yaml.
+void ShowInferredManifest(const RunRequest& request);
+
 }  // namespace demoplan
 
 #endif  // DEMOPLAN_PIPELINE_CLI_COMMON_H_

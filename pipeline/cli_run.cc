@@ -92,7 +92,8 @@ std::function<int()> SetupRun(CLI::App& app) {
   request->workdir = kDefaultWorkdir;
   request->jobs = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--dataset", request->dataset_dir,
-                 "dataset folder (with dataset.yaml); default datasets/wam-touch3");
+                 "dataset folder (with dataset.yaml, or session logs to infer one from), or one "
+                 "HDF5 file or ROS bag; default datasets/wam-touch3");
   app.add_option("--workdir", request->workdir, "where the store, run records and report go")
       ->capture_default_str();
   app.add_option("--params", request->params.params_file,
@@ -109,14 +110,20 @@ std::function<int()> SetupRun(CLI::App& app) {
   app.add_flag("--quiet", *quiet, "no progress lines inside stages");
   auto json = std::make_shared<bool>(false);
   app.add_flag("--json", *json, "print the run record (JSON) on standard output");
-  return [request, quiet, json]() {
+  auto pattern = std::make_shared<std::string>();
+  app.add_option("--demonstrator-pattern", *pattern,
+                 "without dataset.yaml: a regular expression whose first group (or match) in a "
+                 "file name is its demonstrator (ingest.demonstrator_pattern)");
+  return [request, quiet, json, pattern]() {
     if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
+    if (!pattern->empty()) request->params.sets.push_back("ingest.demonstrator_pattern=" + *pattern);
     const StageGraph graph = DefaultStageGraph();
     const int count = static_cast<int>(
         request->until.empty() ? graph.stages().size() : graph.Upstream(request->until).size());
     ConsoleObserver observer(count, *quiet, *json ? std::cerr : std::cout);
     std::cerr << "demoplan run: dataset " << request->dataset_dir << ", workdir "
               << request->workdir << "\n";
+    ShowInferredManifest(*request);
     const RunResult result = RunPipeline(graph, *request, observer);
     if (*json) {
       std::cout << result.record.dump(2) << "\n";

@@ -285,9 +285,11 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
   if (needs_dataset) {
     dataset_dir = fs::absolute(request.dataset_dir).lexically_normal().string();
     std::error_code ec;
-    if (!fs::is_directory(dataset_dir, ec)) {
+    // A session file (an HDF5 file, a bag) is a dataset of its own.
+    if (!fs::is_directory(dataset_dir, ec) && !fs::is_regular_file(dataset_dir, ec)) {
       throw InputError(request.dataset_dir,
-                       "no such dataset folder (expected a folder with dataset.yaml)");
+                       "no such dataset folder (expected a folder with dataset.yaml or session "
+                       "logs, or a session file)");
     }
   }
 
@@ -531,7 +533,7 @@ nlohmann::json PipelineStatus(const StageGraph& graph, const RunRequest& request
   const auto previous = store.LatestRunRecord();
   std::error_code ec;
   const std::string dataset_dir = fs::absolute(request.dataset_dir).lexically_normal().string();
-  const bool dataset_known = fs::is_directory(dataset_dir, ec);
+  const bool dataset_known = fs::is_directory(dataset_dir, ec) || fs::is_regular_file(dataset_dir, ec);
   std::map<std::string, std::string> hashes;     // stage -> content hash, when up to date
   std::map<std::string, nlohmann::json> metas;  // stage -> meta, when up to date
   nlohmann::json stages = nlohmann::json::array();

@@ -10,7 +10,7 @@ StageDef IngestStage() {
       [](const StageInputs& in, const IngestOptions& options, Reporter& reporter) {
         return IngestDataset(in.dataset_dir, options, reporter, in.allow_read).ToArtifact();
       },
-      "read dataset.yaml and its CSV / HDF5 sessions, check them, attach "
+      "read dataset.yaml (or infer one) and its CSV / HDF5 / ROS bag sessions, check them, attach "
       "demonstrator, skill and task");
   def.reads_dataset = true;
   def.files = [](const StageFileContext& context) {

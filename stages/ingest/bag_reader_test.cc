@@ -190,6 +190,16 @@ TEST_F(Bags, SeveralBagsPerDemonstratorOnANamedTopic) {
   EXPECT_NEAR(t.sessions[2].q(39, 1), -0.05 * 39, 1e-6);
 }
 
+TEST_F(Bags, ABagAloneIsADatasetWithAnInferredManifest) {
+  Bag(SourceCsv(25), "take.bag", "extra=z");
+  const Trajectories t = IngestDataset(d_.Path("take.bag"), {}, SilentReporter());
+  ASSERT_EQ(t.sessions.size(), 1u);
+  // The first message's joints, in its order.
+  EXPECT_EQ(t.channel_names, (std::vector<std::string>{"a", "b", "z"}));
+  EXPECT_EQ(t.sessions[0].demonstrator, "take");
+  EXPECT_NEAR(t.sessions[0].q(24, 0), 0.1 * 24, 1e-6);
+}
+
 TEST_F(Bags, MissingOrBackwardStampsFallBackToReceiveTimes) {
   const std::string csv = SourceCsv(30);
   Bag(csv, "zero.bag", "stamps=zero", true);

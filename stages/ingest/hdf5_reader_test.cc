@@ -130,6 +130,18 @@ TEST_F(Robomimic, OperatorMasksAreDemonstratorsWithOrderedLevels) {
   }
 }
 
+TEST_F(Robomimic, TheFileAloneIsADatasetWithAnInferredManifest) {
+  Write();
+  const Trajectories t = IngestDataset(d_.Path("can_mh.hdf5"), {}, SilentReporter());
+  ASSERT_EQ(t.sessions.size(), 20u);
+  EXPECT_EQ(t.channel_names, (std::vector<std::string>{"q1", "q2", "q3", "q4", "q5", "q6", "q7"}));
+  EXPECT_EQ(t.processing["demonstrators"], 6);
+  EXPECT_EQ(t.skill_levels, (std::vector<std::string>{"worse", "okay", "better"}));
+  EXPECT_EQ(t.sessions[13].demonstrator, "better_operator_1");
+  EXPECT_EQ(t.sessions[13].skill, "better");
+  EXPECT_EQ(t.sessions[13].id, "can_mh/demo_13");
+}
+
 TEST_F(Robomimic, VariableLengthMaskNamesAndOtherKeys) {
   Write("vlen=1 key=joint_positions");
   Manifest();
