@@ -102,9 +102,44 @@ TEST(Ingest, JointLimitsComeFromTheRobotModel) {
 
 // --- bad input: each names the place ------------------------------------
 
+TEST(Ingest, ChannelsMapToRobotJointsByName) {
+  Dataset d;
+  const std::string urdf = kSource + "/datasets/robots/wam7/wam7.urdf";
+  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + urdf +
+                              "\nchannels:\n  - {name: elbow, joint: wam_j4}\n  - {name: base, "
+                              "joint: wam_j1}\nsessions:\n  - {file: s1.csv, demonstrator: a}\n");
+  d.Write("s1.csv", Csv(20, 0, 0.01, "time,elbow,base"));
+  const Trajectories t = IngestDataset(d.dir(), {}, SilentReporter());
+  EXPECT_EQ(t.channel_names, (std::vector<std::string>{"elbow", "base"}));
+  EXPECT_DOUBLE_EQ(t.lower[0], -0.9);
+  EXPECT_DOUBLE_EQ(t.upper[1], 2.6);
+  EXPECT_EQ(t.processing["channels_are_joints"], true);
+}
+
+TEST(IngestRefuses, AChannelThatNamesNoJointOfTheRobot) {
+  Dataset d;
+  const std::string urdf = kSource + "/datasets/robots/wam7/wam7.urdf";
+  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + urdf +
+                              "\nchannels:\n  - {name: elbow, joint: wam_j4}\n  - {name: base}\n"
+                              "sessions:\n  - {file: s1.csv, demonstrator: a}\n");
+  d.Write("s1.csv", Csv(20, 0, 0.01, "time,elbow,base"));
+  EXPECT_CONTAINS(IngestError(d), d.Path("dataset.yaml") + ":5:5: channel 'base' names no joint "
+                                  "of robot 'wam7' (wam7.urdf); map it with `joint: NAME`");
+  d.Write("dataset.yaml", "name: wam\nchannels:\n  - {name: a, joint: j}\n  - {name: b, joint: j}\n"
+                          "sessions:\n  - {file: s1.csv, demonstrator: a}\n");
+  EXPECT_CONTAINS(IngestError(d), d.Path("dataset.yaml") + ":4:5: joint 'j' is read by two channels");
+}
+
 TEST(IngestRefuses, MissingDatasetFolder) {
   Dataset d;
-  EXPECT_CONTAINS(IngestError(d) , "dataset.yaml: dataset manifest not found");
+  // A folder without dataset.yaml holding no session logs either.
+  EXPECT_CONTAINS(IngestError(d), d.dir() + ": has no dataset.yaml and no session logs");
+  try {
+    IngestDataset(d.Path("no/such/folder"), {}, SilentReporter());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_CONTAINS(e.what(), d.Path("no/such/folder") + ": dataset folder not found");
+  }
 }
 
 TEST(IngestRefuses, MissingSessionFile) {
