@@ -52,8 +52,7 @@ TEST(CliDataset, AFolderOfCsvsRunsWithAnInferredManifest) {
 
   const auto init = Demoplan("init " + Quote(logs) + " --demonstrator-pattern '^([a-z]+[0-9])_'");
   ASSERT_EQ(init.exit_code, 0) << init.output;
-  std::ifstream written(logs / "dataset.yaml");
-  const std::string yaml((std::istreambuf_iterator<char>(written)), std::istreambuf_iterator<char>());
+  const std::string yaml = testing::Slurp((logs / "dataset.yaml").string());
   EXPECT_NE(yaml.find("channels: [wam_j1, wam_j2, wam_j3, wam_j4, wam_j5, wam_j6, wam_j7]"),
             std::string::npos)
       << yaml;
@@ -76,15 +75,13 @@ TEST(CliDataset, ABadLogExitsTwoNamingItWithNothingStored) {
   EXPECT_NE(r.output.find((logs / "zz_broken.bag").string() + ": not a readable ROS bag"),
             std::string::npos)
       << r.output;
+  // No artifact in the store.
   const fs::path store = dir / "w" / "store";
-  EXPECT_TRUE(!fs::exists(store) || fs::is_empty(store) ||
-              fs::recursive_directory_iterator(store) == fs::recursive_directory_iterator() ||
-              [&] {
-                for (const auto& e : fs::recursive_directory_iterator(store)) {
-                  if (e.is_regular_file()) return false;
-                }
-                return true;
-              }());
+  if (fs::exists(store)) {
+    for (const auto& e : fs::recursive_directory_iterator(store)) {
+      EXPECT_FALSE(e.is_regular_file()) << e.path();
+    }
+  }
   fs::remove_all(dir);
 }
 

@@ -67,6 +67,16 @@ std::string Write(const Table& t, const Dialect& d) {
   return out;
 }
 
+// ReadCsvSession's InputError ("" when it reads the file).
+std::string CsvError(const std::string& path) {
+  try {
+    ReadCsvSession(path, IngestOptions{});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(CsvReader, EveryDialectReadsAsTheNumbersWritten) {
   const std::vector<Dialect> dialects = {
       {},
@@ -107,68 +117,33 @@ TEST(CsvReader, QuotedFieldsFollowRfc4180) {
   EXPECT_EQ(log.values(1, 0), 3.0);
   // A quoted name may span lines; rows after it keep their file line.
   const std::string multi = d.Write("m.csv", "time,\"a\nb\",c\n0,1,2\n1,3,4\n2,x,1\n");
-  try {
-    ReadCsvSession(multi, IngestOptions{});
-    FAIL() << "read a row with 'x'";
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), multi + ":5:2: 'x' is not a number");
-  }
+  EXPECT_CONTAINS(CsvError(multi), multi + ":5:2: 'x' is not a number");
 }
 
 TEST(CsvReaderRefuses, AnUnclosedQuoteOrTextAfterIt) {
   Dataset d;
   const std::string open = d.Write("s.csv", "time,a\n0,\"1\n1,2\n");
-  try {
-    ReadCsvSession(open, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), open + ":2:2: a quoted field is not closed");
-  }
+  EXPECT_CONTAINS(CsvError(open), open + ":2:2: a quoted field is not closed");
   const std::string after = d.Write("t.csv", "time,a\n0,\"1\"x\n");
-  try {
-    ReadCsvSession(after, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), after + ":2:2: text after a quoted field's closing quote");
-  }
+  EXPECT_CONTAINS(CsvError(after), after + ":2:2: text after a quoted field's closing quote");
 }
 
 TEST(CsvReaderRefuses, ACommaDecimalSeparatorSayingSo) {
   Dataset d;
   const std::string semicolon = d.Write("s.csv", "time;a\n0;1\n0,5;2,25\n");
-  try {
-    ReadCsvSession(semicolon, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), semicolon + ":3:1: '0,5' has a comma as its decimal separator");
-  }
+  EXPECT_CONTAINS(CsvError(semicolon), semicolon + ":3:1: '0,5' has a comma as its decimal separator");
   const std::string quoted = d.Write("q.csv", "time,a\n0,1\n1,\"2,25\"\n");
-  try {
-    ReadCsvSession(quoted, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), quoted + ":3:2: '2,25' has a comma as its decimal separator");
-  }
+  EXPECT_CONTAINS(CsvError(quoted), quoted + ":3:2: '2,25' has a comma as its decimal separator");
 }
 
 TEST(CsvReaderRefuses, Utf16AndBadValuesWithTheirPlace) {
   Dataset d;
   const std::string utf16 = d.Write("u.csv", std::string("\xFF\xFEt\0i\0", 6));
-  try {
-    ReadCsvSession(utf16, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), utf16 + ": UTF-16 text");
-  }
+  EXPECT_CONTAINS(CsvError(utf16), utf16 + ": UTF-16 text");
   // The byte-order mark is not part of the first name, and the places of
   // a tab-separated file are those of its lines and fields.
   const std::string tabs = d.Write("t.csv", "\xEF\xBB\xBFtime\ta\tb\n0\t1\t2\n1\t3\n");
-  try {
-    ReadCsvSession(tabs, IngestOptions{});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), tabs + ":3:3: row has 2 columns, the header 3");
-  }
+  EXPECT_CONTAINS(CsvError(tabs), tabs + ":3:3: row has 2 columns, the header 3");
 }
 
 TEST(Ingest, QuotedSemicolonSessionsIngestAsCommaOnes) {

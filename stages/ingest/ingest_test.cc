@@ -85,30 +85,31 @@ TEST(Ingest, ChannelsMayComeFromTheFirstSession) {
   EXPECT_EQ(t.channel_names, (std::vector<std::string>{"a", "b"}));
 }
 
+const std::string kWam7 = kSource + "/datasets/robots/wam7/wam7.urdf";
+
+// A dataset of the WAM with one session: `channels` as dataset.yaml writes
+// them, `header` the CSV's.
+void WriteWam(const Dataset& d, const std::string& channels, const std::string& header) {
+  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + kWam7 + "\nchannels:" + channels +
+                              "\nsessions:\n  - {file: s1.csv, demonstrator: a}\n");
+  d.Write("s1.csv", Csv(20, 0, 0.01, header));
+}
+
 TEST(Ingest, JointLimitsComeFromTheRobotModel) {
   Dataset d;
-  const std::string urdf = kSource + "/datasets/robots/wam7/wam7.urdf";
-  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + urdf +
-                              "\nchannels: [wam_j4, wam_j1]\nsessions:\n  - {file: s1.csv, "
-                              "demonstrator: a}\n");
-  d.Write("s1.csv", Csv(20, 0, 0.01, "time,wam_j4,wam_j1"));
+  WriteWam(d, " [wam_j4, wam_j1]", "time,wam_j4,wam_j1");
   const Trajectories t = IngestDataset(d.dir(), {}, SilentReporter());
-  EXPECT_EQ(t.robot_urdf, urdf);
+  EXPECT_EQ(t.robot_urdf, kWam7);
   EXPECT_DOUBLE_EQ(t.lower[0], -0.9);
   EXPECT_DOUBLE_EQ(t.upper[0], 3.1);
   EXPECT_DOUBLE_EQ(t.upper[1], 2.6);
   EXPECT_DOUBLE_EQ(t.velocity_limit[1], 2.0);
 }
 
-// --- bad input: each names the place ------------------------------------
-
 TEST(Ingest, ChannelsMapToRobotJointsByName) {
   Dataset d;
-  const std::string urdf = kSource + "/datasets/robots/wam7/wam7.urdf";
-  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + urdf +
-                              "\nchannels:\n  - {name: elbow, joint: wam_j4}\n  - {name: base, "
-                              "joint: wam_j1}\nsessions:\n  - {file: s1.csv, demonstrator: a}\n");
-  d.Write("s1.csv", Csv(20, 0, 0.01, "time,elbow,base"));
+  WriteWam(d, "\n  - {name: elbow, joint: wam_j4}\n  - {name: base, joint: wam_j1}",
+           "time,elbow,base");
   const Trajectories t = IngestDataset(d.dir(), {}, SilentReporter());
   EXPECT_EQ(t.channel_names, (std::vector<std::string>{"elbow", "base"}));
   EXPECT_DOUBLE_EQ(t.lower[0], -0.9);
@@ -116,13 +117,11 @@ TEST(Ingest, ChannelsMapToRobotJointsByName) {
   EXPECT_EQ(t.processing["channels_are_joints"], true);
 }
 
+// --- bad input: each names the place ------------------------------------
+
 TEST(IngestRefuses, AChannelThatNamesNoJointOfTheRobot) {
   Dataset d;
-  const std::string urdf = kSource + "/datasets/robots/wam7/wam7.urdf";
-  d.Write("dataset.yaml", "name: wam\nrobot_urdf: " + urdf +
-                              "\nchannels:\n  - {name: elbow, joint: wam_j4}\n  - {name: base}\n"
-                              "sessions:\n  - {file: s1.csv, demonstrator: a}\n");
-  d.Write("s1.csv", Csv(20, 0, 0.01, "time,elbow,base"));
+  WriteWam(d, "\n  - {name: elbow, joint: wam_j4}\n  - {name: base}", "time,elbow,base");
   EXPECT_CONTAINS(IngestError(d), d.Path("dataset.yaml") + ":5:5: channel 'base' names no joint "
                                   "of robot 'wam7' (wam7.urdf); map it with `joint: NAME`");
   d.Write("dataset.yaml", "name: wam\nchannels:\n  - {name: a, joint: j}\n  - {name: b, joint: j}\n"
