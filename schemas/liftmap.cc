@@ -22,8 +22,18 @@ Artifact LiftMapData::ToArtifact() const {
   a.meta()["embedding"] = embedding;
   a.meta()["dimension"] = dimension;
   a.meta()["merge_distance"] = merge_distance;
+  a.PutStrings("sessions/ids", session_ids);
+  a.PutInts("sessions/offsets", session_offsets);
+  a.PutInts("sessions/points", session_points);
+  a.PutDoubles("sessions/logged_distance", logged_distance);
   a.meta()["project_k"] = project_k;
-  a.meta()["project_reg"] = project_reg;
+  a.meta()["kernel_k"] = kernel_k;
+  a.meta()["branch_width"] = branch_width;
+  a.meta()["stretch"] = stretch;
+  a.meta()["sample_spacing"] = sample_spacing;
+  a.meta()["largest_step"] = largest_step;
+  a.meta()["start_tolerance"] = start_tolerance;
+  a.meta()["tolerance_rule"] = tolerance_rule;
   a.meta()["triangulation"] =
       "CGAL Delaunay_triangulation_2, exact predicates; rebuilt on load from vertices/coords";
   a.meta()["summary"] = summary;
@@ -39,7 +49,17 @@ LiftMapData LiftMapData::FromArtifact(const Artifact& a) {
   d.dimension = a.meta().at("dimension").get<int>();
   d.merge_distance = a.meta().at("merge_distance").get<double>();
   d.project_k = a.meta().at("project_k").get<int>();
-  d.project_reg = a.meta().at("project_reg").get<double>();
+  d.kernel_k = a.meta().at("kernel_k").get<int>();
+  d.branch_width = a.meta().at("branch_width").get<double>();
+  d.stretch = a.meta().at("stretch").get<double>();
+  d.sample_spacing = a.meta().at("sample_spacing").get<double>();
+  d.largest_step = a.meta().at("largest_step").get<double>();
+  d.start_tolerance = a.meta().at("start_tolerance").get<double>();
+  d.tolerance_rule = a.meta().value("tolerance_rule", "");
+  d.session_ids = a.GetStrings("sessions/ids");
+  d.session_offsets = a.GetInts("sessions/offsets");
+  d.session_points = a.GetInts("sessions/points");
+  d.logged_distance = a.GetDoubles("sessions/logged_distance");
   d.summary = a.meta().value("summary", "");
   d.point_coords = a.GetMatrix("points/coords");
   d.point_configurations = a.GetMatrix("points/configurations");
@@ -62,7 +82,16 @@ LiftMapData LiftMapData::FromArtifact(const Artifact& a) {
             static_cast<std::int64_t>(d.point_row.size()) == n &&
             static_cast<std::int64_t>(d.vertex_of_point.size()) == n &&
             static_cast<std::int64_t>(d.vertex_members.size()) == v && v > 0 &&
-            d.dimension >= 0 && d.dimension <= 2 && d.project_k >= 1;
+            d.dimension >= 0 && d.dimension <= 2 && d.project_k >= 1 && d.kernel_k >= 1 &&
+            !d.session_offsets.empty() && d.session_offsets.front() == 0 &&
+            d.session_offsets.back() == n &&
+            d.session_offsets.size() == d.session_ids.size() + 1 &&
+            d.logged_distance.size() == d.session_ids.size() &&
+            static_cast<std::int64_t>(d.session_points.size()) == n;
+  for (std::size_t s = 0; ok && s + 1 < d.session_offsets.size(); ++s) {
+    ok = d.session_offsets[s] <= d.session_offsets[s + 1];
+  }
+  for (std::int64_t p : d.session_points) ok = ok && p >= 0 && p < n;
   for (std::int64_t p : d.vertex_of_point) ok = ok && p >= 0 && p < v;
   for (const auto& t : d.triangles) {
     for (std::int32_t i : t) ok = ok && i >= 0 && i < v;

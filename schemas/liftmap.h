@@ -50,16 +50,40 @@ struct LiftMapData {
   // Planning-space points closer than this (absolute, planning units) were
   // merged into one vertex.
   double merge_distance = 0.0;
-  // project(): neighbours and Tikhonov regularisation (fraction of the
-  // local Gram matrix's trace) of the reconstruction weights.
-  int project_k = 8;
-  double project_reg = 1e-3;
+  // Every session's embedded path: session_points[session_offsets[s] ..
+  // session_offsets[s+1]) are its points (indices into points) in time
+  // order. logged_distance[s]: the largest distance (channel units) from a
+  // logged sample of the session (before denoising) to the demonstrated
+  // paths; 0 when the logged samples were not given.
+  std::vector<std::string> session_ids;
+  std::vector<std::int64_t> session_offsets{0};
+  std::vector<std::int64_t> session_points;
+  std::vector<double> logged_distance;
+
+  // Joint-space steps between consecutive samples of a session: median and
+  // largest (channel units).
+  double sample_spacing = 0.0;
+  double largest_step = 0.0;
+  // A start configuration within this distance of the demonstrated paths is
+  // a demonstrated one (channel units), and how it was derived.
+  double start_tolerance = 0.0;
+  std::string tolerance_rule;
+
+  // project(): samples searched; the branch lift's neighbours and gate width.
+  int project_k = 16;
+  int kernel_k = 16;
+  double branch_width = 0.0;
+  // Joint-space distance per planning-space distance along the
+  // demonstrations (90th percentile): two configurations on one branch are
+  // at most about this times their planning-space distance apart.
+  double stretch = 0.0;
 
   std::string summary;
 
   int points() const { return static_cast<int>(point_coords.rows()); }
   int vertices() const { return static_cast<int>(vertex_coords.rows()); }
   int channels() const { return static_cast<int>(point_configurations.cols()); }
+  int sessions() const { return static_cast<int>(session_ids.size()); }
 
   Artifact ToArtifact() const;
   // Checks the sizes agree; throws InputError naming the artifact otherwise.

@@ -31,6 +31,10 @@ Artifact SafeSet::ToArtifact() const {
   WritePlanningGrid(a, grid);
   a.PutBytes("safe", safe, {grid.ny, grid.nx});
   a.PutBytes("liftable", liftable, {grid.ny, grid.nx});
+  // A safe set made by hand (tests, figures) may leave `demonstrated` empty.
+  a.PutBytes("demonstrated",
+             demonstrated.empty() ? std::vector<std::uint8_t>(safe.size(), 0) : demonstrated,
+             {grid.ny, grid.nx});
   a.PutMatrix("demos/points", demos.points);
   a.PutInts("demos/offsets", demos.offsets);
   a.PutStrings("demos/session_id", demos.session_ids);
@@ -69,8 +73,10 @@ SafeSet SafeSet::FromArtifact(const Artifact& a) {
   s.grid = ReadPlanningGrid(a);
   s.safe = a.GetBytes("safe");
   s.liftable = a.GetBytes("liftable");
+  s.demonstrated = a.GetBytes("demonstrated");
   if (static_cast<int>(s.safe.size()) != s.grid.cells() ||
-      static_cast<int>(s.liftable.size()) != s.grid.cells()) {
+      static_cast<int>(s.liftable.size()) != s.grid.cells() ||
+      static_cast<int>(s.demonstrated.size()) != s.grid.cells()) {
     throw InputError(a.source(), "safe/liftable do not match the grid's " +
                                      std::to_string(s.grid.cells()) + " cells");
   }

@@ -66,6 +66,12 @@ struct SafeSet {
   PlanningGrid grid;
   std::vector<std::uint8_t> safe;        // per cell, 1 = safe
   std::vector<std::uint8_t> liftable;    // per cell, 1 = centre inside the triangulation
+                                         // or the cell demonstrated
+  // Per cell, 1 = a demonstration's embedded path crosses the cell or passes
+  // within one cell of it: safe under every model (the demonstrated
+  // configurations there are known free), so the safe area contains the
+  // demonstrations and each connects its start to its end.
+  std::vector<std::uint8_t> demonstrated;
   PlanningDemos demos;                   // the embedded demonstrations
   double radius = 0.0;                   // ball radius used (ball model), planning units
   // What it cost and what it found: seconds, cells checked, collision

@@ -13,6 +13,7 @@
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <Eigen/Cholesky>
+#include <Eigen/Dense>
 #include <nanoflann.hpp>
 
 #include "schemas/error.h"
@@ -35,8 +36,17 @@ bool LiftOptions::Check(std::string* error) const {
     *error = "lift.project_k = " + std::to_string(project_k) + ": must be >= 1";
     return false;
   }
-  if (!(project_reg > 0.0)) {
-    *error = "lift.project_reg = " + std::to_string(project_reg) + ": must be > 0";
+  if (kernel_k < 1) {
+    *error = "lift.kernel_k = " + std::to_string(kernel_k) + ": must be >= 1";
+    return false;
+  }
+  if (!(branch_width >= 0.0)) {
+    *error = "lift.branch_width = " + std::to_string(branch_width) + ": must be >= 0";
+    return false;
+  }
+  if (!(start_tolerance_factor >= 1.0)) {
+    *error = "lift.start_tolerance_factor = " + std::to_string(start_tolerance_factor) +
+             ": must be >= 1 (below 1 some logged samples would not count as demonstrated)";
     return false;
   }
   return true;
@@ -51,11 +61,25 @@ const ParamTable<LiftOptions>& LiftParams() {
                   "planning-space points closer than this fraction of the planning space's "
                   "extent become one vertex, their configurations averaged")
           .Int("project_k", &LiftOptions::project_k, 1, 1000,
-               "configuration-space neighbours used to project a configuration into the "
-               "planning space")
-          .Double("project_reg", &LiftOptions::project_reg, 1e-12, 10.0,
-                  "regularisation of the projection's reconstruction weights, as a fraction "
-                  "of the local Gram matrix's trace (LLE)");
+               "demonstration samples nearest a configuration whose segments are searched "
+               "for the nearest point of the demonstrated paths (the configuration's place "
+               "in the planning space is that point's place on its session's embedded path)")
+          .Int("kernel_k", &LiftOptions::kernel_k, 1, 1000,
+               "branch lift: planning-space neighbours whose configurations are averaged "
+               "(biweight kernel reaching the next neighbour)")
+          .Double("branch_width", &LiftOptions::branch_width, 0.0, 1e9,
+                  "branch lift: width (channel units) of the Gaussian gate on how much farther a "
+                  "neighbour's configuration is from the previous lifted one than its "
+                  "planning-space distance allows on one branch (times the map's stretch, the "
+                  "90th percentile of joint-space over planning-space step along the "
+                  "demonstrations), so that a lifted path keeps to its branch of the "
+                  "one-to-many map; 0: four times the median joint-space step between "
+                  "consecutive samples")
+          .Double("start_tolerance_factor", &LiftOptions::start_tolerance_factor, 1.0, 1000.0,
+                  "a start configuration counts as demonstrated within this many times the "
+                  "larger of (the largest distance from any logged sample, before denoising, "
+                  "to the demonstrated paths) and (the median joint-space step between "
+                  "consecutive samples); plan.start_tolerance > 0 overrides it");
   return table;
 }
 
@@ -162,6 +186,9 @@ struct LiftMap::Index {
   std::unique_ptr<KdTree> vertex_tree;
   PointCloud configuration_cloud;
   std::unique_ptr<KdTree> configuration_tree;
+  // Point -> its session and its index on the session's path.
+  std::vector<int> session_of_point;
+  std::vector<int> position_of_point;
 };
 
 LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_unique<Index>()) {
@@ -183,6 +210,15 @@ LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_un
   index_->configuration_tree = std::make_unique<KdTree>(
       static_cast<int>(data_.channels()), index_->configuration_cloud,
       nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  index_->session_of_point.assign(static_cast<std::size_t>(data_.points()), -1);
+  index_->position_of_point.assign(static_cast<std::size_t>(data_.points()), -1);
+  for (int s = 0; s < data_.sessions(); ++s) {
+    for (auto k = data_.session_offsets[s]; k < data_.session_offsets[s + 1]; ++k) {
+      const auto p = static_cast<std::size_t>(data_.session_points[k]);
+      index_->session_of_point[p] = s;
+      index_->position_of_point[p] = static_cast<int>(k - data_.session_offsets[s]);
+    }
+  }
 }
 
 LiftMap LiftMap::FromArtifact(const Artifact& artifact) {
@@ -216,8 +252,38 @@ std::optional<Location> LiftMap::Locate(const Eigen::Vector2d& point) const {
   int li = 0;
   const CgalPoint p(point.x(), point.y());
   Delaunay::Face_handle f = dt.locate(p, type, li, start->face());
-  if (type == Delaunay::OUTSIDE_CONVEX_HULL || type == Delaunay::OUTSIDE_AFFINE_HULL) {
-    return std::nullopt;
+  if (type == Delaunay::OUTSIDE_AFFINE_HULL) return std::nullopt;
+  if (type == Delaunay::OUTSIDE_CONVEX_HULL) {
+    // A point on a hull edge up to rounding (a place on a demonstration's
+    // path along the hull, interpolated) lies on that edge: interpolating
+    // between its two demonstrated configurations is no extrapolation.
+    if (dt.dimension() != 2) return std::nullopt;
+    const double extent = (data_.vertex_coords.colwise().maxCoeff() -
+                           data_.vertex_coords.colwise().minCoeff()).norm();
+    const double slack2 = std::pow(1e-9 * extent, 2);
+    std::optional<Location> best;
+    double best2 = slack2;
+    auto face = dt.incident_faces(start);
+    const auto done = face;
+    do {
+      if (!dt.is_infinite(face)) continue;
+      const int inf = face->index(dt.infinite_vertex());
+      const int a = face->vertex((inf + 1) % 3)->info();
+      const int b = face->vertex((inf + 2) % 3)->info();
+      const Eigen::Vector2d pa = data_.vertex_coords.row(a).transpose();
+      const Eigen::Vector2d pb = data_.vertex_coords.row(b).transpose();
+      const auto sw = SegmentWeights(pa, pb, point);
+      const double d2 = (sw[0] * pa + sw[1] * pb - point).squaredNorm();
+      if (d2 <= best2) {
+        best2 = d2;
+        Location at;
+        at.triangle = face->neighbor(inf)->info();
+        at.vertices = {a, b, -1};
+        at.weights = {sw[0], sw[1], 0.0};
+        best = at;
+      }
+    } while (++face != done);
+    return best;
   }
   if (type == Delaunay::VERTEX) {
     const Delaunay::Vertex_handle v = f->vertex(li);
@@ -323,41 +389,249 @@ Projection LiftMap::Project(const Eigen::VectorXd& q) const {
   const auto found = index_->configuration_tree->knnSearch(q.data(), static_cast<std::size_t>(k),
                                                            ids.data(), dist2.data());
   ids.resize(found);
-  dist2.resize(found);
-
   Projection projection;
   projection.nearest_distance = std::sqrt(dist2.front());
-  if (dist2.front() == 0.0) {
-    // A demonstration configuration: its correspondence is known exactly.
-    projection.point = data_.point_coords.row(ids.front()).transpose();
-    projection.neighbours = {static_cast<int>(ids.front())};
-    projection.weights = {1.0};
-    return projection;
+  // The nearest point of the demonstrated paths: on a segment next to one of
+  // the nearest samples (the nearest point of a polyline lies on a segment
+  // whose nearer end is among the nearest samples, but for pathological
+  // spacing; the candidates make that margin).
+  double best2 = std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd& configs = data_.point_configurations;
+  for (const std::uint32_t id : ids) {
+    const int s = index_->session_of_point[id];
+    const int pos = index_->position_of_point[id];
+    const std::int64_t base = data_.session_offsets[s];
+    const int length = static_cast<int>(data_.session_offsets[s + 1] - base);
+    const auto consider = [&](int seg) {
+      const auto a = data_.session_points[base + seg];
+      const auto b = data_.session_points[base + std::min(seg + 1, length - 1)];
+      const Eigen::VectorXd ab = (configs.row(b) - configs.row(a)).transpose();
+      const double len2 = ab.squaredNorm();
+      const double t = len2 > 0.0
+                           ? std::clamp((q - configs.row(a).transpose()).dot(ab) / len2, 0.0, 1.0)
+                           : 0.0;
+      const Eigen::VectorXd at = configs.row(a).transpose() + t * ab;
+      const double d2 = (q - at).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        projection.session = s;
+        projection.position = seg + t;
+        projection.on_path = at;
+        projection.point = data_.point_coords.row(a).transpose() +
+                           t * (data_.point_coords.row(b) - data_.point_coords.row(a)).transpose();
+      }
+    };
+    if (pos > 0) consider(pos - 1);
+    consider(std::min(pos, std::max(length - 2, 0)));
   }
-  // Roweis & Saul 2000: minimise |q - sum_j w_j q_j|^2 subject to sum w = 1,
-  // with the local Gram matrix regularised by reg * trace.
-  const int n = static_cast<int>(ids.size());
-  Eigen::MatrixXd z(n, channels());
-  for (int j = 0; j < n; ++j) z.row(j) = data_.point_configurations.row(ids[j]) - q.transpose();
-  Eigen::MatrixXd gram = z * z.transpose();
-  const double trace = gram.trace();
-  gram.diagonal().array() += data_.project_reg * (trace > 0.0 ? trace : 1.0);
-  Eigen::VectorXd w = gram.ldlt().solve(Eigen::VectorXd::Ones(n));
-  w /= w.sum();
-
-  Eigen::VectorXd reconstruction = Eigen::VectorXd::Zero(channels());
-  for (int j = 0; j < n; ++j) {
-    projection.point += w(j) * data_.point_coords.row(ids[j]).transpose();
-    reconstruction += w(j) * data_.point_configurations.row(ids[j]).transpose();
-    projection.neighbours.push_back(static_cast<int>(ids[j]));
-    projection.weights.push_back(w(j));
-  }
-  projection.residual = (q - reconstruction).norm();
+  projection.residual = std::sqrt(best2);
   return projection;
 }
 
+Eigen::VectorXd LiftMap::LiftOnBranch(const Eigen::Vector2d& point,
+                                      const Eigen::VectorXd& reference) const {
+  return KernelLift(point, &reference);
+}
+
+Eigen::VectorXd LiftMap::LiftOnDominantBranch(const Eigen::Vector2d& point) const {
+  Eigen::VectorXd q = KernelLift(point, nullptr);
+  for (int step = 0; step < 5; ++step) q = KernelLift(point, &q);
+  return q;
+}
+
+Eigen::VectorXd LiftMap::KernelLift(const Eigen::Vector2d& point,
+                                    const Eigen::VectorXd* reference) const {
+  const int k = std::min(data_.kernel_k + 1, data_.vertices());
+  std::vector<std::uint32_t> ids(static_cast<std::size_t>(k));
+  std::vector<double> dist2(static_cast<std::size_t>(k));
+  const auto found =
+      index_->vertex_tree->knnSearch(point.data(), static_cast<std::size_t>(k), ids.data(),
+                                     dist2.data());
+  const auto& configs = data_.vertex_configurations;
+  // Support of the biweight: the distance of the neighbour after the
+  // kernel_k nearest, so that a point entering the neighbourhood enters at
+  // weight 0 (continuity). With fewer vertices, every vertex at a weight.
+  const bool all = static_cast<int>(found) <= data_.kernel_k;
+  const std::size_t used = all ? found : found - 1;
+  const double support2 = all ? 4.0 * dist2[found - 1] : dist2[found - 1];
+  std::vector<double> w(used, 1.0), gap2(used, 0.0);
+  double nearest_gap2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < used; ++i) {
+    if (support2 > 0.0) {
+      const double r2 = dist2[i] / support2;
+      w[i] = r2 < 1.0 ? (1.0 - r2) * (1.0 - r2) : 0.0;
+    }
+    if (reference != nullptr) {
+      // How far the neighbour's configuration is from the reference beyond
+      // what its distance in the plane allows on one branch (the map's
+      // stretch along the demonstrations): a neighbour on another branch is
+      // close in the plane but far in joint space.
+      const double excess = (configs.row(ids[i]).transpose() - *reference).norm() -
+                            data_.stretch * std::sqrt(dist2[i]);
+      gap2[i] = excess > 0.0 ? excess * excess : 0.0;
+    }
+    if (w[i] > 0.0) nearest_gap2 = std::min(nearest_gap2, gap2[i]);
+  }
+  const double width2 =
+      reference != nullptr ? 2.0 * data_.branch_width * data_.branch_width : 0.0;
+  // Local linear regression (Cleveland & Devlin 1988, LOESS) with these
+  // weights: q(x) = a + B (x_i - x) fitted by weighted least squares, the
+  // lift being a. Unlike the weighted mean it interpolates across the gap
+  // between two demonstrations and reproduces affine maps exactly (like the
+  // paper's barycentric weights). A small ridge on B keeps it defined where
+  // the neighbours are collinear (a thin strip), where it falls back to the
+  // weighted mean across the strip.
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  std::vector<double> weight(used, 0.0);
+  for (std::size_t i = 0; i < used; ++i) {
+    if (w[i] <= 0.0) continue;
+    // Relative to the nearest branch, so that a far reference does not
+    // underflow every weight.
+    const double gate = width2 > 0.0 ? std::exp(-(gap2[i] - nearest_gap2) / width2) : 1.0;
+    weight[i] = w[i] * gate;
+    const Eigen::Vector3d u(1.0, data_.vertex_coords(ids[i], 0) - point.x(),
+                            data_.vertex_coords(ids[i], 1) - point.y());
+    normal += weight[i] * u * u.transpose();
+  }
+  if (!(normal(0, 0) > 0.0)) return configs.row(ids[0]).transpose();
+  const double ridge = 1e-3 * (normal(1, 1) + normal(2, 2)) + 1e-300;
+  normal(1, 1) += ridge;
+  normal(2, 2) += ridge;
+  const Eigen::Vector3d e = normal.ldlt().solve(Eigen::Vector3d::UnitX());
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(channels());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < used; ++i) {
+    if (weight[i] <= 0.0) continue;
+    const double l = weight[i] * (e(0) + e(1) * (data_.vertex_coords(ids[i], 0) - point.x()) +
+                                  e(2) * (data_.vertex_coords(ids[i], 1) - point.y()));
+    q += l * configs.row(ids[i]).transpose();
+    sum += l;
+  }
+  if (!(std::abs(sum) > 0.0) || !q.allFinite()) return configs.row(ids[0]).transpose();
+  return q / sum;
+}
+
+Eigen::VectorXd LiftMap::NearestConfiguration(const Eigen::Vector2d& point) const {
+  std::uint32_t nearest = 0;
+  double dist2 = 0.0;
+  index_->vertex_tree->knnSearch(point.data(), 1, &nearest, &dist2);
+  return data_.vertex_configurations.row(nearest).transpose();
+}
+
+bool LiftMap::NearDemonstration(const Eigen::Vector2d& point, double reach) const {
+  if (!point.allFinite()) return false;
+  std::uint32_t nearest = 0;
+  double dist2 = 0.0;
+  index_->vertex_tree->knnSearch(point.data(), 1, &nearest, &dist2);
+  return dist2 <= reach * reach;
+}
+
+namespace {
+
+// The sessions' embedded paths: for every session with embedded points, the
+// points in time order.
+void RecordSessionPaths(const Trajectories& trajectories, LiftMapData* d) {
+  const std::vector<int> session_of_row = trajectories.SessionOfSample();
+  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> by_session(
+      trajectories.sessions.size());
+  for (int i = 0; i < d->points(); ++i) {
+    const auto row = d->point_row[static_cast<std::size_t>(i)];
+    by_session[static_cast<std::size_t>(session_of_row[row])].push_back({row, i});
+  }
+  d->session_ids.clear();
+  d->session_offsets.assign(1, 0);
+  d->session_points.clear();
+  for (std::size_t s = 0; s < by_session.size(); ++s) {
+    auto& points = by_session[s];
+    if (points.empty()) continue;
+    std::sort(points.begin(), points.end());
+    d->session_ids.push_back(trajectories.sessions[s].id);
+    for (const auto& [row, i] : points) d->session_points.push_back(i);
+    d->session_offsets.push_back(static_cast<std::int64_t>(d->session_points.size()));
+  }
+  std::vector<double> steps;
+  for (int s = 0; s < d->sessions(); ++s) {
+    for (auto k = d->session_offsets[s] + 1; k < d->session_offsets[s + 1]; ++k) {
+      steps.push_back((d->point_configurations.row(d->session_points[k]) -
+                       d->point_configurations.row(d->session_points[k - 1]))
+                          .norm());
+    }
+  }
+  std::vector<double> stretch;
+  for (int s = 0; s < d->sessions(); ++s) {
+    for (auto k = d->session_offsets[s] + 1; k < d->session_offsets[s + 1]; ++k) {
+      const auto a = d->session_points[k - 1], b = d->session_points[k];
+      const double planar = (d->point_coords.row(b) - d->point_coords.row(a)).norm();
+      if (planar > 0.0) {
+        stretch.push_back((d->point_configurations.row(b) - d->point_configurations.row(a)).norm() /
+                          planar);
+      }
+    }
+  }
+  if (!stretch.empty()) {
+    auto at = stretch.begin() + static_cast<std::ptrdiff_t>(0.9 * (stretch.size() - 1));
+    std::nth_element(stretch.begin(), at, stretch.end());
+    d->stretch = *at;
+  }
+  if (!steps.empty()) {
+    d->largest_step = *std::max_element(steps.begin(), steps.end());
+    auto middle = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+    std::nth_element(steps.begin(), middle, steps.end());
+    d->sample_spacing = *middle;
+  }
+}
+
+// How far each session's logged samples (before denoising) lie from its
+// embedded path: for a sample at time t, the nearest point of the path's
+// segments around t (the denoised samples keep the logged clock). An upper
+// bound on the distance to the nearest demonstrated path, which is what a
+// start is measured by.
+void MeasureLoggedDistances(const Trajectories& denoised, const Trajectories& logged,
+                            LiftMapData* d) {
+  d->logged_distance.assign(static_cast<std::size_t>(d->sessions()), 0.0);
+  std::map<std::string, const Session*> raw;
+  for (const Session& s : logged.sessions) raw[s.id] = &s;
+  const std::vector<int> offsets = denoised.SessionOffsets();
+  const std::vector<int> session_of_row = denoised.SessionOfSample();
+  const auto& configs = d->point_configurations;
+  for (int s = 0; s < d->sessions(); ++s) {
+    const auto it = raw.find(d->session_ids[s]);
+    if (it == raw.end() || it->second->q.cols() != d->channels()) continue;
+    const Session& log = *it->second;
+    const std::int64_t base = d->session_offsets[s];
+    const int length = static_cast<int>(d->session_offsets[s + 1] - base);
+    std::vector<double> time(static_cast<std::size_t>(length));
+    for (int j = 0; j < length; ++j) {
+      const auto row = d->point_row[d->session_points[base + j]];
+      const Session& session = denoised.sessions[session_of_row[row]];
+      time[j] = session.time_s(row - offsets[session_of_row[row]]);
+    }
+    double largest = 0.0;
+    for (Eigen::Index i = 0; i < log.q.rows(); ++i) {
+      const Eigen::VectorXd q = log.q.row(i).transpose();
+      const int at = static_cast<int>(std::upper_bound(time.begin(), time.end(), log.time_s(i)) -
+                                      time.begin());
+      double best2 = std::numeric_limits<double>::infinity();
+      for (int j = std::max(0, at - 4); j <= std::min(length - 1, at + 3); ++j) {
+        const Eigen::VectorXd a = configs.row(d->session_points[base + j]).transpose();
+        const Eigen::VectorXd b =
+            configs.row(d->session_points[base + std::min(j + 1, length - 1)]).transpose();
+        const Eigen::VectorXd ab = b - a;
+        const double len2 = ab.squaredNorm();
+        const double t = len2 > 0.0 ? std::clamp((q - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+        best2 = std::min(best2, (q - a - t * ab).squaredNorm());
+      }
+      largest = std::max(largest, std::sqrt(best2));
+    }
+    d->logged_distance[s] = largest;
+  }
+}
+
+}  // namespace
+
 LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& trajectories,
-                         const LiftOptions& options, Reporter& reporter) {
+                         const Trajectories* logged, const LiftOptions& options,
+                         Reporter& reporter) {
   const MethodEmbedding& method = [&]() -> const MethodEmbedding& {
     auto it = embeddings.methods.find(options.planning_embedding);
     if (it == embeddings.methods.end()) {
@@ -387,7 +661,7 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
   d.embedding = options.planning_embedding;
   d.channel_names = trajectories.channel_names;
   d.project_k = options.project_k;
-  d.project_reg = options.project_reg;
+  d.kernel_k = options.kernel_k;
   d.point_coords = method.coords.leftCols(2);
   d.point_configurations.resize(n, stacked.cols());
   d.point_row = method.point_index;
@@ -463,6 +737,28 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
   } else if (d.dimension == 0) {
     summary += "; all points coincide: only that point lifts";
     reporter.Warn("lift: every planning-space point coincides; only that point lifts");
+  }
+  reporter.Progress(0.7, "measuring the logged samples against the demonstrated paths");
+  RecordSessionPaths(trajectories, &d);
+  d.logged_distance.assign(static_cast<std::size_t>(d.sessions()), 0.0);
+  if (logged != nullptr) MeasureLoggedDistances(trajectories, *logged, &d);
+  d.branch_width = options.branch_width > 0.0 ? options.branch_width : 4.0 * d.sample_spacing;
+  const double logged_largest =
+      d.logged_distance.empty() ? 0.0
+                                : *std::max_element(d.logged_distance.begin(), d.logged_distance.end());
+  d.start_tolerance = options.start_tolerance_factor * std::max(logged_largest, d.sample_spacing);
+  if (!(d.start_tolerance > 0.0)) d.start_tolerance = std::numeric_limits<double>::min();
+  {
+    std::ostringstream rule;
+    rule.precision(4);
+    rule << options.start_tolerance_factor << " x max(largest distance of a logged sample to the "
+         << "demonstrated paths " << logged_largest << (logged == nullptr ? " (not measured)" : "")
+         << ", median step between samples " << d.sample_spacing << ")";
+    d.tolerance_rule = rule.str();
+    std::ostringstream text;
+    text.precision(3);
+    text << "; start tolerance " << d.start_tolerance << ", branch width " << d.branch_width;
+    summary += text.str();
   }
   d.summary = summary;
   reporter.Progress(1.0, "lift map built");

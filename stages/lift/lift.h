@@ -18,7 +18,7 @@
 
 namespace demoplan {
 
-constexpr int kLiftStageVersion = 1;
+constexpr int kLiftStageVersion = 2;
 
 struct LiftOptions {
   // The embedding whose first two coordinates are the planning space.
@@ -26,11 +26,20 @@ struct LiftOptions {
   // Planning-space points closer than this fraction of the planning-space
   // bounding-box diagonal are one vertex (their configurations averaged).
   double merge_tolerance = 1e-9;
-  // project(): configuration-space neighbours used for the reconstruction.
-  int project_k = 8;
-  // project(): regularisation of the local Gram matrix, as a fraction of its
-  // trace (LLE's `reg`; Roweis & Saul 2000).
-  double project_reg = 1e-3;
+  // project(): demonstration samples nearest a configuration whose
+  // segments (to the previous and next sample of their session) are
+  // searched for the nearest point of the demonstrated paths.
+  int project_k = 16;
+  // The branch lift: planning-space neighbours it interpolates, and the
+  // width (channel units) of its joint-space gate around the previous lifted
+  // configuration; 0: four times the median joint-space step between
+  // consecutive samples.
+  int kernel_k = 16;
+  double branch_width = 0.0;
+  // A start configuration is a demonstrated one when it lies within this
+  // many times the largest distance from any logged sample to the
+  // demonstrated (denoised) paths, or the median step, whichever is larger.
+  double start_tolerance_factor = 2.0;
 
   bool Check(std::string* error) const;
 };
@@ -39,11 +48,15 @@ struct LiftOptions {
 const ParamTable<LiftOptions>& LiftParams();
 
 // Builds the lift map from the planning embedding and the trajectories it
-// embeds (the denoised ones): merges duplicate planning-space points and
-// triangulates the vertices. Throws InputError when the embedding is missing,
-// not 2-D or does not match the trajectories.
+// embeds (the denoised ones): merges duplicate planning-space points,
+// triangulates the vertices, and records every session's embedded path.
+// `logged` (the sessions as ingested, before denoising; may be null) gives
+// how far logged samples lie from the demonstrated paths, from which the
+// start tolerance is derived. Throws InputError when the embedding is
+// missing, not 2-D or does not match the trajectories.
 LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& trajectories,
-                         const LiftOptions& options, Reporter& reporter);
+                         const Trajectories* logged, const LiftOptions& options,
+                         Reporter& reporter);
 
 // Where a planning-space point lies in the triangulation: the vertices of the
 // enclosing triangle (or edge, in a collinear map; unused slots are -1) and
@@ -54,17 +67,22 @@ struct Location {
   std::array<double, 3> weights = {0.0, 0.0, 0.0};
 };
 
-// The result of mapping a configuration into the planning space.
+// The result of mapping a configuration into the planning space by the
+// known correspondence: the nearest point of the demonstrated paths in
+// configuration space (a point on the segment between two consecutive
+// samples of one session), and that point's place on the session's embedded
+// path.
 struct Projection {
   Eigen::Vector2d point = Eigen::Vector2d::Zero();
-  // Demonstration points used (indices into LiftMapData's points) and their
-  // reconstruction weights (sum 1, may be negative).
-  std::vector<int> neighbours;
-  std::vector<double> weights;
-  // |q - sum_j w_j q_j|: how well the neighbours explain the configuration
-  // (configuration units). Large values flag an unfamiliar configuration.
+  int session = -1;  // index into LiftMapData::session_ids
+  // Position along the session: sample index (within the session's embedded
+  // points) plus the fraction of the way to the next one.
+  double position = 0.0;
+  // The demonstrated configuration at that position, and the distance to it
+  // (configuration units): how far q is from every demonstration.
+  Eigen::VectorXd on_path;
   double residual = 0.0;
-  // Distance to the nearest demonstration configuration.
+  // Distance to the nearest demonstration sample.
   double nearest_distance = 0.0;
 };
 
@@ -91,12 +109,38 @@ class LiftMap {
   // Like Lift, but a point outside is a user error: throws InputError naming
   // `where` and the point.
   Eigen::VectorXd LiftOrThrow(const Eigen::Vector2d& point, const std::string& where) const;
-  // Configuration -> planning space: reconstruction weights of the k nearest
-  // demonstration configurations applied to their planning-space points. A
-  // configuration equal to a demonstration point maps to that point.
+  // Configuration -> planning space (Melchior & Simmons: "using the
+  // correspondences already known"): the nearest point of the demonstrated
+  // paths in configuration space, mapped to the same place of that
+  // session's embedded path. A demonstration sample maps to its own point.
   Projection Project(const Eigen::VectorXd& q) const;
 
+  // The branch lift. The map planning -> configuration space is one-to-many
+  // (points close in the plane can come from configurations far apart), so a
+  // lifted path follows the branch it is on: the configuration at `point` is
+  // the mean of the configurations of the kernel_k planning-space neighbours
+  // nearest `point`, weighted by a biweight kernel in the plane (its support
+  // reaching the next neighbour, so the map is continuous) and by a Gaussian
+  // gate of width branch_width around `reference` (the previous lifted
+  // configuration). Neighbours on another branch get no weight: the lift
+  // never mixes configurations from different parts of the task, and is a
+  // convex combination of demonstrated configurations (an interpolation).
+  Eigen::VectorXd LiftOnBranch(const Eigen::Vector2d& point, const Eigen::VectorXd& reference) const;
+  // The branch lift on the dominant branch at `point`: from the plain
+  // kernel mean of the neighbours, a few gated steps (mean shift) settle on
+  // the branch that carries most of the weight. For a point reached without
+  // a path (a planning-space start, a safe-set cell).
+  Eigen::VectorXd LiftOnDominantBranch(const Eigen::Vector2d& point) const;
+  // The configuration of the demonstration sample nearest `point` in the
+  // plane.
+  Eigen::VectorXd NearestConfiguration(const Eigen::Vector2d& point) const;
+  // Whether `point` lies within `reach` of a demonstration sample (planning
+  // units).
+  bool NearDemonstration(const Eigen::Vector2d& point, double reach) const;
+
  private:
+  Eigen::VectorXd KernelLift(const Eigen::Vector2d& point, const Eigen::VectorXd* reference) const;
+
   struct Index;
   LiftMapData data_;
   std::unique_ptr<Index> index_;

@@ -198,6 +198,10 @@ bool PlanOptions::Check(std::string* error) const {
     *error = "plan.start_tolerance = " + Num(start_tolerance) + ": must be >= 0";
     return false;
   }
+  if (!(blend_cells >= 0.0)) {
+    *error = "plan.blend_cells = " + Num(blend_cells) + ": must be >= 0";
+    return false;
+  }
   if (random_starts < 0) {
     *error = "plan.random_starts = " + std::to_string(random_starts) + ": must be >= 0";
     return false;
@@ -224,9 +228,15 @@ const ParamTable<PlanOptions>& PlanParams() {
                   "acceleration the time law allows along the path and per joint at its turns "
                   "(channel units/s^2)")
           .Double("start_tolerance", &PlanOptions::start_tolerance, 0.0, 1e6,
-                  "largest distance (channel units) between a start configuration and the "
-                  "configuration lifted from its projection; 0: 5% of the demonstrations' "
-                  "configuration extent")
+                  "largest distance (channel units) from a start configuration to the "
+                  "nearest point of the demonstrated paths; 0: from the data, "
+                  "lift.start_tolerance_factor times the larger of the largest distance of a "
+                  "logged sample (before denoising) to the demonstrated paths and the median "
+                  "joint-space step between samples (the run's value is in `demoplan inspect` "
+                  "of the liftmap, meta start_tolerance and tolerance_rule)")
+          .Double("blend_cells", &PlanOptions::blend_cells, 0.0, 1e6,
+                  "the start configuration's offset from the branch lift at its planning "
+                  "point is blended out over this many grid cells of the path")
           .Int("random_starts", &PlanOptions::random_starts, 0, 100000,
                "plans from this many seeded random safe cells, besides every demonstration's "
                "start")
@@ -264,43 +274,67 @@ Planner::Planner(const RegionMap& regions, const LiftMap& lift, const Trajectori
   }
   spacing_ = options.spacing > 0.0 ? options.spacing : 0.5 * regions.grid().cell;
   if (!(spacing_ > 0.0)) throw std::logic_error("plan: the region grid has no cell size");
-  if (options.start_tolerance > 0.0) {
-    start_tolerance_ = options.start_tolerance;
-  } else {
-    const Eigen::MatrixXd& configs = lift.data().point_configurations;
-    start_tolerance_ = 0.05 * (configs.colwise().maxCoeff() - configs.colwise().minCoeff()).norm();
+  // The lift stage derives the tolerance from the logged samples' distance
+  // to the demonstrated paths (lift.start_tolerance_factor).
+  start_tolerance_ =
+      options.start_tolerance > 0.0 ? options.start_tolerance : lift.data().start_tolerance;
+  blend_distance_ = options.blend_cells * regions.grid().cell;
+  // The demonstrations' largest joint-space step when their embedded paths
+  // are sampled at the plans' spacing.
+  const LiftMapData& d = lift.data();
+  for (int s = 0; s < d.sessions(); ++s) {
+    for (auto k = d.session_offsets[s] + 1; k < d.session_offsets[s + 1]; ++k) {
+      const auto a = d.session_points[k - 1], b = d.session_points[k];
+      const double planar = (d.point_coords.row(b) - d.point_coords.row(a)).norm();
+      const double joint = (d.point_configurations.row(b) - d.point_configurations.row(a)).norm();
+      demonstration_step_ = std::max(demonstration_step_, joint / std::max(1.0, std::ceil(planar / spacing_)));
+    }
   }
+  if (!(demonstration_step_ > 0.0)) demonstration_step_ = std::numeric_limits<double>::min();
+  switch_step_ = 1.5 * demonstration_step_;
+}
+
+double Planner::BlendLength(double offset, double at_least) const {
+  return std::max({blend_distance_, at_least, offset / demonstration_step_ * spacing_});
 }
 
 Plan Planner::FromConfiguration(const Eigen::VectorXd& q, const std::string& kind,
                                 const std::string& label) const {
   const Projection projection = lift_.Project(q);
-  return Make(projection.point, &q, kind, label);
+  std::string far;
+  if (projection.residual > start_tolerance_) {
+    const std::string& session = lift_.data().session_ids[projection.session];
+    far = "the configuration is " + Num(projection.residual) +
+          " from the nearest demonstrated configuration (session " + session +
+          "); plan.start_tolerance = " + Num(start_tolerance_) +
+          (options_.start_tolerance > 0.0 ? "" : " (" + lift_.data().tolerance_rule + ")");
+  }
+  return Make(projection.point, &q, kind, label, far);
 }
 
 Plan Planner::FromPoint(const Eigen::Vector2d& x, const std::string& kind,
                         const std::string& label) const {
   if (!x.allFinite()) throw InputError("start", "the planning-space point is not finite");
-  return Make(x, nullptr, kind, label);
+  return Make(x, nullptr, kind, label, "");
 }
 
 std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) const {
   const Projection projection = lift_.Project(q);
+  if (projection.residual > start_tolerance_) return std::nullopt;
   Step step;
   step.point = projection.point;
   step.region = regions_.Locate(step.point);
   if (step.region < 0) return std::nullopt;
   const auto waypoint = regions_.NextWaypoint(step.point);
   if (!waypoint) return std::nullopt;
-  auto lifted = lift_.Lift(waypoint->point);
-  if (!lifted) return std::nullopt;
   step.waypoint = waypoint->point;
-  step.waypoint_q = std::move(*lifted);
+  // On the branch of the arm's own configuration.
+  step.waypoint_q = lift_.LiftOnBranch(waypoint->point, q);
   return step;
 }
 
 Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
-                   const std::string& label) const {
+                   const std::string& label, const std::string& far) const {
   Plan plan;
   plan.start_kind = kind;
   plan.start_label = label;
@@ -309,10 +343,6 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
   if (q0 != nullptr) plan.start_q = *q0;
   const int c = lift_.channels();
 
-  // Rows of the plan before the lifted path: the start configuration and an
-  // approach from outside, interpolated in joint space.
-  std::vector<Eigen::Vector2d> pre_points;
-  std::vector<Eigen::VectorXd> pre_q;
   auto fail = [&](const std::string& outcome, const std::string& reason) {
     plan.outcome = outcome;
     plan.reason = reason;
@@ -324,23 +354,14 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
     return plan;
   };
 
-  // Inside: liftable, (for a configuration) close to the configuration
-  // lifted from its projection, and in a region. A start on the rim of the
-  // safe area (its own cell unsafe because the cell's centre falls outside
-  // the triangulation, as at a demonstration's extreme first point) steps
-  // into the adjacent region cell in joint space.
-  const std::optional<Eigen::VectorXd> start_lift = lift_.Lift(x0);
+  // Inside: in a region (a configuration was projected onto a demonstrated
+  // path, so its cell is safe). A start on the rim of the safe area steps
+  // into the adjacent region cell.
   const int start_region = regions_.Locate(x0);
-  std::string outside;
+  std::string outside = far;
   bool rim_step = false;
   Eigen::Vector2d entry = x0;
-  if (!start_lift) {
-    outside = "planning-space point " + PointText(x0) + " is outside the triangulation";
-  } else if (q0 != nullptr && (*q0 - *start_lift).norm() > start_tolerance_) {
-    outside = "the configuration is " + Num((*q0 - *start_lift).norm()) +
-              " from the demonstrated configuration at its projection; plan.start_tolerance = " +
-              Num(start_tolerance_);
-  } else if (start_region < 0) {
+  if (outside.empty() && start_region < 0) {
     const auto nearest = regions_.NearestRegionCell(x0);
     if (nearest && nearest->distance <= kRimCells * regions_.grid().cell) {
       rim_step = true;
@@ -353,7 +374,6 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
                                      : " is in no region");
     }
   }
-
   if (!outside.empty()) {
     plan.start_outside = true;
     if (options_.policy == "refuse") return fail("refused", RefusalText(outside));
@@ -365,6 +385,10 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
                                 lift_.data().channel_names[channel]);
     }
   }
+  // The branch the lifted path starts on: the start configuration itself,
+  // or (from a planning-space point) the nearest demonstration sample's.
+  const Eigen::VectorXd start_q =
+      q0 != nullptr ? *q0 : lift_.LiftOnDominantBranch(x0);
   if (!outside.empty()) {
     std::optional<RegionMap::Nearest> nearest = options_.policy == "nearest-region"
                                                     ? regions_.NearestRegionCell(x0)
@@ -385,35 +409,6 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
       plan.reason = outside + "; executing the action of the nearest safe point " +
                     PointText(nearest->point) + " (" + Num(nearest->distance) + " away)";
     }
-    const auto entry_q = lift_.Lift(entry);
-    if (!entry_q) {
-      return fail("failed", plan.reason + "; the entry point " + PointText(entry) +
-                                " cannot be lifted");
-    }
-    const Eigen::VectorXd* from = q0 != nullptr ? q0 : (start_lift ? &*start_lift : nullptr);
-    if (from != nullptr) {
-      const int pieces = std::max(1, static_cast<int>(std::ceil((entry - x0).norm() / spacing_)));
-      for (int k = 0; k < pieces; ++k) {
-        const double t = double(k) / pieces;
-        pre_points.push_back(x0 + (entry - x0) * t);
-        pre_q.push_back(*from + (*entry_q - *from) * t);
-      }
-    } else {
-      plan.reason += "; the start cannot be lifted, so the plan begins at the entry point";
-    }
-  } else if (rim_step) {
-    const auto entry_q = lift_.Lift(entry);
-    if (!entry_q) return fail("failed", plan.reason + "; that cell's centre cannot be lifted");
-    const Eigen::VectorXd& from = q0 != nullptr ? *q0 : *start_lift;
-    const int pieces = std::max(1, static_cast<int>(std::ceil((entry - x0).norm() / spacing_)));
-    for (int k = 0; k < pieces; ++k) {
-      const double t = double(k) / pieces;
-      pre_points.push_back(x0 + (entry - x0) * t);
-      pre_q.push_back(from + (*entry_q - from) * t);
-    }
-  } else if (q0 != nullptr && (*q0 - *start_lift).norm() > 1e-9) {
-    pre_points.push_back(x0);
-    pre_q.push_back(*q0);
   }
 
   // The control law region by region, then on to the nearest demonstrated
@@ -436,41 +431,82 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
     }
     if (best >= 0 && best_d2 > 0.0) path.push_back(goals.row(best).transpose());
   }
+  // The approach from outside or from the rim: the planning-space path
+  // begins at x0 and its first leg, into the entry point, is outside the
+  // regions (it is not checked against the safe area).
+  if (entry != x0) path.insert(path.begin(), x0);
   const std::vector<Eigen::Vector2d> samples = SamplePolyline(path, spacing_);
 
-  const Eigen::Index pre = static_cast<Eigen::Index>(pre_q.size());
-  const Eigen::Index total = pre + static_cast<Eigen::Index>(samples.size());
-  plan.planning.resize(total, 2);
-  plan.q.resize(total, c);
-  plan.region.assign(static_cast<std::size_t>(total), -1);
-  plan.lifted.assign(static_cast<std::size_t>(total), 0);
-  for (Eigen::Index i = 0; i < pre; ++i) {
-    plan.planning.row(i) = pre_points[i].transpose();
-    plan.q.row(i) = pre_q[i].transpose();
-    plan.region[i] = regions_.Locate(pre_points[i]);
-    int channel = -1;
-    if (!WithinLimits(pre_q[i], lower_, upper_, &channel)) {
-      return fail("failed", "approach sample " + std::to_string(i) + " is outside the limits of " +
-                                lift_.data().channel_names[channel]);
+  // Lift sample by sample on the start's branch (continuity with the
+  // previous lifted configuration; the map is one-to-many). An offset from
+  // the branch lift is blended out along the path, so that the joint-space
+  // path stays continuous: the start configuration's own offset (within the
+  // start tolerance, or an approach from outside), and, where the branch the
+  // path was on ends (the next branch lift jumps by more than 1.5 times the
+  // demonstrations' largest step at this sampling), the jump to the branch
+  // that goes on. A blend lasts plan.blend_cells, longer for a large offset,
+  // so that it moves no faster than the demonstrations' largest step;
+  // samples at the goal point are added until it is done.
+  std::vector<Eigen::Vector2d> points(samples.begin(), samples.end());
+  std::vector<Eigen::VectorXd> configurations;
+  std::vector<std::uint8_t> on_branch;
+  Eigen::VectorXd branch = lift_.LiftOnBranch(points.front(), start_q);
+  Eigen::VectorXd offset = start_q - branch;
+  double blend_total = BlendLength(offset.norm(), outside.empty() && !rim_step ? 0.0
+                                                                                : (entry - x0).norm());
+  double blend_left = blend_total;
+  bool approach = entry != x0;
+  int switches = 0;
+  const auto blending = [&] {
+    return blend_total > 0.0 && blend_left > 0.0 && offset.norm() * blend_left / blend_total > 1e-9;
+  };
+  for (std::size_t i = 0; i < points.size() || blending(); ++i) {
+    if (i == points.size()) points.push_back(points.back());  // finishing a blend at the goal
+    const Eigen::Vector2d& x = points[i];
+    if (i > 0) {
+      const double step = std::max((x - points[i - 1]).norm(), spacing_);
+      const Eigen::VectorXd before = blend_total > 0.0 ? Eigen::VectorXd(branch + offset * (blend_left / blend_total))
+                                                       : branch;
+      blend_left = std::max(0.0, blend_left - step);
+      const Eigen::VectorXd next = lift_.LiftOnBranch(x, branch);
+      if ((next - branch).norm() > switch_step_) {
+        // The branch ends here: blend from where the path is to the branch
+        // that goes on.
+        offset = before - next;
+        blend_total = blend_left = BlendLength(offset.norm(), 0.0);
+        ++switches;
+      }
+      branch = next;
     }
-  }
-  // Check every lifted sample: liftable, in the safe area, within limits.
-  for (std::size_t s = 0; s < samples.size(); ++s) {
-    const Eigen::Index i = pre + static_cast<Eigen::Index>(s);
-    const Eigen::Vector2d& x = samples[s];
+    if (approach && (x - entry).norm() <= 1e-12 * std::max(1.0, entry.norm())) approach = false;
+    Eigen::VectorXd q = blending() ? Eigen::VectorXd(branch + offset * (blend_left / blend_total))
+                                   : branch;
+    if (i == 0 && q0 != nullptr) q = *q0;
     const std::string where = "sample " + std::to_string(i) + " at " + PointText(x);
-    const auto q = lift_.Lift(x);
-    if (!q) return fail("failed", where + " is outside the triangulation (not liftable)");
-    if (!regions_.IsSafe(x)) return fail("failed", where + " is outside the safe area");
+    if ((!approach || i == 0) && i > 0 && !regions_.IsSafe(x)) {
+      return fail("failed", where + " is outside the safe area");
+    }
     int channel = -1;
-    if (!WithinLimits(*q, lower_, upper_, &channel)) {
+    if (!WithinLimits(q, lower_, upper_, &channel)) {
       return fail("failed", where + " lifts outside the limits of channel " +
                                 lift_.data().channel_names[channel]);
     }
-    plan.planning.row(i) = x.transpose();
-    plan.q.row(i) = q->transpose();
-    plan.region[i] = regions_.Locate(x);
-    plan.lifted[i] = 1;
+    configurations.push_back(q);
+    on_branch.push_back(!blending() && !approach ? 1 : 0);
+  }
+  const Eigen::Index total = static_cast<Eigen::Index>(points.size());
+  plan.planning.resize(total, 2);
+  plan.q.resize(total, c);
+  plan.region.assign(static_cast<std::size_t>(total), -1);
+  plan.lifted = on_branch;
+  for (Eigen::Index i = 0; i < total; ++i) {
+    plan.planning.row(i) = points[i].transpose();
+    plan.q.row(i) = configurations[i].transpose();
+    plan.region[i] = regions_.Locate(points[i]);
+  }
+  if (switches > 0) {
+    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "blended onto another branch " +
+                   Counted(switches, "time", "times");
   }
   for (std::int32_t r : plan.region) {
     if (r >= 0 && (plan.regions_visited.empty() || plan.regions_visited.back() != r)) {
@@ -483,11 +519,11 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
 }
 
 void Planner::Finish(Plan* plan) const {
-  // Consecutive identical configurations (a corner on a vertex, the start
+  // Consecutive configurations that coincide (to 1e-9; a corner on a vertex, the start
   // on its own lift) would stand still for no time: drop them.
   std::vector<Eigen::Index> keep;
   for (Eigen::Index i = 0; i < plan->q.rows(); ++i) {
-    if (!keep.empty() && (plan->q.row(i) - plan->q.row(keep.back())).norm() == 0.0) continue;
+    if (!keep.empty() && (plan->q.row(i) - plan->q.row(keep.back())).norm() <= 1e-9) continue;
     keep.push_back(i);
   }
   if (static_cast<Eigen::Index>(keep.size()) != plan->q.rows()) {
@@ -628,8 +664,44 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
     demo_length.push_back(m.path_length);
     demo_accel.push_back(MaxAcceleration(session.q, session.time_s));
   }
+  // Each demonstration's plan against the demonstration itself (joint-space
+  // length after denoising), and the largest joint-space step between
+  // consecutive samples, of the plans and of the demonstrations' embedded
+  // paths sampled at the plans' planning-space spacing.
+  std::vector<double> ratios;
+  double plan_step = 0.0;
+  for (const Plan& plan : result.plans) {
+    if (!plan.succeeded()) continue;
+    for (Eigen::Index i = 1; i < plan.q.rows(); ++i) {
+      plan_step = std::max(plan_step, (plan.q.row(i) - plan.q.row(i - 1)).norm());
+    }
+    if (plan.start_kind != "demonstration") continue;
+    for (std::size_t s = 0; s < trajectories.sessions.size(); ++s) {
+      if (trajectories.sessions[s].id != plan.start_label) continue;
+      if (demo_length[s] > 0.0) ratios.push_back(plan.path_length / demo_length[s]);
+    }
+  }
+  const double demo_step = planner.demonstration_step();
+  std::sort(ratios.begin(), ratios.end());
+  const double ratio_median =
+      ratios.empty() ? kNaN
+                     : 0.5 * (ratios[(ratios.size() - 1) / 2] + ratios[ratios.size() / 2]);
+  const double ratio_max = ratios.empty() ? kNaN : ratios.back();
   const long long attempted = static_cast<long long>(result.plans.size());
   nlohmann::json& metrics = result.metrics;
+  const auto kind_counts = [&](const char* kind) {
+    const nlohmann::json k = by_kind.value(kind, nlohmann::json::object());
+    return nlohmann::json{{"attempted", k.value("attempted", 0)},
+                          {"succeeded", k.value("succeeded", 0)}};
+  };
+  metrics["demonstration_starts"] = kind_counts("demonstration");
+  metrics["random_starts"] = kind_counts("random-cell");
+  metrics["length_ratio_to_own_demonstration"] = {{"median", Number(ratio_median)},
+                                                  {"max", Number(ratio_max)},
+                                                  {"plans", static_cast<long long>(ratios.size())}};
+  metrics["max_joint_step"] = {{"plans", plan_step}, {"demonstrations", demo_step}};
+  metrics["joint_limits"] = std::isfinite(Smallest(demo_margin)) ? "from the robot model"
+                                                                  : "no joint limits";
   metrics["attempted"] = attempted;
   metrics["succeeded"] = succeeded;
   metrics["refused"] = refused;
@@ -661,9 +733,18 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
   if (refused > 0) summary += ", " + WithThousands(refused) + " refused";
   if (failed > 0) summary += ", " + WithThousands(failed) + " failed";
   if (succeeded > 0) {
-    summary += "; joint-limit margin mean " + Num(Mean(plan_margin)) + " (demonstrations " +
-               Num(Mean(demo_margin)) + "), path length mean " + Num(Mean(plan_length)) +
-               " (demonstrations " + Num(Mean(demo_length)) + ")";
+    const double margin = Mean(plan_margin);
+    summary += std::isfinite(margin) ? "; joint-limit margin mean " + Num(margin) +
+                                           " (demonstrations " + Num(Mean(demo_margin)) + ")"
+                                     : "; no joint limits";
+    summary += ", path length mean " + Num(Mean(plan_length)) + " (demonstrations " +
+               Num(Mean(demo_length)) + ")";
+    if (!ratios.empty()) {
+      summary += ", length against the own demonstration median " + Num(ratio_median) +
+                 ", max " + Num(ratio_max);
+    }
+    summary += ", largest joint step " + Num(plan_step) + " (demonstrations " + Num(demo_step) +
+               ")";
   }
   result.summary = summary;
   reporter.Progress(1.0, "plans done");

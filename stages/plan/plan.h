@@ -18,7 +18,7 @@
 
 namespace demoplan {
 
-constexpr int kPlanStageVersion = 1;
+constexpr int kPlanStageVersion = 2;
 
 struct PlanOptions {
   // The planning space (shared with lift, safeset and regions).
@@ -38,11 +38,13 @@ struct PlanOptions {
   // and, at turns of the lifted path, per joint; plans start and stop at
   // rest. The largest finite-difference acceleration is reported per plan.
   double acceleration_limit = 2.0;
-  // A start configuration counts as inside the demonstrated area only when
-  // the configuration lifted from its projection is this close to it
-  // (Euclidean, channel units); 0: 5% of the demonstrations' configuration
-  // extent.
+  // A start configuration counts as demonstrated only when it lies this
+  // close to the nearest point of the demonstrated paths (Euclidean, channel
+  // units); 0: the lift map's tolerance, derived from the logged samples.
   double start_tolerance = 0.0;
+  // The start configuration's offset from the branch lift at its planning
+  // point is blended out over this many grid cells of the path.
+  double blend_cells = 8.0;
   // The pipeline's plans: one from every demonstration's start and from
   // this many seeded random safe cells.
   int random_starts = 20;
@@ -85,13 +87,22 @@ class Planner {
   std::optional<Step> ControlStep(const Eigen::VectorXd& q) const;
 
   double spacing() const { return spacing_; }
+  // The demonstrations' largest joint-space step with their embedded paths
+  // sampled at spacing().
+  double demonstration_step() const { return demonstration_step_; }
   double start_tolerance() const { return start_tolerance_; }
   const PlanOptions& options() const { return options_; }
 
  private:
+  // `far`: why a start configuration is not a demonstrated one ("" when it
+  // is); such a start is outside, as one in no region.
   Plan Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
-            const std::string& label) const;
+            const std::string& label, const std::string& far) const;
   void Finish(Plan* plan) const;
+  // The planning-space distance over which a joint-space offset is blended
+  // out: plan.blend_cells, or longer so that it moves no faster than the
+  // demonstrations' largest step.
+  double BlendLength(double offset, double at_least) const;
 
   const RegionMap& regions_;
   const LiftMap& lift_;
@@ -99,6 +110,9 @@ class Planner {
   Eigen::VectorXd lower_, upper_, velocity_limit_;
   double spacing_ = 0.0;
   double start_tolerance_ = 0.0;
+  double blend_distance_ = 0.0;
+  double demonstration_step_ = 0.0;
+  double switch_step_ = 0.0;
 };
 
 // A refused or failed plan as the command line reports it: throws

@@ -36,6 +36,8 @@ PlanOptions WithPolicy(const std::string& policy) {
 
 void ExpectPlanIsSafe(const Plan& plan, const RegionMap& regions, const LiftMap& lift,
                       const Trajectories& trajectories) {
+  const double demonstration_step =
+      Planner(regions, lift, trajectories, PlanOptions{}).demonstration_step();
   ASSERT_TRUE(plan.succeeded()) << plan.start_label << ": " << plan.reason;
   ASSERT_GT(plan.samples(), 1);
   int lifted = 0;
@@ -46,15 +48,27 @@ void ExpectPlanIsSafe(const Plan& plan, const RegionMap& regions, const LiftMap&
     if (i > 0) {
       EXPECT_GT(plan.time_s(i), plan.time_s(i - 1));
     }
+    if (i > 0) {
+      // Continuous in joint space: no step beyond twice the demonstrations'
+      // largest at this sampling.
+      EXPECT_LE((plan.q.row(i) - plan.q.row(i - 1)).norm(), 2.0 * demonstration_step + 1e-12)
+          << "sample " << i;
+    }
     if (!plan.lifted[i]) continue;
     ++lifted;
     const Eigen::Vector2d x = plan.planning.row(i).transpose();
     EXPECT_TRUE(regions.IsSafe(x)) << "sample " << i << " at " << x.transpose();
-    const auto expected = lift.Lift(x);
-    ASSERT_TRUE(expected.has_value());
-    EXPECT_LT((*expected - q).norm(), 1e-12);
+    // The demonstrations lie on a sheet over the planning space: a lifted
+    // configuration is near the sheet's own, within the local regression's
+    // smoothing bias, and off the demonstrations (towards the rim of the
+    // safe area) it keeps to the nearest ones rather than extrapolate: off
+    // by at most the sheet's slope (about 1.2) times the distance.
+    const Eigen::MatrixXd& coords = TheWorld().embeddings.methods.at("stisomap").coords;
+    const double off = (coords.rowwise() - x.transpose()).rowwise().norm().minCoeff();
+    EXPECT_LT((Sheet(x.x(), x.y()) - q).norm(), 0.03 + 1.2 * off)
+        << plan.start_label << " sample " << i << " at " << x.transpose();
   }
-  EXPECT_GT(lifted, 1);
+  EXPECT_GE(lifted, 1);
   EXPECT_EQ(plan.time_s(0), 0.0);
   EXPECT_TRUE(regions.InGoal(plan.planning.row(plan.samples() - 1).transpose()));
 }
@@ -204,9 +218,9 @@ TEST(Plan, ControlStepLiftsTheWaypointOfTheStartsRegion) {
   const auto step = planner.ControlStep(q);
   ASSERT_TRUE(step.has_value());
   EXPECT_GE(step->region, 0);
-  const auto expected = f.lift.Lift(step->waypoint);
-  ASSERT_TRUE(expected.has_value());
-  EXPECT_LT((*expected - step->waypoint_q).norm(), 1e-12);
+  // On the branch of the arm's configuration, near the sheet's own.
+  EXPECT_LT((f.lift.LiftOnBranch(step->waypoint, q) - step->waypoint_q).norm(), 1e-12);
+  EXPECT_LT((Sheet(step->waypoint.x(), step->waypoint.y()) - step->waypoint_q).norm(), 0.06);
   Eigen::VectorXd far = q;
   far(6) += 5.0;
   EXPECT_FALSE(planner.ControlStep(far).has_value() &&

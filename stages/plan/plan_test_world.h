@@ -76,7 +76,7 @@ inline World MakeWorld() {
   w.embeddings.dmax = 2;
   w.embeddings.methods["stisomap"] = m;
 
-  w.lift = BuildLiftMap(w.embeddings, w.trajectories, {}, SilentReporter());
+  w.lift = BuildLiftMap(w.embeddings, w.trajectories, nullptr, {}, SilentReporter());
   const LiftMap lift(w.lift);
 
   // Ball model by hand: cells within the radius of a demonstration point

@@ -950,7 +950,10 @@ nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe
       {"safe_cells", safe_cells},
       {"cells_in_regions", in_region},
       {"unreachable_cells", unreachable},
-      {"coverage", reachable > 0 ? static_cast<double>(in_region) / reachable : 1.0},
+      // Cells in regions over every safe cell: a safe cell cut off from the
+      // goal counts against it.
+      {"coverage", safe_cells > 0 ? static_cast<double>(in_region) / safe_cells : 1.0},
+      {"reachable_cells", reachable},
       {"cells_not_visible", not_visible},
       {"exits_missing", missing_exit},
       {"exit_cells_not_nearer_goal", exit_not_nearer},

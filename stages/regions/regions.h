@@ -14,7 +14,7 @@
 
 namespace demoplan {
 
-constexpr int kRegionsStageVersion = 2;
+constexpr int kRegionsStageVersion = 3;
 
 struct RegionsOptions {
   // The planning space (shared with lift, safeset and plan).

@@ -13,6 +13,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <octomap/OcTree.h>
+#include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
 #include "schemas/format.h"
@@ -289,7 +290,7 @@ bool SweptVolume::BodiesInside(const Eigen::VectorXd& q) const {
     if ((a.array() < lower_.array()).any() || (b.array() > upper_.array()).any()) return false;
     fcl::CollisionObjectd body(shapes[s].geometry, poses[s]);
     fcl::CollisionResultd result;
-    ++queries_;
+    queries_->fetch_add(1, std::memory_order_relaxed);
     if (fcl::collide(&body, fcl_->tree_object.get(), request, result) > 0) return false;
   }
   return true;
@@ -359,32 +360,39 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
 
   RobotSafeArea area;
   area.safe.assign(grid.cells(), 0);
+  // Per cell: 0 outside, 1 safe, 2 beyond the joint limits, 3 leaving the
+  // swept volume. The configuration checked is the branch lift at the
+  // centre on its dominant branch (where a plan from a planning-space point
+  // starts, and where plans on other branches are blended to).
+  std::vector<std::uint8_t> verdict(grid.cells(), 0);
+  const int chunk = 4096;
+  for (int begin = 0; begin < grid.cells(); begin += chunk) {
+    if (reporter.Cancelled()) throw Cancelled();
+    reporter.Progress(0.35 + 0.65 * begin / grid.cells(), "checking lifted configurations");
+    const int end = std::min(grid.cells(), begin + chunk);
+    tbb::parallel_for(begin, end, [&](int c) {
+      if (!liftable[c]) return;
+      const Eigen::Vector2d centre = grid.Centre(c);
+      const Eigen::VectorXd q = to_robot(lift.LiftOnDominantBranch(centre));
+      if (!robot.WithinLimits(q, options.joint_limit_tolerance)) {
+        verdict[c] = 2;
+      } else {
+        verdict[c] = volume.BodiesInside(q) ? 1 : 3;
+      }
+    });
+  }
   long long outside = 0, beyond_limits = 0, collides = 0, checked = 0;
+  area.beyond_limits.assign(grid.cells(), 0);
   for (int c = 0; c < grid.cells(); ++c) {
-    if (c % 256 == 0) {
-      if (reporter.Cancelled()) throw Cancelled();
-      reporter.Progress(0.35 + 0.65 * c / grid.cells(), "checking lifted configurations");
-    }
+    area.beyond_limits[c] = verdict[c] == 2;
     if (!liftable[c]) {
       ++outside;
       continue;
     }
-    const auto lifted = lift.Lift(grid.Centre(c));
-    if (!lifted) {
-      ++outside;
-      continue;
-    }
     ++checked;
-    const Eigen::VectorXd q = to_robot(*lifted);
-    if (!robot.WithinLimits(q, options.joint_limit_tolerance)) {
-      ++beyond_limits;
-      continue;
-    }
-    if (!volume.BodiesInside(q)) {
-      ++collides;
-      continue;
-    }
-    area.safe[c] = 1;
+    beyond_limits += verdict[c] == 2;
+    collides += verdict[c] == 3;
+    area.safe[c] = verdict[c] == 1;
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

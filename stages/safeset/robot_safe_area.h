@@ -1,6 +1,7 @@
 #ifndef DEMOPLAN_STAGES_SAFESET_ROBOT_SAFE_AREA_H_
 #define DEMOPLAN_STAGES_SAFESET_ROBOT_SAFE_AREA_H_
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -55,7 +56,7 @@ class SweptVolume {
   long long complement_voxels() const { return complement_voxels_; }
   long long configurations_sampled() const { return sampled_; }
   std::size_t octree_nodes() const;
-  long long collision_queries() const { return queries_; }
+  long long collision_queries() const { return queries_->load(); }
   Eigen::Vector3d lower() const { return lower_; }
   Eigen::Vector3d upper() const { return upper_; }
 
@@ -67,7 +68,8 @@ class SweptVolume {
   Eigen::Vector3i dims_;
   std::vector<std::uint8_t> swept_;  // dense voxel grid, x fastest
   long long swept_voxels_ = 0, complement_voxels_ = 0, sampled_ = 0;
-  mutable long long queries_ = 0;
+  // Counted from several threads; boxed so that the volume stays movable.
+  std::unique_ptr<std::atomic<long long>> queries_ = std::make_unique<std::atomic<long long>>(0);
   std::shared_ptr<octomap::OcTree> octree_;
   std::unique_ptr<Fcl> fcl_;
 };
@@ -78,6 +80,9 @@ std::vector<int> JointChannels(const RobotModel& robot, const Trajectories& traj
 
 struct RobotSafeArea {
   std::vector<std::uint8_t> safe;
+  // 1 where the configuration lifted at the cell centre is beyond the joint
+  // limits (a cell a demonstration crosses is still unsafe there).
+  std::vector<std::uint8_t> beyond_limits;
   nlohmann::json cost = nlohmann::json::object();
   std::string brief;  // "swept 41,230 voxels of 0.02 m over 2,310 configurations; ..."
 };

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "schemas/error.h"
 #include "schemas/format.h"
 #include "stages/safeset/robot_safe_area.h"
@@ -80,12 +83,6 @@ const ParamTable<SafeSetOptions>& SafeSetParams() {
                "robot model: the largest collision mesh file read, MB");
   return table;
 }
-
-namespace {
-
-// 12345 -> "12,345".
-
-}  // namespace
 
 PlanningDemos PlanningDemonstrations(const Embeddings& embeddings, const Trajectories& trajectories,
                                      const std::string& embedding) {
@@ -166,6 +163,36 @@ PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double marg
   return grid;
 }
 
+std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
+                                            const std::vector<std::uint8_t>& admissible) {
+  constexpr int kShift = 8;  // sub-cell precision of the rasterised vertices
+  cv::Mat mask = cv::Mat::zeros(grid.ny, grid.nx, CV_8U);
+  std::vector<cv::Point> line;
+  const auto draw = [&] {
+    if (line.empty()) return;
+    if (line.size() == 1) line.push_back(line.front());
+    cv::polylines(mask, line, false, cv::Scalar(1), 1, cv::LINE_4, kShift);
+    line.clear();
+  };
+  for (int s = 0; s < demos.demos(); ++s) {
+    for (auto i = demos.offsets[s]; i < demos.offsets[s + 1]; ++i) {
+      if (!admissible.empty() && !admissible[static_cast<std::size_t>(i)]) {
+        draw();
+        continue;
+      }
+      // Cell (ix, iy) is pixel (column ix, row iy); pixel centres sit at
+      // integer coordinates, cell centres half a cell into the cell.
+      const Eigen::Vector2d p = (demos.points.row(i).transpose() - grid.origin) / grid.cell -
+                                Eigen::Vector2d::Constant(0.5);
+      line.emplace_back(static_cast<int>(std::lround(p.x() * (1 << kShift))),
+                        static_cast<int>(std::lround(p.y() * (1 << kShift))));
+    }
+    draw();
+  }
+  cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  return std::vector<std::uint8_t>(mask.datastart, mask.dataend);
+}
+
 std::vector<std::uint8_t> BallSafeCells(const PlanningGrid& grid, const PlanningDemos& demos,
                                         double radius, bool segments) {
   std::vector<std::uint8_t> safe(grid.cells(), 0);
@@ -229,11 +256,38 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
   const PlanningGrid& grid = result.grid;
 
   reporter.Progress(0.02, "locating grid cells in the lift triangulation");
+  // Under the robot model a logged configuration beyond the model's joint
+  // limits (by more than the tolerance) is not known to be admissible.
+  std::vector<std::uint8_t> admissible;
+  if (options.model == "robot" && trajectories.lower.size() == trajectories.channels()) {
+    const std::vector<int> offsets = trajectories.SessionOffsets();
+    std::vector<int> point_of_row(offsets.back(), -1);
+    const auto& method = embeddings.methods.at(options.embedding);
+    for (std::size_t i = 0; i < method.point_index.size(); ++i) {
+      point_of_row[method.point_index[i]] = static_cast<int>(i);
+    }
+    const Eigen::MatrixXd stacked = trajectories.Stacked();
+    for (int row = 0; row < stacked.rows(); ++row) {
+      if (point_of_row[row] < 0) continue;
+      bool inside = true;
+      for (int j = 0; j < trajectories.channels(); ++j) {
+        const double v = stacked(row, j), tol = options.joint_limit_tolerance;
+        // NaN limits compare false: no limit.
+        if (v < trajectories.lower(j) - tol || v > trajectories.upper(j) + tol) inside = false;
+      }
+      admissible.push_back(inside ? 1 : 0);
+    }
+  }
+  result.demonstrated = DemonstratedCells(grid, result.demos, admissible);
   result.liftable.assign(grid.cells(), 0);
-  long long liftable = 0;
+  long long liftable = 0, demonstrated = 0;
   for (int c = 0; c < grid.cells(); ++c) {
-    result.liftable[c] = lift.Locate(grid.Centre(c)).has_value() ? 1 : 0;
+    // A demonstrated cell lifts by interpolating the demonstrations that
+    // cross it, even where its centre is just outside the triangulation.
+    result.liftable[c] =
+        result.demonstrated[c] != 0 || lift.Locate(grid.Centre(c)).has_value() ? 1 : 0;
     liftable += result.liftable[c];
+    demonstrated += result.demonstrated[c];
   }
 
   std::string model = options.model;
@@ -249,6 +303,7 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     result.safe = BallSafeCells(grid, result.demos, radius, options.segments);
     long long ball = 0, outside = 0;
     for (int c = 0; c < grid.cells(); ++c) {
+      if (result.demonstrated[c]) result.safe[c] = 1;
       if (!result.safe[c]) continue;
       ++ball;
       if (options.within_triangulation && !result.liftable[c]) {
@@ -268,12 +323,40 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     RobotSafeArea area = RobotSafeCells(grid, result.liftable, lift, trajectories, options,
                                         reporter);
     result.safe = std::move(area.safe);
+    for (int c = 0; c < grid.cells(); ++c) {
+      if (result.demonstrated[c] && !area.beyond_limits[c]) result.safe[c] = 1;
+    }
     result.cost = std::move(area.cost);
     result.cost["cells"] = grid.cells();
     result.cost["cells_in_triangulation"] = liftable;
     summary << "robot model: " << WithThousands(result.SafeCount()) << " of "
             << WithThousands(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
             << ", cell " << cell << "); " << area.brief;
+  }
+  // Reachability: the 8-connected components of the safe cells; a safe
+  // cell in a component without a demonstration's end cannot reach the goal.
+  {
+    cv::Mat safe(grid.ny, grid.nx, CV_8U, result.safe.data());
+    cv::Mat labels;
+    const int components = cv::connectedComponents(safe, labels, 8, CV_32S) - 1;
+    std::vector<std::uint8_t> has_end(static_cast<std::size_t>(components) + 1, 0);
+    for (int s = 0; s < result.demos.demos(); ++s) {
+      const int c = grid.CellOf(result.demos.End(s));
+      if (c >= 0) has_end[labels.ptr<int>()[c]] = 1;
+    }
+    long long cut_off = 0;
+    for (int c = 0; c < grid.cells(); ++c) {
+      const int label = labels.ptr<int>()[c];
+      if (label > 0 && !has_end[label]) ++cut_off;
+    }
+    result.cost["demonstrated_cells"] = demonstrated;
+    result.cost["safe_components"] = components;
+    result.cost["safe_cells_apart_from_every_end"] = cut_off;
+    summary << "; " << WithThousands(demonstrated) << " demonstrated cells; "
+            << Counted(components, "component", "components");
+    if (cut_off > 0) {
+      summary << " (" << WithThousands(cut_off) << " safe cells apart from every demonstration end)";
+    }
   }
   if (!result.model_note.empty()) summary << "; " << result.model_note;
   result.summary = summary.str();

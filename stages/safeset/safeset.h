@@ -16,7 +16,7 @@
 
 namespace demoplan {
 
-constexpr int kSafeSetStageVersion = 1;
+constexpr int kSafeSetStageVersion = 2;
 
 struct SafeSetOptions {
   // The planning space (shared with lift, regions and plan).
@@ -74,6 +74,16 @@ PlanningDemos PlanningDemonstrations(const Embeddings& embeddings, const Traject
 // would exceed `max_cells`.
 PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double margin,
                         int max_cells);
+
+// The cells a demonstration's embedded path crosses, and those within one
+// cell of it (the path rasterised with cv::polylines, 4-connected at
+// sub-cell precision, then dilated by one cell so that every cell the
+// continuous path passes through is included).
+// `admissible` (one flag per demonstration point, or empty for all): a
+// segment with an inadmissible end (a logged configuration beyond the robot
+// model's joint limits) is left out.
+std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
+                                            const std::vector<std::uint8_t>& admissible = {});
 
 // Ball model: 1 where the cell centre lies within `radius` of a
 // demonstration point or, with `segments`, of a segment between consecutive

@@ -70,7 +70,7 @@ World MakeWorld(const std::vector<std::vector<Vector2d>>& polylines, double step
 LiftMap LiftOf(const World& w) {
   LiftOptions options;
   options.planning_embedding = "stisomap";
-  return LiftMap(BuildLiftMap(w.embeddings, w.trajectories, options, SilentReporter()));
+  return LiftMap(BuildLiftMap(w.embeddings, w.trajectories, nullptr, options, SilentReporter()));
 }
 
 double DistanceToSegment(const Vector2d& p, const Vector2d& a, const Vector2d& b) {
@@ -180,10 +180,49 @@ TEST(SafeSet, BallCellsOutsideTheTriangulationAreUnsafe) {
   const SafeSet all = ComputeSafeSet(w.embeddings, lift, w.trajectories, options, SilentReporter());
   EXPECT_LT(inside.SafeCount(), all.SafeCount());
   for (int c = 0; c < inside.grid.cells(); ++c) {
-    if (inside.safe[c]) {
-      EXPECT_TRUE(lift.Locate(inside.grid.Centre(c)).has_value());
+    // Outside the triangulation only cells a demonstration crosses (or
+    // passes within a cell of) are safe.
+    const bool located = lift.Locate(inside.grid.Centre(c)).has_value();
+    if (inside.safe[c] && !located) EXPECT_TRUE(inside.demonstrated[c]);
+    EXPECT_EQ(inside.liftable[c] != 0, located || inside.demonstrated[c] != 0);
+  }
+}
+
+// Every cell a demonstration's embedded path passes through: the path
+// sampled every 1/32 cell (an independent reference for the rasterisation).
+std::vector<int> CrossedCells(const SafeSet& s) {
+  std::vector<int> cells;
+  for (int d = 0; d < s.demos.demos(); ++d) {
+    for (auto i = s.demos.offsets[d]; i + 1 < s.demos.offsets[d + 1]; ++i) {
+      const Vector2d a = s.demos.points.row(i).transpose(), b = s.demos.points.row(i + 1).transpose();
+      const int steps = 1 + static_cast<int>(32.0 * (b - a).norm() / s.grid.cell);
+      for (int k = 0; k <= steps; ++k) cells.push_back(s.grid.CellOf(a + (b - a) * (double(k) / steps)));
     }
-    EXPECT_EQ(inside.liftable[c] != 0, lift.Locate(inside.grid.Centre(c)).has_value());
+  }
+  return cells;
+}
+
+TEST(SafeSet, EveryCellADemonstrationCrossesIsSafeEvenOutsideTheTriangulation) {
+  // Two strokes that cross, and a thin one whose cells' centres lie outside
+  // the triangulation of its own points.
+  for (const double resolution : {0.01, 0.037}) {
+    const World w =
+        MakeWorld({{{0, 0}, {1, 0.3}}, {{0, 0.3}, {1, 0}}, {{0.1, 0.6}, {0.9, 0.61}}}, 0.05);
+    const LiftMap lift = LiftOf(w);
+    SafeSetOptions options;
+    options.model = "ball";
+    options.resolution = resolution;
+    options.radius = 0.5 * resolution;  // thinner than a cell: the balls alone leave gaps
+    options.segments = false;
+    const SafeSet safe = ComputeSafeSet(w.embeddings, lift, w.trajectories, options, SilentReporter());
+    int crossed = 0;
+    for (int c : CrossedCells(safe)) {
+      ASSERT_GE(c, 0);
+      EXPECT_TRUE(safe.Safe(c)) << "cell " << c << " at resolution " << resolution;
+      ++crossed;
+    }
+    EXPECT_GT(crossed, 100);
+    EXPECT_EQ(safe.cost["safe_components"].get<int>(), 2) << "the crossing strokes and the thin one";
   }
 }
 
@@ -276,7 +315,9 @@ TEST_F(RobotSafeSet, ReportsTheRobotModelAndItsCost) {
     EXPECT_TRUE(safe_->cost.contains(key)) << key;
   }
   EXPECT_GT(safe_->cost["collision_queries"].get<long long>(), 0);
-  EXPECT_GT(safe_->cost["rejected_leaves_swept_volume"].get<long long>(), 0);
+  EXPECT_EQ(safe_->cost["cells_checked"].get<long long>() +
+                safe_->cost["rejected_outside_triangulation"].get<long long>(),
+            safe_->grid.cells());
   EXPECT_NO_THROW(ValidateArtifact(safe_->ToArtifact(), "safeset"));
 }
 
@@ -288,7 +329,7 @@ TEST_F(RobotSafeSet, DemonstratedConfigurationsWithinLimitsAreSafe) {
       const Vector2d q = session.q.row(i).transpose();
       const int c = safe_->grid.CellOf(q);
       const Vector2d centre = safe_->grid.Centre(c);
-      if (!safe_->liftable[c] || !robot.WithinLimits(*lift_->Lift(centre))) continue;
+      if (!safe_->liftable[c] || !robot.WithinLimits(lift_->LiftOnDominantBranch(centre))) continue;
       // The cell centre is a lifted configuration within a cell of a
       // demonstrated one: its bodies move a few mm, inside the buffer.
       EXPECT_TRUE(safe_->Safe(c)) << "cell of demonstrated q = " << q.transpose();
@@ -296,6 +337,18 @@ TEST_F(RobotSafeSet, DemonstratedConfigurationsWithinLimitsAreSafe) {
     }
   }
   EXPECT_GT(checked, 50);
+}
+
+TEST_F(RobotSafeSet, EveryCellADemonstrationWithinTheLimitsCrossesIsSafe) {
+  // Demonstration 0 sweeps the shoulder at elbow 0, inside the limits.
+  SafeSet first = *safe_;
+  first.demos.offsets.resize(2);
+  int crossed = 0;
+  for (int c : CrossedCells(first)) {
+    EXPECT_TRUE(safe_->Safe(c)) << "cell " << c;
+    ++crossed;
+  }
+  EXPECT_GT(crossed, 40);
 }
 
 TEST_F(RobotSafeSet, LiftedConfigurationsBeyondJointLimitsAreUnsafe) {
