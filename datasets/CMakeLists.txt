@@ -1,6 +1,6 @@
 # The demonstration simulator and the embedded datasets it writes.
 demoplan_library(datasets
-  SOURCES simulator.cc sim_common.cc skill_traits.cc bimanual.cc
+  SOURCES simulator.cc sim_common.cc skill_traits.cc bimanual.cc strokes.cc
   PUBLIC_LINK demoplan::schemas
   PRIVATE_LINK demoplan::robot)
 target_compile_definitions(demoplan_datasets PRIVATE

@@ -16,6 +16,7 @@
 #include "datasets/bimanual.h"
 #include "datasets/sim_common.h"
 #include "datasets/skill_traits.h"
+#include "datasets/strokes.h"
 #include "schemas/error.h"
 #include "stages/robot/robot_model.h"
 
@@ -148,7 +149,7 @@ Log WamSession(const RobotModel& wam, const Demonstrator& who, const SimulateOpt
 
   Eigen::VectorXd q_start(7);
   q_start << 0.0, 0.05, 0.0, 2.45, 0.0, 0.55, 0.0;
-  for (int j = 0; j < 7; ++j) q_start[j] += rng.Uniform(-0.25, 0.25);
+  for (int j = 0; j < 7; ++j) q_start[j] += rng.Uniform(-o.start_spread_rad, o.start_spread_rad);
   Eigen::VectorXd q_goal(7);
   q_goal << 0.0, 0.35, 0.0, 2.15, 0.0, 0.65, 0.0;
   for (int j = 0; j < 7; ++j) q_goal[j] += rng.Normal(0.01);
@@ -489,9 +490,10 @@ SimulateResult SimulatePlanar(const SimulateOptions& o, const fs::path& out, boo
 
 bool SimulateOptions::Check(std::string* error) const {
   if (scenario != "wam-touch3" && scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
-      scenario != "wam-traits" && scenario != "bimanual-transfer") {
+      scenario != "wam-traits" && scenario != "bimanual-transfer" && scenario != "strokes") {
     *error = "simulate.scenario = " + scenario +
-             ": must be wam-touch3, planar-slot, planar-slot-obstacle, wam-traits or bimanual-transfer";
+             ": must be wam-touch3, planar-slot, planar-slot-obstacle, wam-traits, bimanual-transfer "
+             "or strokes";
     return false;
   }
   if (scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
@@ -507,8 +509,14 @@ const ParamTable<SimulateOptions>& SimulateParams() {
   static const ParamTable<O> table =
       ParamTable<O>("simulate")
           .Choice("scenario", &O::scenario,
-                  {"wam-touch3", "planar-slot", "planar-slot-obstacle", "wam-traits", "bimanual-transfer"},
+                  {"wam-touch3", "planar-slot", "planar-slot-obstacle", "wam-traits", "bimanual-transfer",
+                   "strokes"},
                   "which dataset to simulate")
+          .Double("start_spread_rad", &O::start_spread_rad, 0, 1.5,
+                  "wam-touch3: each joint of the start posture within +- this of the nominal (rad)")
+          .Choice("shape", &O::shape, StrokeShapes(), "strokes: the shape written")
+          .Int("stroke_sessions", &O::stroke_sessions, 1, 1000,
+               "strokes: demonstrations of the shape")
           .Int("seed", &O::seed, 0, 2147483647, "random seed; the same seed writes the same files")
           .Double("rate_hz", &O::rate_hz, 10, 1000, "logging rate (Hz)")
           .Double("idle_head_s", &O::idle_head_s, 0, 60,
@@ -606,7 +614,9 @@ SimulateResult Simulate(const SimulateOptions& options, const std::string& out_d
   fs::create_directories(out, ec);
   if (ec) throw InputError(out_dir, "cannot create the output folder: " + ec.message());
   SimulateResult result;
-  if (options.scenario == "wam-touch3") {
+  if (options.scenario == "strokes") {
+    result = SimulateStrokes(options, out_dir);
+  } else if (options.scenario == "wam-touch3") {
     result = SimulateWam(options, out, WamTouchGroups(options), {},
                          "Barrett WAM 7-DOF, touch 3 nearby points in sequence with the tool in a "
                          "different orientation at each, then rest at a goal posture; " +

@@ -83,6 +83,15 @@ struct SimulateOptions {
   std::string traits = "all";
   int intermediate = 0;
 
+  // wam-touch3: spread of the start posture, each joint uniform within
+  // +-start_spread_rad of the nominal one (wider: sessions that start far
+  // apart in joint space and cross).
+  double start_spread_rad = 0.25;
+
+  // strokes (datasets/strokes.h): the shape and how many demonstrations.
+  std::string shape = "s";
+  int stroke_sessions = 7;
+
   // The robot model (URDF); "" uses the project's model of the scenario
   // (datasets/robots/wam7/wam7.urdf or datasets/robots/planar2/planar2.urdf).
   std::string robot_urdf;

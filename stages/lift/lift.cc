@@ -189,6 +189,9 @@ struct LiftMap::Index {
   // Point -> its session and its index on the session's path.
   std::vector<int> session_of_point;
   std::vector<int> position_of_point;
+  std::vector<int> point_of_vertex;  // one point merged into each vertex
+  // Per session, the planning-space path length up to each of its samples.
+  std::vector<std::vector<double>> arc;
 };
 
 LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_unique<Index>()) {
@@ -210,6 +213,23 @@ LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_un
   index_->configuration_tree = std::make_unique<KdTree>(
       static_cast<int>(data_.channels()), index_->configuration_cloud,
       nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  index_->point_of_vertex.assign(static_cast<std::size_t>(data_.vertices()), -1);
+  for (int p = data_.points() - 1; p >= 0; --p) {
+    index_->point_of_vertex[static_cast<std::size_t>(data_.vertex_of_point[p])] = p;
+  }
+  index_->arc.resize(static_cast<std::size_t>(data_.sessions()));
+  for (int s = 0; s < data_.sessions(); ++s) {
+    auto& arc = index_->arc[s];
+    double length = 0.0;
+    for (auto k = data_.session_offsets[s]; k < data_.session_offsets[s + 1]; ++k) {
+      if (k > data_.session_offsets[s]) {
+        length += (data_.point_coords.row(data_.session_points[k]) -
+                   data_.point_coords.row(data_.session_points[k - 1]))
+                      .norm();
+      }
+      arc.push_back(length);
+    }
+  }
   index_->session_of_point.assign(static_cast<std::size_t>(data_.points()), -1);
   index_->position_of_point.assign(static_cast<std::size_t>(data_.points()), -1);
   for (int s = 0; s < data_.sessions(); ++s) {
@@ -511,6 +531,63 @@ Eigen::VectorXd LiftMap::KernelLift(const Eigen::Vector2d& point,
   return q / sum;
 }
 
+Eigen::VectorXd LiftMap::ConfigurationAt(int session, double position) const {
+  const std::int64_t base = data_.session_offsets[session];
+  const int length = static_cast<int>(data_.session_offsets[session + 1] - base);
+  const double clamped = std::clamp(position, 0.0, static_cast<double>(length - 1));
+  const int i = std::min(static_cast<int>(clamped), std::max(length - 2, 0));
+  const double t = clamped - i;
+  const auto a = data_.session_points[base + i];
+  const auto b = data_.session_points[base + std::min(i + 1, length - 1)];
+  return ((1.0 - t) * data_.point_configurations.row(a) + t * data_.point_configurations.row(b))
+      .transpose();
+}
+
+Eigen::Vector2d LiftMap::PointAt(int session, double position) const {
+  const std::int64_t base = data_.session_offsets[session];
+  const int length = static_cast<int>(data_.session_offsets[session + 1] - base);
+  const double clamped = std::clamp(position, 0.0, static_cast<double>(length - 1));
+  const int i = std::min(static_cast<int>(clamped), std::max(length - 2, 0));
+  const double t = clamped - i;
+  const auto a = data_.session_points[base + i];
+  const auto b = data_.session_points[base + std::min(i + 1, length - 1)];
+  return ((1.0 - t) * data_.point_coords.row(a) + t * data_.point_coords.row(b)).transpose();
+}
+
+double LiftMap::Follow(int session, double from, const Eigen::Vector2d& point,
+                       double ahead_cost) const {
+  const std::int64_t base = data_.session_offsets[session];
+  const int length = static_cast<int>(data_.session_offsets[session + 1] - base);
+  if (length < 2) return 0.0;
+  const auto& arc = index_->arc[session];
+  const double start = std::clamp(from, 0.0, static_cast<double>(length - 1));
+  const int first = std::min(static_cast<int>(start), length - 2);
+  const double arc0 = arc[first] + (start - first) * (arc[first + 1] - arc[first]);
+  double best = start, best_cost = std::numeric_limits<double>::infinity();
+  for (int i = first; i + 1 < length; ++i) {
+    // Skipped path alone already costs more than the best: stop.
+    if (ahead_cost * (arc[i] - arc0) > best_cost) break;
+    const Eigen::Vector2d a = data_.point_coords.row(data_.session_points[base + i]).transpose();
+    const Eigen::Vector2d b = data_.point_coords.row(data_.session_points[base + i + 1]).transpose();
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    double t = len2 > 0.0 ? std::clamp((point - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    if (i == first) t = std::max(t, start - first);
+    const double along = arc[i] + t * (arc[i + 1] - arc[i]);
+    const double cost = (a + t * ab - point).norm() + ahead_cost * (along - arc0);
+    if (cost < best_cost) best_cost = cost, best = i + t;
+  }
+  return best;
+}
+
+std::pair<int, double> LiftMap::NearestPlace(const Eigen::Vector2d& point) const {
+  std::uint32_t nearest = 0;
+  double dist2 = 0.0;
+  index_->vertex_tree->knnSearch(point.data(), 1, &nearest, &dist2);
+  const int p = index_->point_of_vertex[nearest];
+  return {index_->session_of_point[p], static_cast<double>(index_->position_of_point[p])};
+}
+
 Eigen::VectorXd LiftMap::NearestConfiguration(const Eigen::Vector2d& point) const {
   std::uint32_t nearest = 0;
   double dist2 = 0.0;
@@ -742,7 +819,7 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
   RecordSessionPaths(trajectories, &d);
   d.logged_distance.assign(static_cast<std::size_t>(d.sessions()), 0.0);
   if (logged != nullptr) MeasureLoggedDistances(trajectories, *logged, &d);
-  d.branch_width = options.branch_width > 0.0 ? options.branch_width : 4.0 * d.sample_spacing;
+  d.branch_width = options.branch_width > 0.0 ? options.branch_width : 2.0 * d.sample_spacing;
   const double logged_largest =
       d.logged_distance.empty() ? 0.0
                                 : *std::max_element(d.logged_distance.begin(), d.logged_distance.end());

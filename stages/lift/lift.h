@@ -4,6 +4,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -131,6 +132,27 @@ class LiftMap {
   // the branch that carries most of the weight. For a point reached without
   // a path (a planning-space start, a safe-set cell).
   Eigen::VectorXd LiftOnDominantBranch(const Eigen::Vector2d& point) const;
+  // Following a demonstration. A place on session s's embedded path is a
+  // position: sample index plus the fraction of the way to the next sample.
+  // The configuration and the planning-space point there (interpolated
+  // between the two samples: a demonstrated configuration, up to the
+  // sampling).
+  Eigen::VectorXd ConfigurationAt(int session, double position) const;
+  Eigen::Vector2d PointAt(int session, double position) const;
+  // The place on session s's path, at or after `from`, nearest `point` in
+  // the plane, where going further along the path costs `ahead_cost` times
+  // the planning-space path length skipped (so the place moves on
+  // continuously and skips ahead only where the path comes back much nearer).
+  double Follow(int session, double from, const Eigen::Vector2d& point,
+                double ahead_cost = 0.25) const;
+  // The position of session s's last sample.
+  double SessionEnd(int session) const {
+    return static_cast<double>(data_.session_offsets[session + 1] - data_.session_offsets[session] - 1);
+  }
+  // The session and position of the demonstration sample nearest `point` in
+  // the plane.
+  std::pair<int, double> NearestPlace(const Eigen::Vector2d& point) const;
+
   // The configuration of the demonstration sample nearest `point` in the
   // plane.
   Eigen::VectorXd NearestConfiguration(const Eigen::Vector2d& point) const;

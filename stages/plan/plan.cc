@@ -309,13 +309,14 @@ Plan Planner::FromConfiguration(const Eigen::VectorXd& q, const std::string& kin
           "); plan.start_tolerance = " + Num(start_tolerance_) +
           (options_.start_tolerance > 0.0 ? "" : " (" + lift_.data().tolerance_rule + ")");
   }
-  return Make(projection.point, &q, kind, label, far);
+  return Make(projection.point, &q, projection.session, projection.position, kind, label, far);
 }
 
 Plan Planner::FromPoint(const Eigen::Vector2d& x, const std::string& kind,
                         const std::string& label) const {
   if (!x.allFinite()) throw InputError("start", "the planning-space point is not finite");
-  return Make(x, nullptr, kind, label, "");
+  const auto [session, position] = lift_.NearestPlace(x);
+  return Make(x, nullptr, session, position, kind, label, "");
 }
 
 std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) const {
@@ -328,13 +329,15 @@ std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) cons
   const auto waypoint = regions_.NextWaypoint(step.point);
   if (!waypoint) return std::nullopt;
   step.waypoint = waypoint->point;
-  // On the branch of the arm's own configuration.
-  step.waypoint_q = lift_.LiftOnBranch(waypoint->point, q);
+  // On the demonstration the arm's configuration lies on.
+  step.waypoint_q = lift_.ConfigurationAt(
+      projection.session, lift_.Follow(projection.session, projection.position, waypoint->point));
   return step;
 }
 
-Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
-                   const std::string& label, const std::string& far) const {
+Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int session,
+                   double position, const std::string& kind, const std::string& label,
+                   const std::string& far) const {
   Plan plan;
   plan.start_kind = kind;
   plan.start_label = label;
@@ -385,10 +388,10 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
                                 lift_.data().channel_names[channel]);
     }
   }
-  // The branch the lifted path starts on: the start configuration itself,
-  // or (from a planning-space point) the nearest demonstration sample's.
-  const Eigen::VectorXd start_q =
-      q0 != nullptr ? *q0 : lift_.LiftOnDominantBranch(x0);
+  // The demonstration the lifted path follows: the one the start
+  // configuration lies on, or (from a planning-space point) the one whose
+  // sample is nearest.
+  const Eigen::VectorXd start_q = q0 != nullptr ? *q0 : lift_.ConfigurationAt(session, position);
   if (!outside.empty()) {
     std::optional<RegionMap::Nearest> nearest = options_.policy == "nearest-region"
                                                     ? regions_.NearestRegionCell(x0)
@@ -437,26 +440,31 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
   if (entry != x0) path.insert(path.begin(), x0);
   const std::vector<Eigen::Vector2d> samples = SamplePolyline(path, spacing_);
 
-  // Lift sample by sample on the start's branch (continuity with the
-  // previous lifted configuration; the map is one-to-many). An offset from
-  // the branch lift is blended out along the path, so that the joint-space
-  // path stays continuous: the start configuration's own offset (within the
-  // start tolerance, or an approach from outside), and, where the branch the
-  // path was on ends (the next branch lift jumps by more than 1.5 times the
-  // demonstrations' largest step at this sampling), the jump to the branch
-  // that goes on. A blend lasts plan.blend_cells, longer for a large offset,
-  // so that it moves no faster than the demonstrations' largest step;
-  // samples at the goal point are added until it is done.
+  // Lift sample by sample along the demonstration the start lies on (the map
+  // is one-to-many: the branch is that demonstration, known by
+  // correspondence): each sample takes the configuration of the place on
+  // that demonstration's embedded path nearest it, never going back along
+  // the path. The lifted path is thus the demonstration's own joint-space
+  // path, run at the plan's pace, with its detours skipped where the
+  // planning-space path cuts across. Offsets are blended out along the path
+  // so that it stays continuous: the start configuration's own (within the
+  // start tolerance, or an approach from outside), and where the place
+  // skips ahead (the next configuration differs by more than 1.5 times the
+  // demonstrations' largest step at this sampling), the joint-space shortcut
+  // to it. A blend lasts plan.blend_cells, longer for a large offset, so
+  // that it moves no faster than the demonstrations' largest step; samples
+  // at the goal point are added until it is done.
   std::vector<Eigen::Vector2d> points(samples.begin(), samples.end());
   std::vector<Eigen::VectorXd> configurations;
   std::vector<std::uint8_t> on_branch;
-  Eigen::VectorXd branch = lift_.LiftOnBranch(points.front(), start_q);
+  position = lift_.Follow(session, position, points.front());
+  Eigen::VectorXd branch = lift_.ConfigurationAt(session, position);
   Eigen::VectorXd offset = start_q - branch;
   double blend_total = BlendLength(offset.norm(), outside.empty() && !rim_step ? 0.0
                                                                                 : (entry - x0).norm());
   double blend_left = blend_total;
   bool approach = entry != x0;
-  int switches = 0;
+  int skips = 0;
   const auto blending = [&] {
     return blend_total > 0.0 && blend_left > 0.0 && offset.norm() * blend_left / blend_total > 1e-9;
   };
@@ -465,16 +473,17 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
     const Eigen::Vector2d& x = points[i];
     if (i > 0) {
       const double step = std::max((x - points[i - 1]).norm(), spacing_);
-      const Eigen::VectorXd before = blend_total > 0.0 ? Eigen::VectorXd(branch + offset * (blend_left / blend_total))
-                                                       : branch;
+      const Eigen::VectorXd before =
+          blending() ? Eigen::VectorXd(branch + offset * (blend_left / blend_total)) : branch;
       blend_left = std::max(0.0, blend_left - step);
-      const Eigen::VectorXd next = lift_.LiftOnBranch(x, branch);
+      // In the goal region the demonstration has arrived: its end.
+      position = regions_.InGoal(x) ? lift_.SessionEnd(session) : lift_.Follow(session, position, x);
+      const Eigen::VectorXd next = lift_.ConfigurationAt(session, position);
       if ((next - branch).norm() > switch_step_) {
-        // The branch ends here: blend from where the path is to the branch
-        // that goes on.
+        // A shortcut: blend from where the path is to the place ahead.
         offset = before - next;
         blend_total = blend_left = BlendLength(offset.norm(), 0.0);
-        ++switches;
+        ++skips;
       }
       branch = next;
     }
@@ -504,9 +513,13 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const s
     plan.q.row(i) = configurations[i].transpose();
     plan.region[i] = regions_.Locate(points[i]);
   }
-  if (switches > 0) {
-    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "blended onto another branch " +
-                   Counted(switches, "time", "times");
+  if (skips > 0) {
+    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "follows " +
+                   lift_.data().session_ids[session] + ", skipping ahead " +
+                   Counted(skips, "time", "times");
+  } else {
+    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "follows " +
+                   lift_.data().session_ids[session];
   }
   for (std::int32_t r : plan.region) {
     if (r >= 0 && (plan.regions_visited.empty() || plan.regions_visited.back() != r)) {

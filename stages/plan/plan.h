@@ -96,8 +96,10 @@ class Planner {
  private:
   // `far`: why a start configuration is not a demonstrated one ("" when it
   // is); such a start is outside, as one in no region.
-  Plan Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, const std::string& kind,
-            const std::string& label, const std::string& far) const;
+  // `session`, `position`: the place on a demonstration the start lies on
+  // (the lifted path follows that demonstration).
+  Plan Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int session, double position,
+            const std::string& kind, const std::string& label, const std::string& far) const;
   void Finish(Plan* plan) const;
   // The planning-space distance over which a joint-space offset is blended
   // out: plan.blend_cells, or longer so that it moves no faster than the

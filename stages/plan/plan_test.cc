@@ -1,6 +1,8 @@
 #include "stages/plan/plan.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <string>
 
@@ -34,6 +36,20 @@ PlanOptions WithPolicy(const std::string& policy) {
   return options;
 }
 
+// Distance from q to the nearest point of the demonstrations' joint-space
+// paths, by brute force.
+double DistanceToDemonstrations(const Eigen::VectorXd& q, const Trajectories& trajectories) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Session& s : trajectories.sessions) {
+    for (Eigen::Index i = 0; i + 1 < s.q.rows(); ++i) {
+      const Eigen::VectorXd a = s.q.row(i).transpose(), ab = (s.q.row(i + 1) - s.q.row(i)).transpose();
+      const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (a + t * ab - q).norm());
+    }
+  }
+  return best;
+}
+
 void ExpectPlanIsSafe(const Plan& plan, const RegionMap& regions, const LiftMap& lift,
                       const Trajectories& trajectories) {
   const double demonstration_step =
@@ -49,24 +65,21 @@ void ExpectPlanIsSafe(const Plan& plan, const RegionMap& regions, const LiftMap&
       EXPECT_GT(plan.time_s(i), plan.time_s(i - 1));
     }
     if (i > 0) {
-      // Continuous in joint space: no step beyond twice the demonstrations'
-      // largest at this sampling.
-      EXPECT_LE((plan.q.row(i) - plan.q.row(i - 1)).norm(), 2.0 * demonstration_step + 1e-12)
+      // Continuous in joint space: no step beyond 2.5 times the
+      // demonstrations' largest at this sampling (a step along the followed
+      // demonstration, at most 1.5 times it, plus a blend's).
+      EXPECT_LE((plan.q.row(i) - plan.q.row(i - 1)).norm(), 2.5 * demonstration_step + 1e-12)
           << "sample " << i;
     }
     if (!plan.lifted[i]) continue;
     ++lifted;
     const Eigen::Vector2d x = plan.planning.row(i).transpose();
     EXPECT_TRUE(regions.IsSafe(x)) << "sample " << i << " at " << x.transpose();
-    // The demonstrations lie on a sheet over the planning space: a lifted
-    // configuration is near the sheet's own, within the local regression's
-    // smoothing bias, and off the demonstrations (towards the rim of the
-    // safe area) it keeps to the nearest ones rather than extrapolate: off
-    // by at most the sheet's slope (about 1.2) times the distance.
-    const Eigen::MatrixXd& coords = TheWorld().embeddings.methods.at("stisomap").coords;
-    const double off = (coords.rowwise() - x.transpose()).rowwise().norm().minCoeff();
-    EXPECT_LT((Sheet(x.x(), x.y()) - q).norm(), 0.03 + 1.2 * off)
-        << plan.start_label << " sample " << i << " at " << x.transpose();
+    // A lifted configuration is a demonstrated one (on a demonstration's
+    // joint-space path), at a place near the sample: on the sheet the first
+    // two channels are the planning coordinates.
+    EXPECT_LT(DistanceToDemonstrations(q, trajectories), 1e-9) << "sample " << i;
+    EXPECT_LT((q.head<2>() - x).norm(), 0.15) << "sample " << i << " at " << x.transpose();
   }
   EXPECT_GE(lifted, 1);
   EXPECT_EQ(plan.time_s(0), 0.0);
@@ -218,9 +231,9 @@ TEST(Plan, ControlStepLiftsTheWaypointOfTheStartsRegion) {
   const auto step = planner.ControlStep(q);
   ASSERT_TRUE(step.has_value());
   EXPECT_GE(step->region, 0);
-  // On the branch of the arm's configuration, near the sheet's own.
-  EXPECT_LT((f.lift.LiftOnBranch(step->waypoint, q) - step->waypoint_q).norm(), 1e-12);
-  EXPECT_LT((Sheet(step->waypoint.x(), step->waypoint.y()) - step->waypoint_q).norm(), 0.06);
+  // On the demonstration the arm is on, at a place near the waypoint.
+  EXPECT_LT(DistanceToDemonstrations(step->waypoint_q, w.trajectories), 1e-9);
+  EXPECT_LT((step->waypoint_q.head<2>() - step->waypoint).norm(), 0.15);
   Eigen::VectorXd far = q;
   far(6) += 5.0;
   EXPECT_FALSE(planner.ControlStep(far).has_value() &&
