@@ -19,6 +19,12 @@ target_include_directories(tests_planar_regions_test PRIVATE ${PROJECT_SOURCE_DI
 target_compile_definitions(tests_planar_regions_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
 add_dependencies(tests_planar_regions_test demoplan)
 
+demoplan_test(tests plan_acceptance_test SOURCES plan_acceptance_test.cc
+  LINK demoplan::plan demoplan::pipeline nlohmann_json::nlohmann_json)
+target_include_directories(tests_plan_acceptance_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(tests_plan_acceptance_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+add_dependencies(tests_plan_acceptance_test demoplan)
+
 add_subdirectory(oracle)
 add_subdirectory(reliability)
 add_subdirectory(fuzz)

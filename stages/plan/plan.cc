@@ -534,9 +534,15 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
 void Planner::Finish(Plan* plan) const {
   // Consecutive configurations that coincide (to 1e-9; a corner on a vertex, the start
   // on its own lift) would stand still for no time: drop them.
+  // The start is always kept; at the end of the plan the last sample of
+  // such a run replaces the first, so that the plan still ends at its
+  // planning-space end (in the goal region).
   std::vector<Eigen::Index> keep;
   for (Eigen::Index i = 0; i < plan->q.rows(); ++i) {
-    if (!keep.empty() && (plan->q.row(i) - plan->q.row(keep.back())).norm() <= 1e-9) continue;
+    if (!keep.empty() && (plan->q.row(i) - plan->q.row(keep.back())).norm() <= 1e-9) {
+      if (i + 1 == plan->q.rows() && keep.back() != 0) keep.back() = i;
+      continue;
+    }
     keep.push_back(i);
   }
   if (static_cast<Eigen::Index>(keep.size()) != plan->q.rows()) {

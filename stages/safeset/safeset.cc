@@ -164,7 +164,8 @@ PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double marg
 }
 
 std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
-                                            const std::vector<std::uint8_t>& admissible) {
+                                            const std::vector<std::uint8_t>& admissible,
+                                            std::vector<std::uint8_t>* crossed) {
   constexpr int kShift = 8;  // sub-cell precision of the rasterised vertices
   cv::Mat mask = cv::Mat::zeros(grid.ny, grid.nx, CV_8U);
   std::vector<cv::Point> line;
@@ -189,6 +190,7 @@ std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const Plan
     }
     draw();
   }
+  if (crossed != nullptr) crossed->assign(mask.datastart, mask.dataend);
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   return std::vector<std::uint8_t>(mask.datastart, mask.dataend);
 }
@@ -278,7 +280,8 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
       admissible.push_back(inside ? 1 : 0);
     }
   }
-  result.demonstrated = DemonstratedCells(grid, result.demos, admissible);
+  std::vector<std::uint8_t> crossed;
+  result.demonstrated = DemonstratedCells(grid, result.demos, admissible, &crossed);
   result.liftable.assign(grid.cells(), 0);
   long long liftable = 0, demonstrated = 0;
   for (int c = 0; c < grid.cells(); ++c) {
@@ -324,7 +327,10 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
                                         reporter);
     result.safe = std::move(area.safe);
     for (int c = 0; c < grid.cells(); ++c) {
-      if (result.demonstrated[c] && !area.beyond_limits[c]) result.safe[c] = 1;
+      // The cells the path itself crosses hold demonstrated (admissible)
+      // configurations; those a cell beside it only where their lifted
+      // configuration is within the joint limits.
+      if (crossed[c] || (result.demonstrated[c] && !area.beyond_limits[c])) result.safe[c] = 1;
     }
     result.cost = std::move(area.cost);
     result.cost["cells"] = grid.cells();

@@ -82,8 +82,11 @@ PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double marg
 // `admissible` (one flag per demonstration point, or empty for all): a
 // segment with an inadmissible end (a logged configuration beyond the robot
 // model's joint limits) is left out.
+// `crossed` (optional) receives the raster before the dilation: 2 there,
+// 1 in the cells the dilation adds.
 std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
-                                            const std::vector<std::uint8_t>& admissible = {});
+                                            const std::vector<std::uint8_t>& admissible = {},
+                                            std::vector<std::uint8_t>* crossed = nullptr);
 
 // Ball model: 1 where the cell centre lies within `radius` of a
 // demonstration point or, with `segments`, of a segment between consecutive

@@ -355,7 +355,9 @@ TEST_F(RobotSafeSet, LiftedConfigurationsBeyondJointLimitsAreUnsafe) {
   EXPECT_GT(safe_->cost["rejected_joint_limits"].get<long long>(), 0);
   for (int c = 0; c < safe_->grid.cells(); ++c) {
     const Vector2d p = safe_->grid.Centre(c);
-    if (safe_->liftable[c] && p.y() > 0.9 + 1e-6) EXPECT_FALSE(safe_->Safe(c));
+    // A cell the demonstration crosses at the limit itself (elbow 0.9, on
+    // a cell's edge) holds a demonstrated configuration; beyond it, none.
+    if (safe_->liftable[c] && p.y() > 0.9 + safe_->grid.cell) EXPECT_FALSE(safe_->Safe(c));
   }
 }
 
