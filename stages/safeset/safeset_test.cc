@@ -281,6 +281,9 @@ class RobotSafeSet : public ::testing::Test {
     // 0.9 limit), joined by an elbow sweep at shoulder 0: the triangulation
     // covers the square, the arm swept only its edges.
     world_ = new World(MakeWorld({{{0, 0}, {1, 0}}, {{0, 1}, {1, 1}}, {{0, 0}, {0, 1}}}, 0.02, urdf_));
+    // The joint limits as ingest attaches them from the model.
+    world_->trajectories.lower = Vector2d(-0.2, -0.2);
+    world_->trajectories.upper = Vector2d(1.2, 0.9);
     lift_ = new LiftMap(LiftOf(*world_));
     options_.model = "robot";
     options_.resolution = 0.025;
