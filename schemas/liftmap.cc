@@ -26,6 +26,9 @@ Artifact LiftMapData::ToArtifact() const {
   a.PutInts("sessions/offsets", session_offsets);
   a.PutInts("sessions/points", session_points);
   a.PutDoubles("sessions/logged_distance", logged_distance);
+  a.PutMatrix("logged/off_path", off_path_configurations.size() > 0
+                                     ? off_path_configurations
+                                     : Eigen::MatrixXd(0, point_configurations.cols()));
   a.meta()["project_k"] = project_k;
   a.meta()["kernel_k"] = kernel_k;
   a.meta()["branch_width"] = branch_width;
@@ -60,6 +63,7 @@ LiftMapData LiftMapData::FromArtifact(const Artifact& a) {
   d.session_offsets = a.GetInts("sessions/offsets");
   d.session_points = a.GetInts("sessions/points");
   d.logged_distance = a.GetDoubles("sessions/logged_distance");
+  d.off_path_configurations = a.GetMatrix("logged/off_path");
   d.summary = a.meta().value("summary", "");
   d.point_coords = a.GetMatrix("points/coords");
   d.point_configurations = a.GetMatrix("points/configurations");

@@ -68,6 +68,9 @@ struct LiftMapData {
   // a demonstrated one (channel units), and how it was derived.
   double start_tolerance = 0.0;
   std::string tolerance_rule;
+  // Logged samples (before denoising) farther than start_tolerance from the
+  // demonstrated paths (M x C): demonstrated configurations all the same.
+  Eigen::MatrixXd off_path_configurations;
 
   // project(): samples searched; the branch lift's neighbours and gate width.
   int project_k = 16;

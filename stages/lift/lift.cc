@@ -77,9 +77,10 @@ const ParamTable<LiftOptions>& LiftParams() {
                   "consecutive samples")
           .Double("start_tolerance_factor", &LiftOptions::start_tolerance_factor, 1.0, 1000.0,
                   "a start configuration counts as demonstrated within this many times the "
-                  "larger of (the largest distance from any logged sample, before denoising, "
-                  "to the demonstrated paths) and (the median joint-space step between "
-                  "consecutive samples); plan.start_tolerance > 0 overrides it");
+                  "larger of (the 99th percentile of the logged samples' distance, before "
+                  "denoising, to the demonstrated paths) and (the median joint-space step "
+                  "between consecutive samples) of the paths, or of a logged sample that "
+                  "denoising moved farther than that; plan.start_tolerance > 0 overrides it");
   return table;
 }
 
@@ -595,6 +596,14 @@ Eigen::VectorXd LiftMap::NearestConfiguration(const Eigen::Vector2d& point) cons
   return data_.vertex_configurations.row(nearest).transpose();
 }
 
+double LiftMap::OffPathDistance(const Eigen::VectorXd& q) const {
+  double best2 = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < data_.off_path_configurations.rows(); ++i) {
+    best2 = std::min(best2, (data_.off_path_configurations.row(i) - q.transpose()).squaredNorm());
+  }
+  return std::sqrt(best2);
+}
+
 bool LiftMap::NearDemonstration(const Eigen::Vector2d& point, double reach) const {
   if (!point.allFinite()) return false;
   std::uint32_t nearest = 0;
@@ -664,7 +673,8 @@ void RecordSessionPaths(const Trajectories& trajectories, LiftMapData* d) {
 // bound on the distance to the nearest demonstrated path, which is what a
 // start is measured by.
 void MeasureLoggedDistances(const Trajectories& denoised, const Trajectories& logged,
-                            LiftMapData* d) {
+                            LiftMapData* d, std::vector<double>* all,
+                            std::vector<Eigen::VectorXd>* samples) {
   d->logged_distance.assign(static_cast<std::size_t>(d->sessions()), 0.0);
   std::map<std::string, const Session*> raw;
   for (const Session& s : logged.sessions) raw[s.id] = &s;
@@ -699,6 +709,8 @@ void MeasureLoggedDistances(const Trajectories& denoised, const Trajectories& lo
         best2 = std::min(best2, (q - a - t * ab).squaredNorm());
       }
       largest = std::max(largest, std::sqrt(best2));
+      all->push_back(std::sqrt(best2));
+      samples->push_back(q);
     }
     d->logged_distance[s] = largest;
   }
@@ -818,19 +830,42 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
   reporter.Progress(0.7, "measuring the logged samples against the demonstrated paths");
   RecordSessionPaths(trajectories, &d);
   d.logged_distance.assign(static_cast<std::size_t>(d.sessions()), 0.0);
-  if (logged != nullptr) MeasureLoggedDistances(trajectories, *logged, &d);
+  std::vector<double> distances;
+  std::vector<Eigen::VectorXd> logged_samples;
+  if (logged != nullptr) {
+    MeasureLoggedDistances(trajectories, *logged, &d, &distances, &logged_samples);
+  }
   d.branch_width = options.branch_width > 0.0 ? options.branch_width : 2.0 * d.sample_spacing;
-  const double logged_largest =
-      d.logged_distance.empty() ? 0.0
-                                : *std::max_element(d.logged_distance.begin(), d.logged_distance.end());
-  d.start_tolerance = options.start_tolerance_factor * std::max(logged_largest, d.sample_spacing);
+  // The tolerance: from the bulk of the logged samples (99th percentile of
+  // their distance to the demonstrated paths); the few that denoising moved
+  // farther (a fast excursion smoothed away, a replaced glitch) are kept
+  // as demonstrated configurations of their own.
+  double logged_typical = 0.0;
+  if (!distances.empty()) {
+    std::vector<double> sorted = distances;
+    auto at = sorted.begin() + static_cast<std::ptrdiff_t>(0.99 * (sorted.size() - 1));
+    std::nth_element(sorted.begin(), at, sorted.end());
+    logged_typical = *at;
+  }
+  d.start_tolerance = options.start_tolerance_factor * std::max(logged_typical, d.sample_spacing);
   if (!(d.start_tolerance > 0.0)) d.start_tolerance = std::numeric_limits<double>::min();
+  std::vector<Eigen::VectorXd> off_path;
+  for (std::size_t i = 0; i < distances.size(); ++i) {
+    if (distances[i] > d.start_tolerance) off_path.push_back(logged_samples[i]);
+  }
+  d.off_path_configurations.resize(static_cast<Eigen::Index>(off_path.size()), d.channels());
+  for (std::size_t i = 0; i < off_path.size(); ++i) {
+    d.off_path_configurations.row(static_cast<Eigen::Index>(i)) = off_path[i].transpose();
+  }
+  const double logged_largest = logged_typical;
   {
     std::ostringstream rule;
     rule.precision(4);
-    rule << options.start_tolerance_factor << " x max(largest distance of a logged sample to the "
-         << "demonstrated paths " << logged_largest << (logged == nullptr ? " (not measured)" : "")
-         << ", median step between samples " << d.sample_spacing << ")";
+    rule << options.start_tolerance_factor << " x max(99th percentile of the logged samples' "
+         << "distance to the demonstrated paths " << logged_largest
+         << (logged == nullptr ? " (not measured)" : "") << ", median step between samples "
+         << d.sample_spacing << "), of the paths or of one of the "
+         << d.off_path_configurations.rows() << " logged samples denoising moved farther";
     d.tolerance_rule = rule.str();
     std::ostringstream text;
     text.precision(3);

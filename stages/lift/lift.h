@@ -38,8 +38,9 @@ struct LiftOptions {
   int kernel_k = 16;
   double branch_width = 0.0;
   // A start configuration is a demonstrated one when it lies within this
-  // many times the largest distance from any logged sample to the
-  // demonstrated (denoised) paths, or the median step, whichever is larger.
+  // many times the 99th percentile of the logged samples' distance to the
+  // demonstrated (denoised) paths, or the median step, whichever is larger,
+  // of those paths or of a logged sample that denoising moved farther.
   double start_tolerance_factor = 2.0;
 
   bool Check(std::string* error) const;
@@ -159,6 +160,9 @@ class LiftMap {
   // Whether `point` lies within `reach` of a demonstration sample (planning
   // units).
   bool NearDemonstration(const Eigen::Vector2d& point, double reach) const;
+  // Distance from q to the nearest logged sample that denoising moved
+  // farther than the start tolerance from the paths (+inf without any).
+  double OffPathDistance(const Eigen::VectorXd& q) const;
 
  private:
   Eigen::VectorXd KernelLift(const Eigen::Vector2d& point, const Eigen::VectorXd* reference) const;

@@ -302,7 +302,7 @@ Plan Planner::FromConfiguration(const Eigen::VectorXd& q, const std::string& kin
                                 const std::string& label) const {
   const Projection projection = lift_.Project(q);
   std::string far;
-  if (projection.residual > start_tolerance_) {
+  if (projection.residual > start_tolerance_ && lift_.OffPathDistance(q) > start_tolerance_) {
     const std::string& session = lift_.data().session_ids[projection.session];
     far = "the configuration is " + Num(projection.residual) +
           " from the nearest demonstrated configuration (session " + session +
@@ -321,7 +321,9 @@ Plan Planner::FromPoint(const Eigen::Vector2d& x, const std::string& kind,
 
 std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) const {
   const Projection projection = lift_.Project(q);
-  if (projection.residual > start_tolerance_) return std::nullopt;
+  if (projection.residual > start_tolerance_ && lift_.OffPathDistance(q) > start_tolerance_) {
+    return std::nullopt;
+  }
   Step step;
   step.point = projection.point;
   step.region = regions_.Locate(step.point);

@@ -1,6 +1,7 @@
 #include "stages/safeset/robot_safe_area.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -13,7 +14,9 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <octomap/OcTree.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "schemas/error.h"
 #include "schemas/format.h"
@@ -89,30 +92,38 @@ SweptVolume::SweptVolume(const RobotModel& robot,
                                      "known-free space (use safeset.model = ball)");
   }
   // Dense samples: consecutive configurations interpolated so that no body
-  // moves more than one voxel between samples.
+  // moves more than one voxel between samples. A configuration whose bodies
+  // moved less than half a voxel since the last one kept (at rest, or
+  // barely moving) sweeps nothing new and is skipped.
+  const auto travel = [&](const std::vector<Eigen::Isometry3d>& a,
+                          const std::vector<Eigen::Isometry3d>& b) {
+    double moved = 0.0;
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      const auto& g = *shapes[s].geometry;
+      moved = std::max(moved, (a[s] * g.aabb_local.center() - b[s] * g.aabb_local.center()).norm() +
+                                  g.aabb_radius * Angle(a[s].linear(), b[s].linear()));
+    }
+    return moved;
+  };
   std::vector<Eigen::VectorXd> samples;
   for (const Eigen::MatrixXd& demo : demonstrations) {
-    std::vector<Eigen::Isometry3d> previous;
+    std::vector<Eigen::Isometry3d> kept_poses;
+    Eigen::VectorXd kept;
     for (Eigen::Index i = 0; i < demo.rows(); ++i) {
       const Eigen::VectorXd q = demo.row(i).transpose();
       const auto poses = robot.CollisionPoses(robot.LinkPoses(q));
+      const bool last = i + 1 == demo.rows();
       if (i > 0) {
-        double travel = 0.0;
-        for (std::size_t s = 0; s < shapes.size(); ++s) {
-          const auto& g = *shapes[s].geometry;
-          const double moved =
-              (poses[s] * g.aabb_local.center() - previous[s] * g.aabb_local.center()).norm() +
-              g.aabb_radius * Angle(poses[s].linear(), previous[s].linear());
-          travel = std::max(travel, moved);
-        }
-        const int steps = static_cast<int>(std::ceil(travel / resolution_m));
-        const Eigen::VectorXd q0 = demo.row(i - 1).transpose();
+        const double moved = travel(poses, kept_poses);
+        if (moved < 0.5 * resolution_m && !last) continue;
+        const int steps = static_cast<int>(std::ceil(moved / resolution_m));
         for (int k = 1; k < steps; ++k) {
-          samples.push_back(q0 + (q - q0) * (static_cast<double>(k) / steps));
+          samples.push_back(kept + (q - kept) * (static_cast<double>(k) / steps));
         }
       }
       samples.push_back(q);
-      previous = poses;
+      kept = q;
+      kept_poses = poses;
     }
   }
   sampled_ = static_cast<long long>(samples.size());
@@ -121,19 +132,30 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   // Workspace bounds: every body's box at every sample, widened by the
   // buffer and two voxels, aligned to the octree's voxel grid.
   const double reach = buffer_m + 0.5 * std::sqrt(3.0) * resolution_m;
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  std::vector<std::vector<Eigen::Isometry3d>> all_poses;
-  all_poses.reserve(samples.size());
-  for (const auto& q : samples) {
-    all_poses.push_back(robot.CollisionPoses(robot.LinkPoses(q)));
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      Eigen::Vector3d a, b;
-      WorldBox(*shapes[s].geometry, all_poses.back()[s], &a, &b);
-      lo = lo.cwiseMin(a);
-      hi = hi.cwiseMax(b);
-    }
-  }
+  struct Box {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  };
+  const Box box = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, samples.size(), 256), Box(),
+      [&](const tbb::blocked_range<std::size_t>& r, Box b) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+          const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
+          for (std::size_t s = 0; s < shapes.size(); ++s) {
+            Eigen::Vector3d a, c;
+            WorldBox(*shapes[s].geometry, poses[s], &a, &c);
+            b.lo = b.lo.cwiseMin(a);
+            b.hi = b.hi.cwiseMax(c);
+          }
+        }
+        return b;
+      },
+      [](Box a, const Box& b) {
+        a.lo = a.lo.cwiseMin(b.lo);
+        a.hi = a.hi.cwiseMax(b.hi);
+        return a;
+      });
+  const Eigen::Vector3d lo = box.lo, hi = box.hi;
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(reach + 2.0 * resolution_m);
   lower_ = ((lo - pad) / resolution_m).array().floor().matrix() * resolution_m;
   upper_ = ((hi + pad) / resolution_m).array().ceil().matrix() * resolution_m;
@@ -155,15 +177,18 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   };
 
   bool has_mesh = false;
-  fcl::CollisionRequestd request;
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    if (k % 64 == 0) {
-      if (reporter.Cancelled()) throw Cancelled();
-      reporter.Progress(0.05 + 0.25 * k / samples.size(), "sweeping the robot's collision bodies");
-    }
+  for (const auto& shape : shapes) {
+    has_mesh = has_mesh || std::isnan(PrimitiveDistance(*shape.geometry, Eigen::Vector3d::Zero()));
+  }
+  // The samples in parallel: a voxel only ever turns from 0 to 1, so
+  // threads mark it with relaxed atomic stores and may test it early.
+  const auto sweep = [&](std::size_t k) {
+    const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
+    fcl::CollisionRequestd request;
+    auto probe = std::make_shared<fcl::Sphered>(reach);
     for (std::size_t s = 0; s < shapes.size(); ++s) {
       const auto& g = *shapes[s].geometry;
-      const Eigen::Isometry3d& pose = all_poses[k][s];
+      const Eigen::Isometry3d& pose = poses[s];
       const Eigen::Isometry3d inverse = pose.inverse();
       Eigen::Vector3d a, b;
       WorldBox(g, pose, &a, &b);
@@ -178,16 +203,14 @@ SweptVolume::SweptVolume(const RobotModel& robot,
                                      .min(dims_.array() - 1)
                                      .matrix();
       const bool primitive = !std::isnan(PrimitiveDistance(g, Eigen::Vector3d::Zero()));
-      has_mesh = has_mesh || !primitive;
       // Meshes: a sphere of the reach at the voxel centre touching the
       // surface (interiors are filled below).
-      auto probe = std::make_shared<fcl::Sphered>(reach);
       fcl::CollisionObjectd body(shapes[s].geometry, pose);
       for (int z = i0.z(); z <= i1.z(); ++z) {
         for (int y = i0.y(); y <= i1.y(); ++y) {
           for (int x = i0.x(); x <= i1.x(); ++x) {
-            const std::size_t v = voxel_index(x, y, z);
-            if (swept_[v]) continue;
+            std::atomic_ref<std::uint8_t> voxel(swept_[voxel_index(x, y, z)]);
+            if (voxel.load(std::memory_order_relaxed)) continue;
             const Eigen::Vector3d c = voxel_centre(x, y, z);
             bool inside;
             if (primitive) {
@@ -199,11 +222,17 @@ SweptVolume::SweptVolume(const RobotModel& robot,
               fcl::CollisionResultd result;
               inside = fcl::collide(&sphere, &body, request, result) > 0;
             }
-            if (inside) swept_[v] = 1;
+            if (inside) voxel.store(1, std::memory_order_relaxed);
           }
         }
       }
     }
+  };
+  const std::size_t block = 4096;
+  for (std::size_t begin = 0; begin < samples.size(); begin += block) {
+    if (reporter.Cancelled()) throw Cancelled();
+    reporter.Progress(0.05 + 0.25 * begin / samples.size(), "sweeping the robot's collision bodies");
+    tbb::parallel_for(begin, std::min(samples.size(), begin + block), sweep);
   }
   if (has_mesh) {
     // Mesh bodies were swept by their surfaces: unswept pockets that the
