@@ -15,6 +15,7 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <octomap/OcTree.h>
 #include <tbb/blocked_range.h>
+#include <tbb/concurrent_unordered_set.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -182,6 +183,39 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   }
   // The samples in parallel: a voxel only ever turns from 0 to 1, so
   // threads mark it with relaxed atomic stores and may test it early.
+  constexpr int kBlock = 4;
+  const Eigen::Vector3i blocks = (dims_.array() + kBlock - 1) / kBlock;
+  std::vector<std::uint16_t> block_swept(
+      static_cast<std::size_t>(blocks.x()) * blocks.y() * blocks.z(), 0);
+  const auto block_index = [&](int bx, int by, int bz) {
+    return (static_cast<std::size_t>(bz) * blocks.y() + by) * blocks.x() + bx;
+  };
+  const auto block_size = [&](int bx, int by, int bz) {
+    return static_cast<std::uint16_t>(std::min(kBlock, dims_.x() - bx * kBlock) *
+                                      std::min(kBlock, dims_.y() - by * kBlock) *
+                                      std::min(kBlock, dims_.z() - bz * kBlock));
+  };
+  // A body at a pose within a small bucket of one already swept sweeps
+  // nothing the buffer does not cover: buckets of buffer / (2 sqrt 3) in
+  // position and in rotation (times the body's radius) keep the body within
+  // the buffer of the swept pose. Links near the base take few distinct
+  // poses over many demonstrations.
+  const double bucket = buffer_m / (2.0 * std::sqrt(3.0));
+  tbb::concurrent_unordered_set<std::uint64_t> swept_poses;
+  const auto first_at = [&](std::size_t shape, const Eigen::Isometry3d& pose) {
+    if (!(bucket > 0.0)) return true;
+    const auto& g = *shapes[shape].geometry;
+    const Eigen::Vector3d centre = pose * g.aabb_local.center();
+    const Eigen::AngleAxisd turn(pose.linear());
+    const Eigen::Vector3d rotation = turn.angle() * turn.axis() * std::max(g.aabb_radius, 1e-9);
+    std::uint64_t key = 1469598103934665603ULL ^ shape;
+    for (int i = 0; i < 3; ++i) {
+      for (const double v : {centre[i], rotation[i]}) {
+        key = (key ^ static_cast<std::uint64_t>(std::llround(v / bucket))) * 1099511628211ULL;
+      }
+    }
+    return swept_poses.insert(key).second;
+  };
   const auto sweep = [&](std::size_t k) {
     const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
     fcl::CollisionRequestd request;
@@ -189,6 +223,7 @@ SweptVolume::SweptVolume(const RobotModel& robot,
     for (std::size_t s = 0; s < shapes.size(); ++s) {
       const auto& g = *shapes[s].geometry;
       const Eigen::Isometry3d& pose = poses[s];
+      if (!first_at(s, pose)) continue;
       const Eigen::Isometry3d inverse = pose.inverse();
       Eigen::Vector3d a, b;
       WorldBox(g, pose, &a, &b);
@@ -206,23 +241,43 @@ SweptVolume::SweptVolume(const RobotModel& robot,
       // Meshes: a sphere of the reach at the voxel centre touching the
       // surface (interiors are filled below).
       fcl::CollisionObjectd body(shapes[s].geometry, pose);
-      for (int z = i0.z(); z <= i1.z(); ++z) {
-        for (int y = i0.y(); y <= i1.y(); ++y) {
-          for (int x = i0.x(); x <= i1.x(); ++x) {
-            std::atomic_ref<std::uint8_t> voxel(swept_[voxel_index(x, y, z)]);
-            if (voxel.load(std::memory_order_relaxed)) continue;
-            const Eigen::Vector3d c = voxel_centre(x, y, z);
-            bool inside;
-            if (primitive) {
-              inside = PrimitiveDistance(g, inverse * c) <= reach;
-            } else {
-              fcl::Transform3d at = fcl::Transform3d::Identity();
-              at.translation() = c;
-              fcl::CollisionObjectd sphere(probe, at);
-              fcl::CollisionResultd result;
-              inside = fcl::collide(&sphere, &body, request, result) > 0;
+      // Block by block (kBlock^3 voxels), skipping blocks already swept
+      // through: with many overlapping demonstrations most are.
+      for (int bz = i0.z() / kBlock; bz <= i1.z() / kBlock; ++bz) {
+        for (int by = i0.y() / kBlock; by <= i1.y() / kBlock; ++by) {
+          for (int bx = i0.x() / kBlock; bx <= i1.x() / kBlock; ++bx) {
+            const std::size_t b = block_index(bx, by, bz);
+            if (std::atomic_ref<std::uint16_t>(block_swept[b]).load(std::memory_order_relaxed) >=
+                block_size(bx, by, bz)) {
+              continue;
             }
-            if (inside) voxel.store(1, std::memory_order_relaxed);
+            const int z1 = std::min(i1.z(), bz * kBlock + kBlock - 1);
+            const int y1 = std::min(i1.y(), by * kBlock + kBlock - 1);
+            const int x1 = std::min(i1.x(), bx * kBlock + kBlock - 1);
+            for (int z = std::max(i0.z(), bz * kBlock); z <= z1; ++z) {
+              for (int y = std::max(i0.y(), by * kBlock); y <= y1; ++y) {
+                for (int x = std::max(i0.x(), bx * kBlock); x <= x1; ++x) {
+                  std::atomic_ref<std::uint8_t> voxel(swept_[voxel_index(x, y, z)]);
+                  if (voxel.load(std::memory_order_relaxed)) continue;
+                  const Eigen::Vector3d c = voxel_centre(x, y, z);
+                  bool inside;
+                  if (primitive) {
+                    inside = PrimitiveDistance(g, inverse * c) <= reach;
+                  } else {
+                    fcl::Transform3d at = fcl::Transform3d::Identity();
+                    at.translation() = c;
+                    fcl::CollisionObjectd sphere(probe, at);
+                    fcl::CollisionResultd result;
+                    inside = fcl::collide(&sphere, &body, request, result) > 0;
+                  }
+                  std::uint8_t unswept = 0;
+                  // Only the thread that sweeps the voxel counts it.
+                  if (inside && voxel.compare_exchange_strong(unswept, 1, std::memory_order_relaxed)) {
+                    std::atomic_ref<std::uint16_t>(block_swept[b]).fetch_add(1, std::memory_order_relaxed);
+                  }
+                }
+              }
+            }
           }
         }
       }
