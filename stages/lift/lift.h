@@ -133,6 +133,11 @@ class LiftMap {
   // the branch that carries most of the weight. For a point reached without
   // a path (a planning-space start, a safe-set cell).
   Eigen::VectorXd LiftOnDominantBranch(const Eigen::Vector2d& point) const;
+  // The local linear regression of all the neighbours, ungated: exact for
+  // configurations affine in the planning coordinates (like the paper's
+  // barycentric lift), continuous, and defined beside the demonstrations
+  // at the triangulation's edge. What the robot safe set checks per cell.
+  Eigen::VectorXd LiftLocally(const Eigen::Vector2d& point) const { return KernelLift(point, nullptr); }
   // Following a demonstration. A place on session s's embedded path is a
   // position: sample index plus the fraction of the way to the next sample.
   // The configuration and the planning-space point there (interpolated

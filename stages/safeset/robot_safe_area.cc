@@ -446,8 +446,7 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
   area.safe.assign(grid.cells(), 0);
   // Per cell: 0 outside, 1 safe, 2 beyond the joint limits, 3 leaving the
   // swept volume. The configuration checked is the branch lift at the
-  // centre on its dominant branch (where a plan from a planning-space point
-  // starts, and where plans on other branches are blended to).
+  // centre by local linear regression over its planning-space neighbours.
   std::vector<std::uint8_t> verdict(grid.cells(), 0);
   const int chunk = 4096;
   for (int begin = 0; begin < grid.cells(); begin += chunk) {
@@ -457,7 +456,7 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
     tbb::parallel_for(begin, end, [&](int c) {
       if (!liftable[c]) return;
       const Eigen::Vector2d centre = grid.Centre(c);
-      const Eigen::VectorXd q = to_robot(lift.LiftOnDominantBranch(centre));
+      const Eigen::VectorXd q = to_robot(lift.LiftLocally(centre));
       if (!robot.WithinLimits(q, options.joint_limit_tolerance)) {
         verdict[c] = 2;
       } else {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -163,6 +164,42 @@ PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double marg
   return grid;
 }
 
+namespace {
+
+void MarkCrossedCells(const PlanningGrid& grid, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                      std::vector<std::uint8_t>* cells) {
+  const Eigen::Vector2d pa = (a - grid.origin) / grid.cell, pb = (b - grid.origin) / grid.cell;
+  int x = static_cast<int>(std::floor(pa.x())), y = static_cast<int>(std::floor(pa.y()));
+  const auto mark = [&](int cx, int cy) {
+    if (grid.Inside(cx, cy)) (*cells)[grid.Index(cx, cy)] = 1;
+  };
+  // t_x, t_y: the segment parameter (0 at a, 1 at b) where it next enters
+  // a new column or row; the cells entered at t <= 1 are the ones crossed.
+  const double dx = pb.x() - pa.x(), dy = pb.y() - pa.y();
+  const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double t_x = dx == 0 ? kInf : (dx > 0 ? (x + 1 - pa.x()) / dx : (pa.x() - x) / -dx);
+  double t_y = dy == 0 ? kInf : (dy > 0 ? (y + 1 - pa.y()) / dy : (pa.y() - y) / -dy);
+  const double dt_x = dx == 0 ? kInf : 1.0 / std::abs(dx), dt_y = dy == 0 ? kInf : 1.0 / std::abs(dy);
+  constexpr double kTie = 1e-9;
+  mark(x, y);
+  while (std::min(t_x, t_y) <= 1.0) {
+    if (std::abs(t_x - t_y) <= kTie) {  // through a corner (both finite here)
+      mark(x + step_x, y);
+      mark(x, y + step_y);
+      x += step_x, y += step_y, t_x += dt_x, t_y += dt_y;
+    } else if (t_x < t_y) {
+      x += step_x, t_x += dt_x;
+    } else {
+      y += step_y, t_y += dt_y;
+    }
+    mark(x, y);
+  }
+  mark(static_cast<int>(std::floor(pb.x())), static_cast<int>(std::floor(pb.y())));
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
                                             const std::vector<std::uint8_t>& admissible,
                                             std::vector<std::uint8_t>* crossed) {
@@ -190,7 +227,27 @@ std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const Plan
     }
     draw();
   }
-  if (crossed != nullptr) crossed->assign(mask.datastart, mask.dataend);
+  if (crossed != nullptr) {
+    // Exactly the cells each segment passes through (Amanatides & Woo's
+    // traversal; at a corner both cells beside it): the raster above joins
+    // the rounded vertices and may pass a cell beside the true path.
+    crossed->assign(grid.cells(), 0);
+    for (int s = 0; s < demos.demos(); ++s) {
+      for (auto i = demos.offsets[s]; i + 1 < demos.offsets[s + 1]; ++i) {
+        if (!admissible.empty() && (!admissible[i] || !admissible[i + 1])) continue;
+        MarkCrossedCells(grid, demos.points.row(i).transpose(), demos.points.row(i + 1).transpose(),
+                         crossed);
+      }
+      const auto last = demos.offsets[s + 1] - 1;
+      if (admissible.empty() || admissible[last]) {
+        const int c = grid.CellOf(demos.points.row(last).transpose());
+        if (c >= 0) (*crossed)[c] = 1;
+      }
+    }
+    for (int c = 0; c < grid.cells(); ++c) {
+      if ((*crossed)[c]) mask.data[c] = 1;
+    }
+  }
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   return std::vector<std::uint8_t>(mask.datastart, mask.dataend);
 }
@@ -328,9 +385,9 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     result.safe = std::move(area.safe);
     for (int c = 0; c < grid.cells(); ++c) {
       // The cells the path itself crosses hold demonstrated (admissible)
-      // configurations; those a cell beside it only where their lifted
-      // configuration is within the joint limits.
-      if (crossed[c] || (result.demonstrated[c] && !area.beyond_limits[c])) result.safe[c] = 1;
+      // configurations, known free; the cells beside them are judged by
+      // their lifted configuration like any other.
+      if (crossed[c]) result.safe[c] = 1;
     }
     result.cost = std::move(area.cost);
     result.cost["cells"] = grid.cells();

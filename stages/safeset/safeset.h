@@ -82,8 +82,7 @@ PlanningGrid GridAround(const Eigen::MatrixX2d& points, double cell, double marg
 // `admissible` (one flag per demonstration point, or empty for all): a
 // segment with an inadmissible end (a logged configuration beyond the robot
 // model's joint limits) is left out.
-// `crossed` (optional) receives the raster before the dilation: 2 there,
-// 1 in the cells the dilation adds.
+// `crossed` (optional) receives exactly the cells the paths pass through.
 std::vector<std::uint8_t> DemonstratedCells(const PlanningGrid& grid, const PlanningDemos& demos,
                                             const std::vector<std::uint8_t>& admissible = {},
                                             std::vector<std::uint8_t>* crossed = nullptr);

@@ -202,6 +202,53 @@ std::vector<int> CrossedCells(const SafeSet& s) {
   return cells;
 }
 
+TEST(SafeSet, CrossedCellsAreExactlyTheCellsTheSegmentsPass) {
+  // Independent reference: a cell is crossed when the segment meets its open
+  // square (a point of dense sampling falls strictly inside), and no cell is
+  // crossed that the segment does not come within a hair of. Axis-parallel
+  // segments, segments on cell edges and through corners included.
+  PlanningGrid grid;
+  grid.cell = 0.1;
+  grid.origin = Vector2d(-1.0, -1.0);
+  grid.nx = grid.ny = 20;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.95, 0.95);
+  std::vector<std::pair<Vector2d, Vector2d>> segments = {
+      {{0.0, -0.5}, {0.0, 0.5}},   {{-0.5, 0.25}, {0.5, 0.25}}, {{0.05, -0.5}, {0.05, 0.5}},
+      {{-0.3, -0.3}, {0.3, 0.3}},  {{0.2, 0.2}, {0.2, 0.2}},    {{0.5, 0.45}, {-0.5, 0.45}}};
+  for (int k = 0; k < 40; ++k) segments.push_back({{u(rng), u(rng)}, {u(rng), u(rng)}});
+  for (const auto& [a, b] : segments) {
+    PlanningDemos demos;
+    demos.points.resize(2, 2);
+    demos.points.row(0) = a.transpose();
+    demos.points.row(1) = b.transpose();
+    demos.offsets = {0, 2};
+    demos.session_ids = {"s"};
+    std::vector<std::uint8_t> crossed;
+    DemonstratedCells(grid, demos, {}, &crossed);
+    const int steps = 20000;
+    std::vector<std::uint8_t> met(grid.cells(), 0);
+    for (int i = 0; i <= steps; ++i) {
+      const Vector2d p = (a + (b - a) * (double(i) / steps) - grid.origin) / grid.cell;
+      const Vector2d f = p - p.array().floor().matrix();
+      if (f.minCoeff() > 1e-6 && f.maxCoeff() < 1.0 - 1e-6) met[grid.CellOf(a + (b - a) * (double(i) / steps))] = 1;
+    }
+    for (int c = 0; c < grid.cells(); ++c) {
+      if (met[c]) EXPECT_TRUE(crossed[c]) << "cell " << c << " of " << a.transpose() << " -> " << b.transpose();
+      if (!crossed[c]) continue;
+      // Distance from the segment to the cell's closed square.
+      const Vector2d lo = grid.Centre(c) - Vector2d::Constant(0.5 * grid.cell);
+      const Vector2d hi = lo + Vector2d::Constant(grid.cell);
+      double nearest = 1e9;
+      for (int i = 0; i <= steps; ++i) {
+        const Vector2d p = a + (b - a) * (double(i) / steps);
+        nearest = std::min(nearest, (p - p.cwiseMax(lo).cwiseMin(hi)).norm());
+      }
+      EXPECT_LE(nearest, 1e-3 * grid.cell) << "cell " << c << " of " << a.transpose() << " -> " << b.transpose();
+    }
+  }
+}
+
 TEST(SafeSet, EveryCellADemonstrationCrossesIsSafeEvenOutsideTheTriangulation) {
   // Two strokes that cross, and a thin one whose cells' centres lie outside
   // the triangulation of its own points.
@@ -332,7 +379,7 @@ TEST_F(RobotSafeSet, DemonstratedConfigurationsWithinLimitsAreSafe) {
       const Vector2d q = session.q.row(i).transpose();
       const int c = safe_->grid.CellOf(q);
       const Vector2d centre = safe_->grid.Centre(c);
-      if (!safe_->liftable[c] || !robot.WithinLimits(lift_->LiftOnDominantBranch(centre))) continue;
+      if (!safe_->liftable[c] || !robot.WithinLimits(lift_->LiftLocally(centre))) continue;
       // The cell centre is a lifted configuration within a cell of a
       // demonstrated one: its bodies move a few mm, inside the buffer.
       EXPECT_TRUE(safe_->Safe(c)) << "cell of demonstrated q = " << q.transpose();
@@ -360,7 +407,10 @@ TEST_F(RobotSafeSet, LiftedConfigurationsBeyondJointLimitsAreUnsafe) {
     const Vector2d p = safe_->grid.Centre(c);
     // A cell the demonstration crosses at the limit itself (elbow 0.9, on
     // a cell's edge) holds a demonstrated configuration; beyond it, none.
-    if (safe_->liftable[c] && p.y() > 0.9 + safe_->grid.cell) EXPECT_FALSE(safe_->Safe(c));
+    if (safe_->liftable[c] && p.y() > 0.9 + safe_->grid.cell) {
+      EXPECT_FALSE(safe_->Safe(c)) << "cell " << c << " at " << p.transpose() << " demonstrated "
+                                   << int(safe_->demonstrated[c]);
+    }
   }
 }
 
@@ -408,13 +458,17 @@ TEST_F(RobotSafeSet, CellsAgreeWithABruteForceCoverageOracle) {
   std::mt19937 rng(2);
   std::vector<int> cells;
   for (int c = 0; c < safe_->grid.cells(); ++c) {
-    if (safe_->liftable[c] && safe_->grid.Centre(c).y() < 0.9) cells.push_back(c);
+    // Cells a demonstration passes are safe by what was demonstrated there,
+    // not by the lifted configuration: the oracle judges the others.
+    if (safe_->liftable[c] && !safe_->demonstrated[c] && safe_->grid.Centre(c).y() < 0.9) {
+      cells.push_back(c);
+    }
   }
   std::shuffle(cells.begin(), cells.end(), rng);
   int safe_seen = 0, unsafe_seen = 0;
   for (std::size_t i = 0; i < cells.size() && i < 60; ++i) {
     const int c = cells[i];
-    const double worst = uncovered(*lift_->Lift(safe_->grid.Centre(c)));
+    const double worst = uncovered(lift_->LiftLocally(safe_->grid.Centre(c)));
     if (safe_->Safe(c)) {
       EXPECT_LE(worst, buffer + std::sqrt(3.0) * voxel + 0.005) << "cell " << c;
       ++safe_seen;
