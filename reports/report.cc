@@ -211,14 +211,26 @@ nlohmann::json SummaryJson(const ReportInputs& in) {
     margin["plans"] = margins;
     nlohmann::json length = m.value("path_length", nlohmann::json::object());
     length["plans"] = lengths;
+    // Without a robot model there is no margin to report: say so rather
+    // than print a column of nulls.
+    const std::string limits = m.value("joint_limits", "");
+    const bool no_limits = limits == "no joint limits";
+    const nlohmann::json ratio = m.value("length_ratio_to_own_demonstration", nlohmann::json::object());
     plans = {{"attempted", m.value("attempted", static_cast<long long>(in.plans->plans.size()))},
              {"succeeded", m.value("succeeded", 0)},
              {"refused", m.value("refused", 0)},
              {"failed", m.value("failed", 0)},
              {"success_rate", m.value("success_rate", nlohmann::json())},
              {"policy", m.value("policy", "")},
-             {"margins", margin},
-             {"margin_fractions", m.value("margin_fraction", nlohmann::json::object())},
+             {"demonstration_starts", m.value("demonstration_starts", nlohmann::json::object())},
+             {"random_starts", m.value("random_starts", nlohmann::json::object())},
+             {"length_ratio_to_own_demonstration",
+              {{"median", ratio.value("median", nlohmann::json())}, {"max", ratio.value("max", nlohmann::json())}}},
+             {"max_joint_step", m.value("max_joint_step", nlohmann::json::object())},
+             {"joint_limits", limits},
+             {"margins", no_limits ? nlohmann::json("no joint limits") : margin},
+             {"margin_fractions", no_limits ? nlohmann::json("no joint limits")
+                                            : m.value("margin_fraction", nlohmann::json::object())},
              {"lengths", length}};
   }
   j["plans"] = plans;
@@ -507,6 +519,21 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
                  JsonNum(m.value("refused", nlohmann::json()), 0), JsonNum(m.value("failed", nlohmann::json()), 0),
                  Percent(m.value("success_rate", kNaN)), m.value("policy", "")}},
                {true, true, true, true, true, false}, "Plan outcomes");
+    const auto starts = [&](const char* kind) {
+      const nlohmann::json k = m.value(kind, nlohmann::json::object());
+      return JsonNum(k.value("succeeded", nlohmann::json()), 0) + " of " +
+             JsonNum(k.value("attempted", nlohmann::json()), 0);
+    };
+    page.Table({"demonstration starts planned", "random starts planned",
+                "length against the own demonstration, median", "max", "largest joint step, plans",
+                "demonstrations"},
+               {{starts("demonstration_starts"), starts("random_starts"),
+                 metric("length_ratio_to_own_demonstration", "median"),
+                 metric("length_ratio_to_own_demonstration", "max"), metric("max_joint_step", "plans"),
+                 metric("max_joint_step", "demonstrations")}},
+               {true, true, true, true, true, true},
+               "Plans from demonstration starts against their own demonstration (joint space, after "
+               "denoising); steps at the same planning-space spacing");
     page.Table({"", "joint-limit margin, mean", "margin, smallest", "margin (fraction of range), mean",
                 "path length, mean"},
                {{"plans", metric("margin", "plans_mean"), metric("margin", "plans_min"),
@@ -514,7 +541,9 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
                 {"demonstrations", metric("margin", "demonstrations_mean"), metric("margin", "demonstrations_min"),
                  metric("margin_fraction", "demonstrations_mean"), metric("path_length", "demonstrations_mean")}},
                {false, true, true, true, true},
-               "Plans against the demonstrations (joint-space units)");
+               m.value("joint_limits", "") == "no joint limits"
+                   ? "Plans against the demonstrations (joint-space units; no joint limits)"
+                   : "Plans against the demonstrations (joint-space units)");
   }
   put("lifted_plan.png");
   if (in.plans != nullptr && !in.plans->plans.empty()) {

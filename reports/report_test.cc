@@ -120,6 +120,38 @@ TEST(Report, SummaryJsonHoldsTheContractKeys) {
   }
 }
 
+TEST(Report, SummaryJsonReportsDemonstrationStartsApartAndSaysWhenThereAreNoJointLimits) {
+  SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  {
+    const nlohmann::json j = SummaryJson(InputsOf(world));
+    EXPECT_EQ(j["plans"]["demonstration_starts"], (nlohmann::json{{"attempted", 1}, {"succeeded", 1}}));
+    EXPECT_EQ(j["plans"]["random_starts"], (nlohmann::json{{"attempted", 0}, {"succeeded", 0}}));
+    EXPECT_EQ(j["plans"]["length_ratio_to_own_demonstration"], (nlohmann::json{{"median", 0.91}, {"max", 0.91}}));
+    EXPECT_EQ(j["plans"]["max_joint_step"]["plans"], 0.05);
+    EXPECT_EQ(j["plans"]["max_joint_step"]["demonstrations"], 0.06);
+    EXPECT_EQ(j["plans"]["joint_limits"], "from the robot model");
+    EXPECT_TRUE(j["plans"]["margins"].is_object());
+  }
+  // No robot model: the margins are not numbers, and neither the summary
+  // nor the page prints them as such.
+  world.plans.metrics["joint_limits"] = "no joint limits";
+  world.plans.metrics["margin"] = {{"plans_mean", nullptr}, {"plans_min", nullptr},
+                                   {"demonstrations_mean", nullptr}, {"demonstrations_min", nullptr}};
+  for (Plan& p : world.plans.plans) p.margin = p.margin_fraction = std::nan("");
+  const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  const nlohmann::json& j = report.summary_json;
+  EXPECT_EQ(j["plans"]["joint_limits"], "no joint limits");
+  EXPECT_EQ(j["plans"]["margins"], "no joint limits");
+  EXPECT_EQ(j["plans"]["margin_fractions"], "no joint limits");
+  const std::regex nan_word("\\bnan\\b", std::regex::icase);
+  EXPECT_FALSE(std::regex_search(j.dump(), nan_word));
+  const auto& bytes = report.files.at("index.html");
+  const std::string html(bytes.begin(), bytes.end());
+  EXPECT_FALSE(std::regex_search(html, nan_word));
+  EXPECT_NE(html.find("no joint limits"), std::string::npos);
+  EXPECT_NE(html.find("demonstration starts planned"), std::string::npos);
+}
+
 TEST(Report, ArtifactRoundTripsAndValidates) {
   const SyntheticWorld world = MakeSyntheticWorld(4, 7);
   const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());

@@ -337,7 +337,12 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
                        {"policy", "refuse"},
                        {"margin", {{"plans_mean", 0.4}, {"plans_min", 0.4}, {"demonstrations_mean", 0.3},
                                    {"demonstrations_min", 0.1}}},
-                       {"path_length", {{"plans_mean", 3.2}, {"demonstrations_mean", 3.5}}}};
+                       {"path_length", {{"plans_mean", 3.2}, {"demonstrations_mean", 3.5}}},
+                       {"demonstration_starts", {{"attempted", 1}, {"succeeded", 1}}},
+                       {"random_starts", {{"attempted", 0}, {"succeeded", 0}}},
+                       {"length_ratio_to_own_demonstration", {{"median", 0.91}, {"max", 0.91}, {"plans", 1}}},
+                       {"max_joint_step", {{"plans", 0.05}, {"demonstrations", 0.06}}},
+                       {"joint_limits", "from the robot model"}};
     Assessment& a = w.assessment;
     a.dmax = 3;
     a.embedding = "stisomap";
