@@ -458,6 +458,12 @@ cv::Mat ResidualFigure(const Residuals& residuals) {
 
 cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
   const int channels = static_cast<int>(data.channel_names.size());
+  const auto is_own = [&](std::size_t s) {
+    return std::find(data.own_demonstration.begin(), data.own_demonstration.end(),
+                     static_cast<int>(s)) != data.own_demonstration.end();
+  };
+  bool any_own = false;
+  for (std::size_t s = 0; s < data.demonstrations.size(); ++s) any_own = any_own || is_own(s);
   const int cols = channels > 3 ? 2 : 1;
   const int rows = std::max(1, (channels + cols - 1) / cols);
   Figure figure(cols == 2 ? 1100 : 720, 60 + 235 * rows, rows, cols);
@@ -491,11 +497,22 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
       ax.HorizontalBand(-std::numeric_limits<double>::infinity(), lower, limit_colour, 0.18,
                         "beyond the joint limit");
     }
+    // The plans' own demonstrations are drawn last, over the others.
+    std::vector<std::size_t> order;
     for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+      if (!is_own(s)) order.push_back(s);
+    }
+    for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+      if (is_own(s)) order.push_back(s);
+    }
+    for (const std::size_t s : order) {
       const TimedPath& p = data.demonstrations[s];
       if (p.q.cols() <= c) continue;
       // Lightened rather than translucent: one opaque stroke per session.
-      const Style line = plot::LineStyle(plot::Mix(plot::Palette(static_cast<int>(s)), plot::kWhite, 0.25), 1.0);
+      const Style line =
+          !any_own ? plot::LineStyle(plot::Mix(plot::Palette(static_cast<int>(s)), plot::kWhite, 0.25), 1.0)
+          : is_own(s) ? plot::LineStyle(plot::Palette(static_cast<int>(s)), 2.0)
+                      : plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0);
       ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
               std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
     }
@@ -525,7 +542,17 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
                                  plot::LineStyle(plot::kBlack, i == 0 ? 2.4 : 1.6,
                                                  i == 0 ? Dash::kSolid : Dash::kDashed)});
   }
-  figure.AddSharedLegendEntry({"demonstrations (colour per session)", plot::LineStyle(plot::Palette(0), 1.0)});
+  if (any_own) {
+    for (std::size_t i = 0; i < data.plans.size() && i < data.own_demonstration.size(); ++i) {
+      const int s = data.own_demonstration[i];
+      if (s < 0 || s >= static_cast<int>(data.demonstrations.size())) continue;
+      figure.AddSharedLegendEntry({"demonstration " + data.demonstrations[s].label,
+                                   plot::LineStyle(plot::Palette(s), 2.0)});
+    }
+    figure.AddSharedLegendEntry({"other demonstrations", plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0)});
+  } else {
+    figure.AddSharedLegendEntry({"demonstrations (colour per session)", plot::LineStyle(plot::Palette(0), 1.0)});
+  }
   Style band = plot::LineStyle({220, 50, 50});
   band.alpha = 0.18;
   figure.AddSharedLegendEntry({"beyond the joint limit", band, true});

@@ -90,6 +90,10 @@ struct LiftedPlanFigureData {
   Eigen::VectorXd lower, upper;  // per channel; NaN where unknown
   std::vector<TimedPath> demonstrations;  // colour per session as elsewhere
   std::vector<TimedPath> plans;
+  // Per plan, the index of the demonstration it starts from (-1: none).
+  // Where any is given, those demonstrations are drawn in their colour and
+  // the others in grey, so a plan can be read against its own.
+  std::vector<int> own_demonstration;
 };
 cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data);
 

@@ -91,6 +91,20 @@ TEST(Figures, LiftedPlanPerJointWithLimits) {
   const cv::Mat image = LiftedPlanFigure(world.lifted);
   ExpectReadable(image, 1000, 800);
   Save("lifted_plan.png", image);
+  // Against its own demonstration: that one in its colour, the others grey.
+  LiftedPlanFigureData own = world.lifted;
+  own.own_demonstration = {2};
+  const cv::Mat against_own = LiftedPlanFigure(own);
+  ExpectReadable(against_own, 1000, 800);
+  const auto count = [](const cv::Mat& m, plot::Color c) {
+    cv::Mat mask;
+    cv::inRange(m, cv::Scalar(c.b, c.g, c.r), cv::Scalar(c.b, c.g, c.r), mask);
+    return cv::countNonZero(mask);
+  };
+  EXPECT_GT(count(against_own, plot::Palette(2)), 200);  // drawn at full colour, 2 px wide
+  // Without it every demonstration is lightened: the full colour is rare.
+  EXPECT_LT(4 * count(image, plot::Palette(2)), count(against_own, plot::Palette(2)));
+  Save("lifted_plan_own.png", against_own);
 }
 
 TEST(Figures, AssessmentCurvesAndScores) {

@@ -391,8 +391,9 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
   if (traj != nullptr && !shown.empty()) {
     jobs.push_back({"lifted_plan.png",
                     "The lifted plan" + std::string(shown.size() > 1 ? "s" : "") +
-                        " (black) against the demonstrations, per joint over time; the shaded bands "
-                        "lie beyond the joint limits.",
+                        " (black) against the demonstrations, per joint over time: a plan from a "
+                        "demonstration's start against that demonstration (in colour; the others grey); "
+                        "the shaded bands lie beyond the joint limits.",
                     [&] {
                       LiftedPlanFigureData data;
                       data.channel_names = traj->channel_names;
@@ -403,7 +404,16 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
                         const double t0 = s.time_s.size() > 0 ? s.time_s(0) : 0.0;
                         data.demonstrations.push_back({s.id, s.time_s.array() - t0, s.q});
                       }
-                      for (const Plan* p : shown) data.plans.push_back({PlanLabel(*p), p->time_s, p->q});
+                      for (const Plan* p : shown) {
+                        data.plans.push_back({PlanLabel(*p), p->time_s, p->q});
+                        int own = -1;
+                        for (std::size_t s = 0; s < traj->sessions.size(); ++s) {
+                          if (p->start_kind == "demonstration" && traj->sessions[s].id == p->start_label) {
+                            own = static_cast<int>(s);
+                          }
+                        }
+                        data.own_demonstration.push_back(own);
+                      }
                       return LiftedPlanFigure(data);
                     }});
   } else if (traj != nullptr) {
