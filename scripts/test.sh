@@ -4,4 +4,6 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 "$here/scripts/setup.sh" "$here/build"
 cd "$here/build"
-ctest --output-on-failure -j "$(nproc)" --timeout 900 "$@"
+# Tests labelled `long` (the full-size acceptance sets, minutes each) are
+# left out; run them with `ctest -L long` in build/.
+ctest --output-on-failure -j "$(nproc)" --timeout 900 -LE long "$@"

@@ -10,10 +10,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -41,6 +44,7 @@ struct Case {
   std::string simulate;  // `demoplan simulate` arguments; "" for an embedded dataset
   std::string dataset;   // embedded dataset folder (relative to the source tree)
   std::string set;       // extra `run` arguments
+  bool report = false;   // run the whole pipeline (report included), not only up to the plan
 };
 
 void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
@@ -76,7 +80,7 @@ const World& WorldOf(const Case& c) {
   }
   w.workdir = Scratch() / ("work_" + c.name);
   const auto run = Demoplan("run --dataset '" + dataset.string() + "' --workdir '" +
-                            w.workdir.string() + "' --until plan " + c.set);
+                            w.workdir.string() + "'" + (c.report ? " " : " --until plan ") + c.set);
   EXPECT_EQ(run.exit_code, 0) << run.output;
   w.output = run.output;
   const std::string workdir = w.workdir.string();
@@ -137,11 +141,10 @@ TEST_P(PlanAcceptance, EveryLoggedRowIsAValidStartAndItsPlanIsSafe) {
     ASSERT_TRUE(plan.succeeded()) << where << ": " << plan.reason;
     ++planned;
     EXPECT_EQ(plan.q.row(0).transpose(), q) << where;
+    // Every sample, the start's planning-space place included.
     for (int k = 0; k < plan.samples(); ++k) {
       EXPECT_TRUE(WithinLimits(plan.q.row(k).transpose(), w.denoised)) << where << " sample " << k;
-      if (k > 0 && plan.lifted[k]) {
-        EXPECT_TRUE(regions.IsSafe(plan.planning.row(k).transpose())) << where << " sample " << k;
-      }
+      EXPECT_TRUE(regions.IsSafe(plan.planning.row(k).transpose())) << where << " sample " << k;
     }
     EXPECT_TRUE(regions.InGoal(plan.planning.row(plan.samples() - 1).transpose())) << where;
   }
@@ -183,8 +186,22 @@ TEST_P(PlanAcceptance, DemonstrationsLieInTheSafeAreaAndTheirStartsInRegions) {
   const World& w = WorldOf(GetParam());
   const PlanningGrid& grid = w.safe_set.grid;
   const PlanningDemos& demos = w.safe_set.demos;
+  // Under the robot model a denoised sample beyond the joint limits is not
+  // an admissible configuration (the smoother can overshoot a limit the
+  // logged samples kept): its segments are not counted on.
+  std::map<std::string, const Session*> by_id;
+  for (const Session& s : w.denoised.sessions) by_id[s.id] = &s;
+  int beyond = 0;
   for (int d = 0; d < demos.demos(); ++d) {
+    const Session& session = *by_id.at(demos.session_ids[d]);
+    ASSERT_EQ(session.q.rows(), demos.offsets[d + 1] - demos.offsets[d]) << "no point was dropped";
     for (auto i = demos.offsets[d]; i + 1 < demos.offsets[d + 1]; ++i) {
+      const auto k = i - demos.offsets[d];
+      if (w.safe_set.model == "robot" && (!WithinLimits(session.q.row(k).transpose(), w.denoised) ||
+                                          !WithinLimits(session.q.row(k + 1).transpose(), w.denoised))) {
+        ++beyond;
+        continue;
+      }
       const Eigen::Vector2d a = demos.points.row(i).transpose(), b = demos.points.row(i + 1).transpose();
       const int steps = 1 + static_cast<int>(16.0 * (b - a).norm() / grid.cell);
       for (int k = 0; k <= steps; ++k) {
@@ -194,6 +211,8 @@ TEST_P(PlanAcceptance, DemonstrationsLieInTheSafeAreaAndTheirStartsInRegions) {
     }
     EXPECT_GE(w.regions.labels[grid.CellOf(demos.Start(d))], 0) << demos.session_ids[d];
   }
+  std::printf("[ %s ] %d demonstration segments beyond the joint limits left out\n",
+              GetParam().name.c_str(), beyond);
   // Honest figures: no violation, coverage = cells in regions / safe cells.
   const nlohmann::json& inv = w.regions.invariants;
   EXPECT_EQ(inv["violations"].get<long long>(), 0) << inv.dump();
@@ -213,7 +232,8 @@ TEST_P(PlanAcceptance, TheCommandLinePlansLoggedRowsAndRefusesFarConfigurations)
     for (Eigen::Index j = 0; j < q.size(); ++j) {
       char buffer[32];
       std::snprintf(buffer, sizeof buffer, "%.17g", q(j));
-      text += (j > 0 ? "," : "") + std::string(buffer);
+      if (j > 0) text += ',';
+      text += buffer;
     }
     return text;
   };
@@ -225,11 +245,19 @@ TEST_P(PlanAcceptance, TheCommandLinePlansLoggedRowsAndRefusesFarConfigurations)
                             " --out '" + out.string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_EQ(r.output.find("nan"), std::string::npos) << r.output;
+    // The first sample of the written trajectory is the row (time 0).
     std::ifstream in(out);
     std::string header, first;
     std::getline(in, header);
     std::getline(in, first);
-    EXPECT_EQ(first.substr(first.find(',') + 1).empty(), false);
+    std::vector<double> values;
+    std::stringstream fields(first);
+    for (std::string field; std::getline(fields, field, ',');) values.push_back(std::stod(field));
+    ASSERT_EQ(static_cast<Eigen::Index>(values.size()), q.size() + 1) << first;
+    EXPECT_EQ(values[0], 0.0) << first;
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      EXPECT_NEAR(values[j + 1], q(j), 1e-9 * std::max(1.0, std::abs(q(j)))) << first;
+    }
   }
   Eigen::VectorXd far = w.logged.sessions[0].q.row(0).transpose();
   far(0) += 10.0 * w.lift.start_tolerance + 1.0;
@@ -240,15 +268,64 @@ TEST_P(PlanAcceptance, TheCommandLinePlansLoggedRowsAndRefusesFarConfigurations)
       << r.output;
 }
 
+// The report's plan figures (where the case runs it): demonstration starts
+// apart from random ones, the length against the own demonstration, the
+// joint step, and no `nan` anywhere; "no joint limits" without a robot model.
+TEST_P(PlanAcceptance, TheSummaryReportsThePlansHonestly) {
+  if (!GetParam().report) GTEST_SKIP() << "this case runs up to the plan stage only";
+  const World& w = WorldOf(GetParam());
+  const fs::path dir = w.workdir / "report";
+  std::ifstream in(dir / "summary.json");
+  ASSERT_TRUE(in.good()) << dir;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::regex nan_word("\\bnan\\b", std::regex::icase);
+  EXPECT_FALSE(std::regex_search(text, nan_word));
+  std::ifstream page(dir / "index.html");
+  const std::string html((std::istreambuf_iterator<char>(page)), std::istreambuf_iterator<char>());
+  EXPECT_FALSE(html.empty());
+  EXPECT_FALSE(std::regex_search(html, nan_word));
+  const nlohmann::json plans = nlohmann::json::parse(text)["plans"];
+  const nlohmann::json& m = w.plans.metrics;
+  EXPECT_EQ(plans["demonstration_starts"], m["demonstration_starts"]);
+  EXPECT_EQ(plans["random_starts"], m["random_starts"]);
+  EXPECT_EQ(plans["demonstration_starts"]["attempted"].get<int>() +
+                plans["random_starts"]["attempted"].get<int>(),
+            plans["attempted"].get<int>());
+  EXPECT_EQ(plans["length_ratio_to_own_demonstration"]["median"],
+            m["length_ratio_to_own_demonstration"]["median"]);
+  EXPECT_EQ(plans["length_ratio_to_own_demonstration"]["max"], m["length_ratio_to_own_demonstration"]["max"]);
+  EXPECT_GT(plans["max_joint_step"]["plans"].get<double>(), 0.0);
+  EXPECT_GT(plans["max_joint_step"]["demonstrations"].get<double>(), 0.0);
+  bool limits = w.denoised.lower.size() == w.denoised.channels();
+  for (Eigen::Index j = 0; limits && j < w.denoised.lower.size(); ++j) limits = std::isfinite(w.denoised.lower(j));
+  if (limits) {
+    EXPECT_EQ(plans["joint_limits"], "from the robot model");
+    EXPECT_TRUE(plans["margins"]["plans_min"].is_number()) << plans["margins"].dump();
+  } else {
+    EXPECT_EQ(plans["joint_limits"], "no joint limits");
+    EXPECT_EQ(plans["margins"], "no joint limits");
+    EXPECT_NE(html.find("no joint limits"), std::string::npos);
+  }
+}
+
 std::vector<Case> Cases() {
-  std::vector<Case> cases = {{"wam_touch3", "", "datasets/wam-touch3", ""},
-                             {"planar_slot", "", "datasets/planar-slot", ""},
-                             {"planar_slot_obstacle", "", "datasets/planar-slot-obstacle", ""},
-                             {"planar_slot_ball", "", "datasets/planar-slot", "--set safeset.model=ball"},
-                             {"wam_wide_starts", "--scenario wam-touch3 --start-spread-rad 0.6 --seed 3", "", ""}};
+#ifdef DEMOPLAN_ACCEPTANCE_WAM1000
+  // The 1,000-session WAM set (867k logged samples), label `long`.
+  return {{"wam1000", "--scenario wam-touch3 --experienced 50 --inexperienced 50 --sessions 10",
+           "", ""}};
+#endif
+  std::vector<Case> cases = {
+      {"wam_touch3", "", "datasets/wam-touch3", "", true},
+      {"planar_slot", "", "datasets/planar-slot", ""},
+      {"planar_slot_obstacle", "", "datasets/planar-slot-obstacle", ""},
+      {"planar_slot_ball", "", "datasets/planar-slot", "--set safeset.model=ball"},
+      {"wam_wide_starts", "--scenario wam-touch3 --start-spread-rad 0.6 --seed 3", "", ""},
+      // The 1,000-session set's generator at a tenth of its size: 100
+      // sessions from 10 demonstrators, starts far apart that cross.
+      {"wam100", "--scenario wam-touch3 --experienced 5 --inexperienced 5 --sessions 10", "", ""}};
   for (const char* shape : {"s", "c", "l", "angle", "spoon", "sine"}) {
     cases.push_back({std::string("strokes_") + shape,
-                     std::string("--scenario strokes --shape ") + shape, "", ""});
+                     std::string("--scenario strokes --shape ") + shape, "", "", true});
   }
   return cases;
 }
