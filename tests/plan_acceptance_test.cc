@@ -149,6 +149,8 @@ TEST_P(PlanAcceptance, EveryLoggedRowIsAValidStartAndItsPlanIsSafe) {
     EXPECT_TRUE(regions.InGoal(plan.planning.row(plan.samples() - 1).transpose())) << where;
   }
   EXPECT_EQ(planned, static_cast<int>(rows.size()));
+  std::printf("[ %s ] %d of %zu logged rows over %zu sessions planned from the row itself\n",
+              GetParam().name.c_str(), planned, rows.size(), w.logged.sessions.size());
 }
 
 TEST_P(PlanAcceptance, EveryDemonstrationStartGetsAPlanNoLongerThanItsDemonstration) {
@@ -222,6 +224,9 @@ TEST_P(PlanAcceptance, DemonstrationsLieInTheSafeAreaAndTheirStartsInRegions) {
     in_regions += w.regions.labels[c] >= 0;
   }
   EXPECT_DOUBLE_EQ(inv["coverage"].get<double>(), double(in_regions) / safe);
+  std::printf("[ %s ] coverage %.4f = %lld cells in regions / %lld safe cells, %lld invariant violations\n",
+              GetParam().name.c_str(), inv["coverage"].get<double>(), in_regions, safe,
+              inv["violations"].get<long long>());
 }
 
 TEST_P(PlanAcceptance, TheCommandLinePlansLoggedRowsAndRefusesFarConfigurations) {
