@@ -532,27 +532,30 @@ Eigen::VectorXd LiftMap::KernelLift(const Eigen::Vector2d& point,
   return q / sum;
 }
 
-Eigen::VectorXd LiftMap::ConfigurationAt(int session, double position) const {
-  const std::int64_t base = data_.session_offsets[session];
-  const int length = static_cast<int>(data_.session_offsets[session + 1] - base);
+namespace {
+
+// `rows` (one per map point) at a position along a session (sample index
+// plus the fraction of the way to the next), linear between the two samples.
+template <typename Matrix>
+Eigen::VectorXd AlongSession(const LiftMapData& d, const Matrix& rows, int session, double position) {
+  const std::int64_t base = d.session_offsets[session];
+  const int length = static_cast<int>(d.session_offsets[session + 1] - base);
   const double clamped = std::clamp(position, 0.0, static_cast<double>(length - 1));
   const int i = std::min(static_cast<int>(clamped), std::max(length - 2, 0));
   const double t = clamped - i;
-  const auto a = data_.session_points[base + i];
-  const auto b = data_.session_points[base + std::min(i + 1, length - 1)];
-  return ((1.0 - t) * data_.point_configurations.row(a) + t * data_.point_configurations.row(b))
-      .transpose();
+  const auto a = d.session_points[base + i];
+  const auto b = d.session_points[base + std::min(i + 1, length - 1)];
+  return ((1.0 - t) * rows.row(a) + t * rows.row(b)).transpose();
+}
+
+}  // namespace
+
+Eigen::VectorXd LiftMap::ConfigurationAt(int session, double position) const {
+  return AlongSession(data_, data_.point_configurations, session, position);
 }
 
 Eigen::Vector2d LiftMap::PointAt(int session, double position) const {
-  const std::int64_t base = data_.session_offsets[session];
-  const int length = static_cast<int>(data_.session_offsets[session + 1] - base);
-  const double clamped = std::clamp(position, 0.0, static_cast<double>(length - 1));
-  const int i = std::min(static_cast<int>(clamped), std::max(length - 2, 0));
-  const double t = clamped - i;
-  const auto a = data_.session_points[base + i];
-  const auto b = data_.session_points[base + std::min(i + 1, length - 1)];
-  return ((1.0 - t) * data_.point_coords.row(a) + t * data_.point_coords.row(b)).transpose();
+  return AlongSession(data_, data_.point_coords, session, position);
 }
 
 double LiftMap::Follow(int session, double from, const Eigen::Vector2d& point,
