@@ -181,8 +181,8 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   for (const auto& shape : shapes) {
     has_mesh = has_mesh || std::isnan(PrimitiveDistance(*shape.geometry, Eigen::Vector3d::Zero()));
   }
-  // The samples in parallel: a voxel only ever turns from 0 to 1, so
-  // threads mark it with relaxed atomic stores and may test it early.
+  // A voxel only ever turns from 0 to 1 (relaxed atomic stores, which the
+  // cell checks may read from other threads).
   constexpr int kBlock = 4;
   const Eigen::Vector3i blocks = (dims_.array() + kBlock - 1) / kBlock;
   std::vector<std::uint16_t> block_swept(
@@ -287,7 +287,10 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   for (std::size_t begin = 0; begin < samples.size(); begin += block) {
     if (reporter.Cancelled()) throw Cancelled();
     reporter.Progress(0.05 + 0.25 * begin / samples.size(), "sweeping the robot's collision bodies");
-    tbb::parallel_for(begin, std::min(samples.size(), begin + block), sweep);
+    // In sample order, not in parallel: which pose of a bucket is swept,
+    // and so the voxels and the query count in the artifact, must not
+    // depend on thread timing.
+    for (std::size_t k = begin; k < std::min(samples.size(), begin + block); ++k) sweep(k);
   }
   if (has_mesh) {
     // Mesh bodies were swept by their surfaces: unswept pockets that the
