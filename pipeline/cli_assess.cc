@@ -183,7 +183,7 @@ Trajectories ReadNewSessions(const std::vector<std::string>& files, const std::s
   t.upper = run.upper;
   t.velocity_limit = run.velocity_limit;
   for (const auto& file : files) {
-    const SessionLog log = ReadCsvSession(file);
+    const SessionLog log = ReadCsvSession(file, IngestOptions());
     Session s;
     s.id = fs::path(file).stem().string();
     s.file = file;
