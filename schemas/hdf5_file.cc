@@ -133,6 +133,26 @@ void CheckStoredSize(hid_t dataset, const std::string& where) {
       throw InputError(where, "has chunks of " + std::to_string(chunk_bytes) +
                                   " bytes, more than the 256 MiB demoplan decompresses at once");
     }
+    // HDF5 allocates each chunk's stored size, as the file's index records
+    // it, before it decompresses: a corrupt index can ask for gigabytes. A
+    // compressed chunk is never much larger than its data (deflate adds at
+    // most a few bytes per 16 kB).
+    hsize_t chunks = 0;
+    if (H5Dget_num_chunks(dataset, H5S_ALL, &chunks) < 0) {
+      throw InputError(where, "unreadable chunk index (corrupt file)");
+    }
+    const unsigned long long largest = chunk_bytes + chunk_bytes / 8 + 4096;
+    for (hsize_t i = 0; i < chunks; ++i) {
+      hsize_t offset[32];
+      unsigned filter_mask = 0;
+      haddr_t address = 0;
+      hsize_t size = 0;
+      if (H5Dget_chunk_info(dataset, H5S_ALL, i, offset, &filter_mask, &address, &size) < 0 ||
+          size > largest) {
+        throw InputError(where, "has a chunk whose stored size is larger than its data can be "
+                                "(corrupt file)");
+      }
+    }
     return;
   }
   if (layout != H5D_CONTIGUOUS && layout != H5D_COMPACT) return;

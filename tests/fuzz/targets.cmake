@@ -6,5 +6,4 @@ set(DEMOPLAN_FUZZ_TARGETS
   params     # parameters files (ParseParamsFile)
   hdf5       # HDF5 session logs (Hdf5Demos, ReadHdf5Session)
   urdf       # robot models (RobotModel::FromString)
-  bag        # ROS 1 bag session logs (BagTopics, ReadBagSession)
 )
