@@ -33,10 +33,11 @@ struct JointStateMessage {
 std::vector<BagTopicInfo> ListBagTopics(const std::string& path, std::uint64_t max_chunk_bytes);
 
 // Calls `visit` with each message on `topic`, in receive order, until it
-// returns false. A message that is not a sensor_msgs/JointState, or does not
-// deserialise as one, is an InputError naming the file, topic and message.
+// returns false. A message that is not a sensor_msgs/JointState, does not
+// deserialise as one, or names more than `max_joints` joints is an
+// InputError naming the file, topic and message.
 void ForEachJointState(const std::string& path, const std::string& topic,
-                       std::uint64_t max_chunk_bytes,
+                       std::uint64_t max_chunk_bytes, std::uint64_t max_joints,
                        const std::function<bool(const JointStateMessage&)>& visit);
 
 }  // namespace demoplan::ingest

@@ -70,7 +70,7 @@ std::vector<std::string> BagJointNames(const std::string& path, const std::strin
                                        const IngestOptions& options) {
   CheckTopic(path, topic, options);
   std::vector<std::string> names;
-  ingest::ForEachJointState(path, topic, ingest::MaxFileBytes(options),
+  ingest::ForEachJointState(path, topic, ingest::MaxFileBytes(options), options.max_channels,
                             [&](const ingest::JointStateMessage& m) {
                               names = m.name;
                               return names.empty();  // the first that names any joint
@@ -91,7 +91,7 @@ SessionLog ReadBagSession(const std::string& path, const std::string& topic,
   long skipped = 0;
   std::vector<double> values, stamps, receives;
   ingest::ForEachJointState(
-      path, topic, ingest::MaxFileBytes(options), [&](const ingest::JointStateMessage& m) {
+      path, topic, ingest::MaxFileBytes(options), options.max_channels, [&](const ingest::JointStateMessage& m) {
         const std::string at = Place(where, m.number);
         if (m.position.size() != m.name.size()) {
           throw InputError(at, "names " + std::to_string(m.name.size()) + " joints and holds " +
@@ -105,11 +105,6 @@ SessionLog ReadBagSession(const std::string& path, const std::string& topic,
           if (m.name.empty()) {
             ++skipped;
             return true;
-          }
-          if (m.name.size() > static_cast<std::size_t>(options.max_channels)) {
-            throw InputError(at, "names " + WithThousands(static_cast<long long>(m.name.size())) +
-                                     " joints, more than ingest.max_channels = " +
-                                     WithThousands(options.max_channels));
           }
           log.channels = m.name;
         }

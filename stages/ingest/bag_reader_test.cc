@@ -36,8 +36,11 @@ const std::string kSource = DEMOPLAN_SOURCE_DIR;
 //   unindexed=1       the file header's index position zeroed, as a
 //                     recording that did not end cleanly leaves it
 //   truncate=F        the file cut to fraction F of its length
+//   corrupt=FIELD     the third message written as bytes with a wrong count:
+//                     FIELD name or position states 2^30 elements, or
+//                     trailing adds four bytes after the last field
 const char* kWriteBag = R"(
-import csv, random, struct, sys
+import csv, io, random, struct, sys
 import rosbag, rospy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -70,6 +73,20 @@ def write(source, target, opt):
         m.name = [j[0] for j in joints]
         m.position = [j[1] for j in joints]
         m.velocity = [0.0] * len(joints)
+        if 'corrupt' in opt and i == 2:
+            raw = io.BytesIO()
+            m.serialize(raw)
+            data = bytearray(raw.getvalue())
+            names_at = 12 + 4 + len(m.header.frame_id)
+            position_at = names_at + 4 + sum(4 + len(n) for n in m.name)
+            if opt['corrupt'] == 'trailing':
+                data += b'\0' * 4
+            else:
+                at = names_at if opt['corrupt'] == 'name' else position_at
+                data[at:at + 4] = struct.pack('<I', 1 << 30)
+            bag.write(topic, (m._type, bytes(data), m._md5sum, None, JointState), t=receive,
+                      raw=True)
+            continue
         bag.write(topic, m, t=receive)
         if opt.get('gripper') == '1' and i % 10 == 0:
             g = JointState()
@@ -234,6 +251,16 @@ TEST_F(Bags, BadBagsAreRefusedNamingTheFile) {
       {"truncate=0.5", ": not a readable ROS bag"},
       {"truncate=0.97", ": not a readable ROS bag"},
       {"compression=bz2 truncate=0.9", ": not a readable ROS bag"},
+      // Counts ROS's deserialiser would allocate before finding the message
+      // too short (8 GB of positions). The message is 74 bytes: seq and
+      // stamp 12, frame_id 4, names 4 + 2 x 5, positions 4 + 16, velocities
+      // 4 + 16, efforts 4; the name count ends at byte 20, the position
+      // count at byte 34.
+      {"corrupt=position", ":/joint_states:3: position[] states 1073741824 elements, more than "
+                           "the 40 bytes left in the message hold"},
+      {"corrupt=name", ":/joint_states:3: name[] states 1073741824 elements, more than the 54 "
+                       "bytes left in the message hold"},
+      {"corrupt=trailing", ":/joint_states:3: the message holds 4 bytes after its last field"},
   };
   for (std::size_t i = 0; i < bags.size(); ++i) {
     Bag(csv, "bad" + std::to_string(i) + ".bag", bags[i].first, true);

@@ -5,5 +5,6 @@ set(DEMOPLAN_FUZZ_TARGETS
   manifest   # dataset.yaml (IngestDataset on a dataset folder)
   params     # parameters files (ParseParamsFile)
   hdf5       # HDF5 session logs (Hdf5Demos, ReadHdf5Session)
+  bag        # ROS 1 bags of JointState (BagTopics, ReadBagSession)
   urdf       # robot models (RobotModel::FromString)
 )
