@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -96,13 +97,18 @@ nlohmann::json LastRunRecord(const fs::path& workdir) {
   return nlohmann::json::parse(in);
 }
 
-double PrintStages(const nlohmann::json& record, const std::string& name) {
-  double found = 0;
+// Prints every stage; returns the one named (null when absent).
+nlohmann::json PrintStages(const nlohmann::json& record, const std::string& name) {
+  nlohmann::json found;
   for (const auto& stage : record.at("stages")) {
     const double s = stage.at("seconds").get<double>();
-    std::printf("    %-11s %8.2f s  %s\n", stage.at("name").get<std::string>().c_str(), s,
-                stage.value("summary", "").substr(0, 110).c_str());
-    if (stage.at("name") == name) found = s;
+    // cpu_seconds is the process's CPU time over the stage (stages that ran
+    // side by side count in each other's figure).
+    const double cpu = stage.value("cpu_seconds", 0.0);
+    std::printf("    %-11s %8.2f s wall %8.2f s CPU (%3.0f%%)  %s\n",
+                stage.at("name").get<std::string>().c_str(), s, cpu, s > 0 ? 100 * cpu / s : 0.0,
+                stage.value("summary", "").substr(0, 90).c_str());
+    if (stage.at("name") == name) found = stage;
   }
   return found;
 }
@@ -133,13 +139,21 @@ void Lab(const fs::path& root, fs::path dataset) {
                               root / "lab_run.log");
   const nlohmann::json record = LastRunRecord(work);
   std::printf("  stages (run record %s):\n", record.value("run_id", "").c_str());
-  const double neighbours = PrintStages(record, "neighbours");
-  std::printf("  whole process: %.1f s wall, %.1f s CPU (target < 60 s wall: %s, ratio %.2f), peak "
-              "%.0f MiB (target < 2048 MiB: %s, ratio %.2f)\n",
-              run.seconds, run.cpu_seconds, Met(run.seconds < 60), run.seconds / 60, run.peak_mib,
-              Met(run.peak_mib < 2048), run.peak_mib / 2048);
-  std::printf("  neighbours, both graphs, exact: %.2f s (target < 10 s: %s, ratio %.2f)\n",
-              neighbours, Met(neighbours < 10), neighbours / 10);
+  const nlohmann::json nb = PrintStages(record, "neighbours");
+  const double neighbours = nb.is_null() ? 0.0 : nb.value("seconds", 0.0);
+  std::printf("  whole process: %.1f s wall, %.1f s CPU (%.0f%% of one core; target < 60 s wall: %s, "
+              "ratio %.2f), peak %.0f MiB (target < 2048 MiB: %s, ratio %.2f)\n",
+              run.seconds, run.cpu_seconds, 100 * run.cpu_seconds / run.seconds, Met(run.seconds < 60),
+              run.seconds / 60, run.peak_mib, Met(run.peak_mib < 2048), run.peak_mib / 2048);
+  // On a shared machine the wall time says little; the CPU time spread over
+  // every core is the least a quiet machine could take.
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  std::printf("  CPU / cores = %.1f s: the wall time's floor on this machine when it is quiet\n",
+              run.cpu_seconds / cores);
+  std::printf("  neighbours, both graphs, exact: %.2f s wall, %.2f s CPU (target < 10 s: %s, ratio "
+              "%.2f)\n",
+              neighbours, nb.is_null() ? 0.0 : nb.value("cpu_seconds", 0.0), Met(neighbours < 10),
+              neighbours / 10);
   PrintLoad();
 }
 

@@ -1,5 +1,6 @@
 #include "pipeline/driver.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -40,6 +41,14 @@ std::string RunId() {
   char suffix[32];
   std::snprintf(suffix, sizeof(suffix), "%03dZ-%d", static_cast<int>(ms), static_cast<int>(::getpid()));
   return std::string(text) + suffix;
+}
+
+// CPU seconds (user + system) of the whole process so far, every thread.
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
+         usage.ru_stime.tv_usec * 1e-6;
 }
 
 std::string NowIso() {
@@ -296,6 +305,7 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
   const std::string run_id = RunId();
   const std::string started = NowIso();
   const auto t_start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   std::map<std::string, std::unique_ptr<StageState>> states;
   for (const auto& name : selected) {
     states[name] = std::make_unique<StageState>();
@@ -378,6 +388,7 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
       record["computed"] = false;
       record["reused"] = true;
       record["seconds"] = 0.0;
+      record["cpu_seconds"] = 0.0;
       record["reason"] = "up to date";
       record["param_diff"] = nlohmann::json::array();
       record["summary"] = SummaryOf(stored->meta());
@@ -406,6 +417,7 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
       }
       StageReporter reporter(def.name, observer, observer_mutex);
       const auto t0 = std::chrono::steady_clock::now();
+      const double cpu0 = ProcessCpuSeconds();
       Artifact output = def.run(inputs, params, reporter);
       if (InterruptRequested()) throw Cancelled();
       if (output.type() != def.output_type) {
@@ -424,6 +436,9 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
       record["reused"] = false;
       record["seconds"] =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      // The process's CPU time over the stage: with stages running side by
+      // side (--jobs) it includes theirs too.
+      record["cpu_seconds"] = ProcessCpuSeconds() - cpu0;
       record["summary"] = SummaryOf(output.meta());
       record["warnings"] = reporter.warnings();
       std::lock_guard<std::mutex> guard(state.load_mutex);
@@ -496,6 +511,7 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
       {"started", started},
       {"finished", NowIso()},
       {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()},
+      {"cpu_seconds", ProcessCpuSeconds() - cpu_start},
       {"demoplan_version", DemoplanVersion()},
       {"dataset", dataset_dir},
       {"workdir", fs::absolute(request.workdir).lexically_normal().string()},

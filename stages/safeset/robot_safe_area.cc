@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <unordered_set>
 
 #include <fcl/geometry/octree/octree.h>
 #include <fcl/geometry/shape/box.h>
@@ -15,7 +16,6 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <octomap/OcTree.h>
 #include <tbb/blocked_range.h>
-#include <tbb/concurrent_unordered_set.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -106,8 +106,12 @@ SweptVolume::SweptVolume(const RobotModel& robot,
     }
     return moved;
   };
-  std::vector<Eigen::VectorXd> samples;
-  for (const Eigen::MatrixXd& demo : demonstrations) {
+  // Each demonstration's samples depend on it alone: found side by side,
+  // joined in demonstration order.
+  std::vector<std::vector<Eigen::VectorXd>> per_demo(demonstrations.size());
+  tbb::parallel_for(std::size_t{0}, demonstrations.size(), [&](std::size_t d) {
+    const Eigen::MatrixXd& demo = demonstrations[d];
+    std::vector<Eigen::VectorXd>& out = per_demo[d];
     std::vector<Eigen::Isometry3d> kept_poses;
     Eigen::VectorXd kept;
     for (Eigen::Index i = 0; i < demo.rows(); ++i) {
@@ -119,13 +123,18 @@ SweptVolume::SweptVolume(const RobotModel& robot,
         if (moved < 0.5 * resolution_m && !last) continue;
         const int steps = static_cast<int>(std::ceil(moved / resolution_m));
         for (int k = 1; k < steps; ++k) {
-          samples.push_back(kept + (q - kept) * (static_cast<double>(k) / steps));
+          out.push_back(kept + (q - kept) * (static_cast<double>(k) / steps));
         }
       }
-      samples.push_back(q);
+      out.push_back(q);
       kept = q;
       kept_poses = poses;
     }
+  });
+  std::vector<Eigen::VectorXd> samples;
+  for (auto& demo : per_demo) {
+    for (auto& q : demo) samples.push_back(std::move(q));
+    std::vector<Eigen::VectorXd>().swap(demo);
   }
   sampled_ = static_cast<long long>(samples.size());
   if (samples.empty()) throw InputError("safeset", "no demonstrated configurations to sweep");
@@ -201,9 +210,7 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   // the buffer of the swept pose. Links near the base take few distinct
   // poses over many demonstrations.
   const double bucket = buffer_m / (2.0 * std::sqrt(3.0));
-  tbb::concurrent_unordered_set<std::uint64_t> swept_poses;
-  const auto first_at = [&](std::size_t shape, const Eigen::Isometry3d& pose) {
-    if (!(bucket > 0.0)) return true;
+  const auto bucket_of = [&](std::size_t shape, const Eigen::Isometry3d& pose) {
     const auto& g = *shapes[shape].geometry;
     const Eigen::Vector3d centre = pose * g.aabb_local.center();
     const Eigen::AngleAxisd turn(pose.linear());
@@ -214,8 +221,26 @@ SweptVolume::SweptVolume(const RobotModel& robot,
         key = (key ^ static_cast<std::uint64_t>(std::llround(v / bucket))) * 1099511628211ULL;
       }
     }
-    return swept_poses.insert(key).second;
+    return key;
   };
+  // Which (sample, body) is the first of its bucket in sample order: the
+  // buckets are found side by side, the firsts in order, so that the poses
+  // swept (and so the voxels) do not depend on thread timing.
+  const std::size_t bodies = shapes.size();
+  std::vector<std::uint8_t> first(samples.size() * bodies, 1);
+  if (bucket > 0.0) {
+    std::vector<std::uint64_t> keys(samples.size() * bodies);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                          const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
+                          for (std::size_t s = 0; s < bodies; ++s) keys[k * bodies + s] = bucket_of(s, poses[s]);
+                        }
+                      });
+    std::unordered_set<std::uint64_t> seen;
+    seen.reserve(keys.size() / 4);
+    for (std::size_t i = 0; i < keys.size(); ++i) first[i] = seen.insert(keys[i]).second ? 1 : 0;
+  }
   const auto sweep = [&](std::size_t k) {
     const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
     fcl::CollisionRequestd request;
@@ -223,7 +248,7 @@ SweptVolume::SweptVolume(const RobotModel& robot,
     for (std::size_t s = 0; s < shapes.size(); ++s) {
       const auto& g = *shapes[s].geometry;
       const Eigen::Isometry3d& pose = poses[s];
-      if (!first_at(s, pose)) continue;
+      if (!first[k * bodies + s]) continue;
       const Eigen::Isometry3d inverse = pose.inverse();
       Eigen::Vector3d a, b;
       WorldBox(g, pose, &a, &b);
@@ -287,10 +312,10 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   for (std::size_t begin = 0; begin < samples.size(); begin += block) {
     if (reporter.Cancelled()) throw Cancelled();
     reporter.Progress(0.05 + 0.25 * begin / samples.size(), "sweeping the robot's collision bodies");
-    // In sample order, not in parallel: which pose of a bucket is swept,
-    // and so the voxels and the query count in the artifact, must not
-    // depend on thread timing.
-    for (std::size_t k = begin; k < std::min(samples.size(), begin + block); ++k) sweep(k);
+    // Side by side: a voxel is swept when any chosen pose reaches it, and
+    // the checks that are skipped (voxel or block already swept) would
+    // only have set it again, so the voxels do not depend on the order.
+    tbb::parallel_for(begin, std::min(samples.size(), begin + block), sweep);
   }
   if (has_mesh) {
     // Mesh bodies were swept by their surfaces: unswept pockets that the

@@ -9,6 +9,7 @@
 
 #include <fcl/geometry/shape/sphere.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "schemas/error.h"
 #include "schemas/schema.h"
@@ -492,6 +493,41 @@ TEST(SweptVolume, MarksTheSweptBodiesAndNotTheSpaceBeyond) {
   EXPECT_TRUE(volume.BodiesInside(Eigen::Vector2d(0.25, 0.0)));
   EXPECT_FALSE(volume.BodiesInside(Eigen::Vector2d(0.25, 0.6)));
   EXPECT_FALSE(volume.BodiesInside(Eigen::Vector2d(-0.5, 0.0)));
+}
+
+TEST(SweptVolume, SameVoxelsOnOneThreadAsOnAll) {
+  // Demonstrations that cross and revisit poses, so that many bodies share
+  // a bucket and the first of each is the one swept.
+  const RobotModel robot = RobotModel::FromString(kPlanarArm, ".", "planar_rr");
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> angle(-1.2, 1.2);
+    std::vector<Eigen::MatrixXd> demos;
+    for (int d = 0; d < 12; ++d) {
+      Eigen::MatrixXd demo(30, 2);
+      const Eigen::Vector2d from(angle(rng), angle(rng)), to(angle(rng), angle(rng));
+      for (int i = 0; i < demo.rows(); ++i) {
+        demo.row(i) = (from + (to - from) * (i / 29.0)).transpose();
+      }
+      demos.push_back(demo);
+    }
+    const auto build = [&](int threads) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+      return SweptVolume(robot, demos, 0.01, 0.03, SilentReporter());
+    };
+    const SweptVolume one = build(1), all = build(4);
+    EXPECT_EQ(one.swept_voxels(), all.swept_voxels()) << "seed " << seed;
+    EXPECT_EQ(one.configurations_sampled(), all.configurations_sampled());
+    EXPECT_GT(one.swept_voxels(), 0);
+    int differ = 0;
+    for (double x = -1.0; x <= 1.0; x += 0.005) {
+      for (double y = -1.0; y <= 1.0; y += 0.005) {
+        const Eigen::Vector3d p(x, y, 0.0);
+        differ += one.Swept(p) != all.Swept(p);
+      }
+    }
+    EXPECT_EQ(differ, 0) << "seed " << seed;
+  }
 }
 
 }  // namespace
