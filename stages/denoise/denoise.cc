@@ -12,6 +12,7 @@
 
 #include <Eigen/Dense>
 #include <cholmod.h>
+#include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
 #include "schemas/format.h"
@@ -363,11 +364,25 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
   double idle_s = 0;
   nlohmann::json per_session = nlohmann::json::array();
   std::vector<std::string> short_sessions;
-  for (std::size_t s = 0; s < out.sessions.size(); ++s) {
-    if (reporter.Cancelled()) throw Cancelled();
-    reporter.Progress(static_cast<double>(s) / out.sessions.size(), "denoising " + out.sessions[s].id);
-    Session& session = out.sessions[s];
+  // Sessions are denoised independently, side by side; what each one counts
+  // is kept per session and summed in session order afterwards.
+  struct Counts {
+    long samples_in = 0, samples_out = 0, glitches = 0, idle = 0, duplicates = 0;
+    double idle_s = 0;
+    bool short_session = false;
     nlohmann::json record;
+    std::exception_ptr failure;
+  };
+  std::vector<Counts> counts(out.sessions.size());
+  const auto denoise_session = [&](std::size_t s) {
+    Session& session = out.sessions[s];
+    long& samples_in = counts[s].samples_in;
+    long& samples_out = counts[s].samples_out;
+    long& glitches = counts[s].glitches;
+    long& idle = counts[s].idle;
+    long& duplicates = counts[s].duplicates;
+    double& idle_s = counts[s].idle_s;
+    nlohmann::json& record = counts[s].record;
     record["id"] = session.id;
     record["samples_in"] = session.q.rows();
     samples_in += static_cast<long>(session.q.rows());
@@ -405,11 +420,11 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
     }
     const Eigen::Index rows = session.q.rows();
     if (options.smoother == "whittaker") {
-      if (rows <= options.whittaker_order) short_sessions.push_back(session.id);
+      if (rows <= options.whittaker_order) counts[s].short_session = true;
       session.q = WhittakerSmooth(session.q, options.whittaker_lambda, options.whittaker_order);
     } else if (options.smoother == "savgol") {
       const Eigen::Index window = std::min<Eigen::Index>(options.savgol_window, rows % 2 ? rows : rows - 1);
-      if (window < 3 || window <= options.savgol_order) short_sessions.push_back(session.id);
+      if (window < 3 || window <= options.savgol_order) counts[s].short_session = true;
       session.q = SavitzkyGolaySmooth(session.q, options.savgol_window, options.savgol_order);
     }
     if (options.drop_duplicates) {
@@ -419,7 +434,36 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
     }
     record["samples_out"] = session.q.rows();
     samples_out += static_cast<long>(session.q.rows());
-    per_session.push_back(std::move(record));
+  };
+  const std::size_t chunk = 64;
+  for (std::size_t begin = 0; begin < out.sessions.size(); begin += chunk) {
+    if (reporter.Cancelled()) throw Cancelled();
+    reporter.Progress(static_cast<double>(begin) / out.sessions.size(),
+                      "denoising " + out.sessions[begin].id);
+    const std::size_t end = std::min(out.sessions.size(), begin + chunk);
+    tbb::parallel_for(begin, end, [&](std::size_t s) {
+      try {
+        denoise_session(s);
+      } catch (...) {
+        counts[s].failure = std::current_exception();
+      }
+    });
+    // The first failing session in order is the one reported, whatever the
+    // threads' timing.
+    for (std::size_t s = begin; s < end; ++s) {
+      if (counts[s].failure) std::rethrow_exception(counts[s].failure);
+    }
+  }
+  for (std::size_t s = 0; s < counts.size(); ++s) {
+    Counts& c = counts[s];
+    samples_in += c.samples_in;
+    samples_out += c.samples_out;
+    glitches += c.glitches;
+    idle += c.idle;
+    duplicates += c.duplicates;
+    idle_s += c.idle_s;
+    if (c.short_session) short_sessions.push_back(out.sessions[s].id);
+    per_session.push_back(std::move(c.record));
   }
   // What follows embeds the samples: with every channel constant (or idle)
   // in every session there is nothing to embed, and that is the data's

@@ -260,5 +260,59 @@ TEST(Denoise, OptionsCheckNamesTheParameter) {
   EXPECT_THROW(Denoise(OneSession(Logged(1, 100, 0, 8)), o, SilentReporter()), InputError);
 }
 
+TEST(Denoise, ManySessionsGiveWhatEachGivesAlone) {
+  // More sessions than one batch, with rests, glitches and duplicates, so
+  // that every count is summed over sessions denoised side by side.
+  Trajectories many = OneSession(Logged(2.0, 200.0, 0.003, 100));
+  many.sessions.clear();
+  for (unsigned seed = 0; seed < 150; ++seed) {
+    Session s = Logged(1.0 + 0.02 * seed, 200.0, 0.003, 100 + seed);
+    const Eigen::Index rest = 40 + seed % 50;
+    Eigen::MatrixXd q(s.q.rows() + rest, 7);
+    Eigen::VectorXd t(s.q.rows() + rest);
+    for (Eigen::Index i = 0; i < rest; ++i) {
+      q.row(i) = s.q.row(0);
+      t(i) = i / 200.0;
+    }
+    q.bottomRows(s.q.rows()) = s.q;
+    t.tail(s.q.rows()) = s.time_s.array() + rest / 200.0;
+    q(rest + 10 + seed % 7, seed % 7) += 1.0;  // a glitch
+    s.q = q;
+    s.time_s = t;
+    many.sessions.push_back(std::move(s));
+  }
+  const Trajectories out = Denoise(many, DenoiseOptions{}, SilentReporter());
+  ASSERT_EQ(out.sessions.size(), many.sessions.size());
+  long samples_in = 0, samples_out = 0, glitches = 0, idle = 0;
+  for (std::size_t i = 0; i < many.sessions.size(); ++i) {
+    const Trajectories alone = Denoise(OneSession(many.sessions[i]), DenoiseOptions{}, SilentReporter());
+    EXPECT_EQ(out.sessions[i].q, alone.sessions[0].q) << "session " << i;
+    EXPECT_EQ(out.sessions[i].time_s, alone.sessions[0].time_s) << "session " << i;
+    EXPECT_EQ(out.processing["sessions"][i], alone.processing["sessions"][0]) << "session " << i;
+    samples_in += alone.processing["samples_in"].get<long>();
+    samples_out += alone.processing["samples_out"].get<long>();
+    glitches += alone.processing["glitch_samples"].get<long>();
+    idle += alone.processing["idle_samples"].get<long>();
+  }
+  EXPECT_EQ(out.processing["samples_in"].get<long>(), samples_in);
+  EXPECT_EQ(out.processing["samples_out"].get<long>(), samples_out);
+  EXPECT_EQ(out.processing["glitch_samples"].get<long>(), glitches);
+  EXPECT_EQ(out.processing["idle_samples"].get<long>(), idle);
+  EXPECT_GE(glitches, 150);
+
+  // Of several sessions that cannot be resampled, the first is named.
+  Trajectories bad = many;
+  for (const int i : {97, 5, 130}) {
+    Eigen::VectorXd& t = bad.sessions[i].time_s;
+    t.tail(t.size() / 2).array() += 1e9;  // a gap in the middle of the motion
+  }
+  try {
+    Denoise(bad, DenoiseOptions{}, SilentReporter());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("session " + many.sessions[5].id), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace demoplan
