@@ -193,6 +193,8 @@ struct LiftMap::Index {
   std::vector<int> point_of_vertex;  // one point merged into each vertex
   // Per session, the planning-space path length up to each of its samples.
   std::vector<std::vector<double>> arc;
+  // Diagonal of the vertices' bounding box (the scale of hull tolerances).
+  double extent = 0.0;
 };
 
 LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_unique<Index>()) {
@@ -208,6 +210,8 @@ LiftMap::LiftMap(LiftMapData data) : data_(std::move(data)), index_(std::make_un
                      "stage");
   }
   index_->vertex_cloud = CloudOf(data_.vertex_coords);
+  index_->extent =
+      (data_.vertex_coords.colwise().maxCoeff() - data_.vertex_coords.colwise().minCoeff()).norm();
   index_->vertex_tree = std::make_unique<KdTree>(2, index_->vertex_cloud,
                                                  nanoflann::KDTreeSingleIndexAdaptorParams(10));
   index_->configuration_cloud = CloudOf(data_.point_configurations);
@@ -279,9 +283,7 @@ std::optional<Location> LiftMap::Locate(const Eigen::Vector2d& point) const {
     // path along the hull, interpolated) lies on that edge: interpolating
     // between its two demonstrated configurations is no extrapolation.
     if (dt.dimension() != 2) return std::nullopt;
-    const double extent = (data_.vertex_coords.colwise().maxCoeff() -
-                           data_.vertex_coords.colwise().minCoeff()).norm();
-    const double slack2 = std::pow(1e-9 * extent, 2);
+    const double slack2 = std::pow(1e-9 * index_->extent, 2);
     std::optional<Location> best;
     double best2 = slack2;
     auto face = dt.incident_faces(start);
