@@ -363,6 +363,9 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
     const auto& set = point_sets[task.set];
     const double* yi = y.row(i).data();
     std::fill(acc.begin(), acc.end(), RowSums{});
+    // The reference distance's sums are the same at every d: kept once and
+    // copied to each d at the end (the same additions in the same order).
+    double n_x = 0, sx = 0, sxx = 0;
     auto pair_with = [&](int b, int column) {
       const int j = set[b];
       const double x = distance(j, column);
@@ -371,16 +374,16 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
                                          std::to_string(i) + " (disconnected graph)");
       }
       const double* yj = y.row(j).data();
+      n_x += 1;
+      sx += x;
+      sxx += x * x;
       double squared = 0;
       for (int d = 0; d < dmax; ++d) {
         const double diff = yi[d] - yj[d];
         squared += diff * diff;
         const double e = std::sqrt(squared);
         RowSums& r = acc[d];
-        r.n += 1;
-        r.sx += x;
         r.sy += e;
-        r.sxx += x * x;
         r.syy += e * e;
         r.sxy += x * e;
       }
@@ -392,7 +395,12 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
     } else {
       for (int b = task.position + 1; b < static_cast<int>(set.size()); ++b) pair_with(b, -1);
     }
-    for (int d = 0; d < dmax; ++d) task_moments[t * dmax + d] = acc[d].ToMoments();
+    for (int d = 0; d < dmax; ++d) {
+      acc[d].n = n_x;
+      acc[d].sx = sx;
+      acc[d].sxx = sxx;
+      task_moments[t * dmax + d] = acc[d].ToMoments();
+    }
   };
   if (!sources.empty()) {
     reference.Rows(sources, [&](int k, const double* row) {
