@@ -9,7 +9,7 @@ set_target_properties(demoplan_ingest_bag PROPERTIES CXX_STANDARD 17)
 demoplan_library(ingest
   SOURCES ingest.cc manifest.cc inferred_manifest.cc input_file.cc csv_reader.cc hdf5_reader.cc bag_reader.cc
   PUBLIC_LINK demoplan::schemas
-  PRIVATE_LINK demoplan::robot demoplan::ingest_bag yaml-cpp HDF5::C)
+  PRIVATE_LINK demoplan::robot demoplan::ingest_bag yaml-cpp HDF5::C TBB::tbb)
 
 demoplan_test(ingest ingest_test SOURCES ingest_test.cc
   LINK demoplan::ingest demoplan::schemas HDF5::C)

@@ -9,6 +9,8 @@
 #include <regex>
 #include <set>
 
+#include <tbb/parallel_for.h>
+
 #include "schemas/error.h"
 #include "schemas/file_io.h"
 #include "schemas/format.h"
@@ -53,11 +55,18 @@ std::string ChannelPlace(const ReadSession& s, int c) {
 
 // The sessions of one manifest entry: a CSV file or a bag is one, an HDF5
 // file one per demo.
+// A CSV session read ahead of its turn (side by side with others), or the
+// error reading it gave, raised when its turn comes.
+struct ReadAhead {
+  std::optional<SessionLog> log;
+  std::exception_ptr error;
+};
+
 std::vector<ReadSession> ReadEntry(const Manifest& manifest, const Manifest::Entry& entry,
                                    const std::string& path,
                                    const std::vector<std::string>& bag_joints,
                                    const IngestOptions& options,
-                                   std::vector<std::string>* skill_levels) {
+                                   std::vector<std::string>* skill_levels, ReadAhead* ahead) {
   const std::string stem = entry.id.empty() ? fs::path(entry.file).stem().string() : entry.id;
   std::vector<ReadSession> out;
   const ingest::LogFormat format = ingest::FormatOf(path);
@@ -106,6 +115,10 @@ std::vector<ReadSession> ReadEntry(const Manifest& manifest, const Manifest::Ent
   if (format == ingest::LogFormat::kBag) {
     s.log = ReadBagSession(path, entry.topic.empty() ? manifest.topic : entry.topic, bag_joints,
                            options);
+  } else if (ahead != nullptr && ahead->error) {
+    std::rethrow_exception(ahead->error);
+  } else if (ahead != nullptr && ahead->log) {
+    s.log = std::move(*ahead->log);
   } else {
     s.log = ReadCsvSession(path, options);
   }
@@ -259,13 +272,32 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
   std::set<std::string> hdf5_keys;  // file and key, reported once
   std::size_t done = 0;
   long samples = 0;
-  for (const auto& entry : manifest.sessions) {
+  // CSV sessions are parsed on every core, a batch ahead of the loop below,
+  // which takes them (and their errors) in manifest order as before.
+  const std::size_t batch = 64;
+  std::vector<ReadAhead> ahead(manifest.sessions.size());
+  const auto read_ahead = [&](std::size_t begin) {
+    const std::size_t end = std::min(manifest.sessions.size(), begin + batch);
+    tbb::parallel_for(begin, end, [&](std::size_t i) {
+      const auto& entry = manifest.sessions[i];
+      try {
+        const std::string path = SessionPath(folder, entry.file, Place(manifest.path, entry.line));
+        if (ingest::FormatOf(path) == ingest::LogFormat::kCsv) ahead[i].log = ReadCsvSession(path, options);
+      } catch (...) {
+        ahead[i].error = std::current_exception();
+      }
+    });
+  };
+  for (std::size_t i = 0; i < manifest.sessions.size(); ++i) {
+    const auto& entry = manifest.sessions[i];
     reporter.Progress(static_cast<double>(done++) / manifest.sessions.size(),
                       "reading " + entry.file);
     if (reporter.Cancelled()) throw Cancelled();
+    if (i % batch == 0) read_ahead(i);
     const std::string mention = Place(manifest.path, entry.line);
     const std::string path = SessionPath(folder, entry.file, mention);
-    for (ReadSession& read : ReadEntry(manifest, entry, path, bag_joints, options, &out.skill_levels)) {
+    for (ReadSession& read :
+         ReadEntry(manifest, entry, path, bag_joints, options, &out.skill_levels, &ahead[i])) {
       SessionLog& log = read.log;
       for (const auto& note : log.notes) reporter.Warn(note);
       if (read.format == ingest::LogFormat::kHdf5 && options.hdf5_key == "auto" &&

@@ -249,6 +249,42 @@ TEST(IngestRefuses, NonNumericValue) {
   EXPECT_CONTAINS(e, "'x2' is not a number");
 }
 
+// More sessions than are read ahead at once: read in manifest order, and of
+// several bad ones the first in the manifest is the one named.
+TEST(IngestRefuses, TheFirstBadSessionOfMany) {
+  Dataset d;
+  std::string sessions;
+  for (int i = 0; i < 150; ++i) {
+    const std::string name = "s" + std::to_string(i) + ".csv";
+    // Session 40's entry lacks its demonstrator; sessions 100 and 70 have
+    // bad values (70 comes first).
+    sessions += "  - {file: " + name + (i == 40 ? "" : ", demonstrator: p" + std::to_string(i % 7)) + "}\n";
+    d.Write(name, i == 100 || i == 70 ? "time,a,b\n0,1,2\n0.1,1,x" + std::to_string(i) + "\n" + Csv(20, 1.0).substr(9)
+                                      : Csv(20 + i, 0.0));
+  }
+  d.Manifest(sessions);
+  std::string e = IngestError(d);
+  EXPECT_CONTAINS(e, "demonstrator is missing");
+  sessions.clear();
+  for (int i = 0; i < 150; ++i) {
+    sessions += "  - {file: s" + std::to_string(i) + ".csv, demonstrator: p" + std::to_string(i % 7) + "}\n";
+  }
+  d.Manifest(sessions);
+  e = IngestError(d);
+  EXPECT_CONTAINS(e, d.Path("s70.csv") + ":3:3");
+  EXPECT_CONTAINS(e, "'x70' is not a number");
+  // Good: every session, in order, with its own length.
+  d.Write("s70.csv", Csv(90, 0.0));
+  d.Write("s100.csv", Csv(120, 0.0));
+  const Trajectories t = IngestDataset(d.dir(), {}, SilentReporter());
+  ASSERT_EQ(t.sessions.size(), 150u);
+  for (int i = 0; i < 150; ++i) {
+    EXPECT_EQ(t.sessions[i].id, "s" + std::to_string(i));
+    EXPECT_EQ(t.sessions[i].q.rows(), 20 + i);
+    EXPECT_EQ(t.sessions[i].demonstrator, "p" + std::to_string(i % 7));
+  }
+}
+
 TEST(IngestRefuses, NaNOrInf) {
   Dataset d;
   d.Manifest(kTwoSessions);
