@@ -150,8 +150,13 @@ nlohmann::json ResolveParams(const StageGraph& graph, const ParamSources& source
 }
 
 nlohmann::json StageParams(const StageDef& stage, const nlohmann::json& resolved) {
+  nlohmann::json declared = nlohmann::json::object();
+  for (const auto& p : stage.params) declared[p.name] = resolved.at(p.name);
+  if (!stage.reads_param) return declared;
   nlohmann::json params = nlohmann::json::object();
-  for (const auto& p : stage.params) params[p.name] = resolved.at(p.name);
+  for (const auto& [name, value] : declared.items()) {
+    if (stage.reads_param(name, declared)) params[name] = value;
+  }
   return params;
 }
 
@@ -203,9 +208,18 @@ std::string CacheKey(const StageDef& stage, const nlohmann::json& stage_params,
 
 std::vector<std::string> ParamDiff(const StageGraph& graph, const std::vector<std::string>& stages,
                                    const nlohmann::json& before, const nlohmann::json& after) {
+  // A record written before a parameter existed lacks it: its default stands
+  // in for deciding what the stages read, "(unset)" is shown.
+  nlohmann::json before_full = after;
+  for (const auto& [name, decl] : graph.params()) before_full[name] = decl.default_value;
+  for (const auto& [name, value] : before.items()) before_full[name] = value;
   std::set<std::string> names;
   for (const auto& s : stages) {
-    for (const auto& p : graph.Get(s).params) names.insert(p.name);
+    const StageDef& def = graph.Get(s);
+    const nlohmann::json read_before = StageParams(def, before_full);
+    const nlohmann::json read_after = StageParams(def, after);
+    for (const auto& [name, _] : read_before.items()) names.insert(name);
+    for (const auto& [name, _] : read_after.items()) names.insert(name);
   }
   std::vector<std::string> diff;
   for (const auto& name : names) {
@@ -262,15 +276,15 @@ void ExportReport(const Artifact& report, const std::string& target_dir,
   remove_temporary.Release();
 }
 
-RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObserver& observer) {
+RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, RunObserver& observer) {
   if (request.jobs < 1) throw InputError("--jobs", std::to_string(request.jobs) + ": must be >= 1");
-  const nlohmann::json resolved = ResolveParams(graph, request.params);
+  const nlohmann::json resolved = ResolveParams(templated, request.params);
+  const StageGraph graph = templated.Bind(resolved);
   std::vector<std::string> selected;
   if (request.until.empty()) {
     for (const auto& s : graph.stages()) selected.push_back(s.name);
   } else {
-    if (!graph.Has(request.until)) graph.Get(request.until);  // throws with a suggestion
-    selected = graph.Upstream(request.until);
+    selected = graph.UpstreamOfTarget(request.until);  // throws with a suggestion
   }
 
   std::mutex observer_mutex;
@@ -543,8 +557,9 @@ RunResult RunPipeline(const StageGraph& graph, const RunRequest& request, RunObs
   return {run_id, record};
 }
 
-nlohmann::json PipelineStatus(const StageGraph& graph, const RunRequest& request) {
-  const nlohmann::json resolved = ResolveParams(graph, request.params);
+nlohmann::json PipelineStatus(const StageGraph& templated, const RunRequest& request) {
+  const nlohmann::json resolved = ResolveParams(templated, request.params);
+  const StageGraph graph = templated.Bind(resolved);
   Store store(request.workdir);
   const auto previous = store.LatestRunRecord();
   std::error_code ec;

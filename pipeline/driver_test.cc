@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -362,6 +363,102 @@ TEST_F(DriverTest, UntilRunsOnlyWhatTheStageNeeds) {
   auto runs = Run();
   EXPECT_EQ(runs.size(), 2u);
   EXPECT_TRUE(runs.count("source") && runs.count("scale"));
+}
+
+// A stage that reads the stage its parameter names, and one that reads a
+// parameter only when another is on.
+struct PickOptions {
+  std::string from = "copy";
+};
+struct GateOptions {
+  bool on = false;
+  double level = 1.0;
+};
+const ParamTable<PickOptions>& PickTable() {
+  static const ParamTable<PickOptions> t =
+      ParamTable<PickOptions>("pick").Choice("from", &PickOptions::from, {"scale", "copy"}, "input");
+  return t;
+}
+const ParamTable<GateOptions>& GateTable() {
+  static const ParamTable<GateOptions> t = ParamTable<GateOptions>("gate")
+                                               .Bool("on", &GateOptions::on, "add the level")
+                                               .Double("level", &GateOptions::level, -1e6, 1e6, "added when on");
+  return t;
+}
+
+StageGraph SelectingGraph() {
+  std::vector<StageDef> stages = TestGraph().stages();
+  stages.push_back(MakeStage<PickOptions>("pick", 1, {"{pick.from}"}, "trajectories", PickTable(),
+                                          [](const StageInputs& in, const PickOptions&, Reporter&) {
+                                            return Trajectories::FromArtifact(in.at(0)).ToArtifact();
+                                          }));
+  StageDef gate = MakeStage<GateOptions>(
+      "gate", 1, {"copy"}, "trajectories", GateTable(),
+      [](const StageInputs& in, const GateOptions& o, Reporter&) {
+        Trajectories t = Trajectories::FromArtifact(in.at(0));
+        return Make(t.Stacked().array() + (o.on ? o.level : 0.0)).ToArtifact();
+      });
+  gate.reads_param = [](const std::string& name, const nlohmann::json& p) {
+    return name != "gate.level" || p.at("gate.on").get<bool>();
+  };
+  stages.push_back(gate);
+  return StageGraph(stages);
+}
+
+TEST(StageGraph, ASelectedInputIsBoundToTheStageItsParameterNames) {
+  const StageGraph graph = SelectingGraph();
+  EXPECT_FALSE(graph.bound());
+  // Unbound, pick may read either stage.
+  const auto up = graph.Upstream("pick");
+  EXPECT_NE(std::find(up.begin(), up.end(), "scale"), up.end());
+  EXPECT_NE(std::find(up.begin(), up.end(), "copy"), up.end());
+  nlohmann::json resolved = ResolveParams(graph, {});
+  resolved["pick.from"] = "scale";
+  const StageGraph bound = graph.Bind(resolved);
+  EXPECT_TRUE(bound.bound());
+  EXPECT_EQ(bound.Get("pick").inputs, std::vector<std::string>{"scale"});
+  EXPECT_EQ(bound.Upstream("pick"), (std::vector<std::string>{"source", "scale", "pick"}));
+  const auto down = bound.Downstream("copy");
+  EXPECT_EQ(std::find(down.begin(), down.end(), "pick"), down.end());
+}
+
+TEST(StageGraph, ATemplateMustNameOneOfTheStagesChoiceParameters) {
+  std::vector<StageDef> stages = TestGraph().stages();
+  stages.push_back(MakeStage<CopyOptions>("bad", 1, {"{copy.unused}"}, "trajectories", CopyTable(),
+                                          [](const StageInputs& in, const CopyOptions&, Reporter&) {
+                                            return Trajectories::FromArtifact(in.at(0)).ToArtifact();
+                                          }));
+  EXPECT_THROW(StageGraph{stages}, std::logic_error);
+}
+
+TEST(StageGraph, AParameterAStageDoesNotReadIsLeftOutOfItsParameters) {
+  const StageGraph graph = SelectingGraph();
+  nlohmann::json resolved = ResolveParams(graph, {});
+  EXPECT_EQ(StageParams(graph.Get("gate"), resolved), nlohmann::json({{"gate.on", false}}));
+  resolved["gate.on"] = true;
+  EXPECT_EQ(StageParams(graph.Get("gate"), resolved),
+            nlohmann::json({{"gate.on", true}, {"gate.level", 1.0}}));
+}
+
+TEST_F(DriverTest, SelectedInputsAndUnreadParametersReRunOnlyWhatReadsThem) {
+  graph_ = SelectingGraph();
+  Run();
+  // pick reads copy: a new scale factor does not reach it, nor does a level
+  // the gate does not read.
+  auto after = Run({"scale.factor=2", "gate.level=5"});
+  EXPECT_TRUE(after["scale"]["computed"].get<bool>());
+  EXPECT_TRUE(after["pick"]["reused"].get<bool>());
+  EXPECT_TRUE(after["gate"]["reused"].get<bool>());
+  auto picked = Run({"scale.factor=2", "gate.level=5", "pick.from=scale"});
+  EXPECT_TRUE(picked["pick"]["computed"].get<bool>());
+  EXPECT_EQ(picked["pick"]["inputs"][0], after["scale"]["content_hash"]);
+  EXPECT_EQ(picked["pick"]["param_diff"], nlohmann::json::array({"pick.from copy -> scale"}));
+  auto on = Run({"scale.factor=2", "gate.level=5", "pick.from=scale", "gate.on=true"});
+  EXPECT_TRUE(on["gate"]["computed"].get<bool>());
+  auto level = Run({"scale.factor=2", "gate.level=6", "pick.from=scale", "gate.on=true"});
+  EXPECT_TRUE(level["gate"]["computed"].get<bool>());
+  EXPECT_EQ(level["gate"]["param_diff"], nlohmann::json::array({"gate.level 5.0 -> 6.0"}));
+  EXPECT_TRUE(level["pick"]["reused"].get<bool>());
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 #define DEMOPLAN_PIPELINE_STAGE_H_
 
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -42,7 +43,11 @@ struct StageDef {
   // Bump when the stage's output for the same inputs changes: it is part of
   // the cache key.
   int version = 1;
-  std::vector<std::string> inputs;  // names of upstream stages
+  // Names of upstream stages. An input may name its stage through one of
+  // the stage's own choice parameters, as "embed.{planning.embedding}": the
+  // driver reads the stage that the parameter's value names, and only that
+  // one (DVC's templated dependencies, Snakemake's input functions).
+  std::vector<std::string> inputs;
   std::string output_type;          // artifact type written
   bool reads_dataset = false;       // the dataset's files are an input
   // The files outside the store that a run of the stage reads, resolved
@@ -51,6 +56,12 @@ struct StageDef {
   // reads_dataset: every file in the dataset folder.
   std::function<std::vector<std::string>(const StageFileContext&)> files;
   std::vector<ParamDecl> params;
+  // Whether the stage reads a declared parameter given the values of all of
+  // them (the ST-Isomap graph reads neighbours.k only with spatial edges).
+  // A parameter it does not read is left out of its parameters, its cache
+  // key and its header, so changing it re-runs nothing here. Unset: it
+  // reads every one.
+  std::function<bool(const std::string& name, const nlohmann::json& params)> reads_param;
   std::string description;
   // More on what the stage computes (its formulas), printed after its
   // parameters by `demoplan params STAGE`; "" when none.
@@ -93,9 +104,30 @@ StageDef MakeStage(std::string name, int version, std::vector<std::string> input
       std::string error;
       if (!options.Check(&error)) throw InputError(stage + " parameters", error);
     }
-    return fn(in, options, reporter);
+    if constexpr (std::is_invocable_v<Fn, const StageInputs&, const Options&,
+                                      const nlohmann::json&, Reporter&>) {
+      return fn(in, options, params, reporter);  // reads parameters of other groups too
+    } else {
+      return fn(in, options, reporter);
+    }
   };
   return def;
+}
+
+// Narrows a stage made from a whole ParamTable to the parameters it reads
+// (`names`, in the table's order); the others keep their defaults in its
+// Options and stay out of its key.
+inline void KeepParams(StageDef* def, const std::vector<std::string>& names) {
+  std::vector<ParamDecl> kept;
+  for (const auto& p : def->params) {
+    for (const auto& n : names) {
+      if (p.name == n) kept.push_back(p);
+    }
+  }
+  if (kept.size() != names.size()) {
+    throw std::logic_error("stage " + def->name + ": KeepParams names an undeclared parameter");
+  }
+  def->params = std::move(kept);
 }
 
 }  // namespace demoplan

@@ -7,6 +7,39 @@
 
 namespace demoplan {
 
+namespace {
+
+// The stages an input can name: itself, or every choice of its template's
+// parameter. Throws logic_error for a template the stage cannot fill.
+std::vector<std::string> InputCandidates(const StageDef& s, const std::string& input) {
+  const std::string param = InputTemplateParam(input);
+  if (param.empty()) return {input};
+  for (const auto& p : s.params) {
+    if (p.name != param) continue;
+    if (p.kind != ParamKind::kChoice) break;
+    std::vector<std::string> names;
+    for (const auto& choice : p.choices) names.push_back(BindInput(input, choice));
+    return names;
+  }
+  throw std::logic_error("stage graph: input '" + input + "' of '" + s.name +
+                         "' names a parameter that is not one of its choice parameters");
+}
+
+}  // namespace
+
+std::string InputTemplateParam(const std::string& input) {
+  const std::size_t open = input.find('{');
+  const std::size_t close = input.find('}', open);
+  if (open == std::string::npos || close == std::string::npos) return "";
+  return input.substr(open + 1, close - open - 1);
+}
+
+std::string BindInput(const std::string& input, const std::string& value) {
+  const std::size_t open = input.find('{');
+  const std::size_t close = input.find('}', open);
+  return input.substr(0, open) + value + input.substr(close + 1);
+}
+
 StageGraph::StageGraph(std::vector<StageDef> stages) {
   std::map<std::string, const StageDef*> by_name;
   for (const auto& s : stages) {
@@ -22,11 +55,15 @@ StageGraph::StageGraph(std::vector<StageDef> stages) {
     if (state[s.name] == 1) throw std::logic_error("stage graph: cycle through '" + s.name + "'");
     state[s.name] = 1;
     for (const auto& input : s.inputs) {
-      auto it = by_name.find(input);
-      if (it == by_name.end()) {
-        throw std::logic_error("stage graph: '" + s.name + "' reads unknown stage '" + input + "'");
+      if (!InputTemplateParam(input).empty()) bound_ = false;
+      for (const auto& candidate : InputCandidates(s, input)) {
+        auto it = by_name.find(candidate);
+        if (it == by_name.end()) {
+          throw std::logic_error("stage graph: '" + s.name + "' reads unknown stage '" +
+                                 candidate + "'");
+        }
+        visit(*it->second);
       }
-      visit(*it->second);
     }
     state[s.name] = 2;
     ordered.push_back(s);
@@ -47,6 +84,17 @@ StageGraph::StageGraph(std::vector<StageDef> stages) {
   }
 }
 
+StageGraph StageGraph::Bind(const nlohmann::json& resolved) const {
+  std::vector<StageDef> stages = stages_;
+  for (auto& s : stages) {
+    for (auto& input : s.inputs) {
+      const std::string param = InputTemplateParam(input);
+      if (!param.empty()) input = BindInput(input, resolved.at(param).get<std::string>());
+    }
+  }
+  return StageGraph(std::move(stages));
+}
+
 const StageDef& StageGraph::Get(const std::string& name) const {
   auto it = index_.find(name);
   if (it == index_.end()) {
@@ -63,9 +111,27 @@ std::vector<std::string> StageGraph::Upstream(const std::string& name) const {
   std::set<std::string> wanted;
   std::function<void(const std::string&)> add = [&](const std::string& n) {
     if (!wanted.insert(n).second) return;
-    for (const auto& input : Get(n).inputs) add(input);
+    const StageDef& s = Get(n);
+    for (const auto& input : s.inputs) {
+      for (const auto& candidate : InputCandidates(s, input)) add(candidate);
+    }
   };
   add(name);
+  std::vector<std::string> ordered;
+  for (const auto& s : stages_) {
+    if (wanted.count(s.name)) ordered.push_back(s.name);
+  }
+  return ordered;
+}
+
+std::vector<std::string> StageGraph::UpstreamOfTarget(const std::string& target) const {
+  if (Has(target)) return Upstream(target);
+  std::set<std::string> wanted;
+  for (const auto& s : stages_) {
+    if (s.name.rfind(target + ".", 0) != 0) continue;
+    for (const auto& u : Upstream(s.name)) wanted.insert(u);
+  }
+  if (wanted.empty()) Get(target);  // throws, with the nearest name
   std::vector<std::string> ordered;
   for (const auto& s : stages_) {
     if (wanted.count(s.name)) ordered.push_back(s.name);
@@ -78,8 +144,11 @@ std::vector<std::string> StageGraph::Downstream(const std::string& name) const {
   std::vector<std::string> ordered;
   for (const auto& s : stages_) {
     if (s.name == name) continue;
-    if (std::any_of(s.inputs.begin(), s.inputs.end(),
-                    [&](const std::string& i) { return reached.count(i) > 0; })) {
+    bool reads = false;
+    for (const auto& input : s.inputs) {
+      for (const auto& candidate : InputCandidates(s, input)) reads |= reached.count(candidate) > 0;
+    }
+    if (reads) {
       reached.insert(s.name);
       ordered.push_back(s.name);
     }
