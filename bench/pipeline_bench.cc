@@ -97,7 +97,8 @@ nlohmann::json LastRunRecord(const fs::path& workdir) {
   return nlohmann::json::parse(in);
 }
 
-// Prints every stage; returns the one named (null when absent).
+// Prints every stage; returns the seconds and CPU seconds of the one named,
+// or of its group (null when absent).
 nlohmann::json PrintStages(const nlohmann::json& record, const std::string& name) {
   nlohmann::json found;
   for (const auto& stage : record.at("stages")) {
@@ -105,10 +106,15 @@ nlohmann::json PrintStages(const nlohmann::json& record, const std::string& name
     // cpu_seconds is the process's CPU time over the stage (stages that ran
     // side by side count in each other's figure).
     const double cpu = stage.value("cpu_seconds", 0.0);
-    std::printf("    %-11s %8.2f s wall %8.2f s CPU (%3.0f%%)  %s\n",
+    std::printf("    %-19s %8.2f s wall %8.2f s CPU (%3.0f%%)  %s\n",
                 stage.at("name").get<std::string>().c_str(), s, cpu, s > 0 ? 100 * cpu / s : 0.0,
                 stage.value("summary", "").substr(0, 90).c_str());
-    if (stage.at("name") == name) found = stage;
+    // "neighbours": both graph stages, neighbours.isomap and neighbours.stisomap.
+    const std::string stage_name = stage.at("name");
+    if (!name.empty() && (stage_name == name || stage_name.rfind(name + ".", 0) == 0)) {
+      found["seconds"] = found.value("seconds", 0.0) + s;
+      found["cpu_seconds"] = found.value("cpu_seconds", 0.0) + cpu;
+    }
   }
   return found;
 }

@@ -212,7 +212,7 @@ int ScoreSessions(const std::string& workdir, const Assessment& a, const std::ve
                   const std::string& demonstrator, bool json) {
   const Artifact denoised = LatestStageArtifact(workdir, "denoise");
   const Trajectories run = Trajectories::FromArtifact(denoised);
-  const Embeddings embeddings = Embeddings::FromArtifact(LatestStageArtifact(workdir, "embed"));
+  const Embeddings embeddings = Embeddings::FromArtifact(LatestStageArtifact(workdir, "embed." + a.embedding));
   ReusedOptions reused;
   reused.neighbours = NeighboursParams().Parse(a.info.value("neighbours", nlohmann::json::object()));
   reused.embed = EmbedParams().Parse(a.info.value("embed", nlohmann::json::object()));

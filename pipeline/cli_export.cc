@@ -8,6 +8,7 @@
 // rest, locally or on a cluster through its own profiles.
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -91,6 +92,13 @@ std::string ShellWord(const std::string& text) {
 
 std::string PythonString(const std::string& text) { return nlohmann::json(text).dump(); }
 
+// A stage name as a Snakemake rule or input name (a Python identifier):
+// "embed.isomap" -> "embed_isomap".
+std::string PythonName(std::string name) {
+  std::replace(name.begin(), name.end(), '.', '_');
+  return name;
+}
+
 struct Rule {
   std::string name;    // Snakemake rule name
   std::string stage;
@@ -131,7 +139,7 @@ std::function<int()> SetupExport(CLI::App& app) {
   snakemake->add_option("--set", args->params.sets, "a fixed override STAGE.PARAM=VALUE");
 
   return [args]() -> int {
-    const StageGraph graph = DefaultStageGraph();
+    const StageGraph templated = DefaultStageGraph();
     std::vector<GridAxis> axes;
     std::set<std::string> swept;
     for (const auto& g : args->grid) {
@@ -140,7 +148,7 @@ std::function<int()> SetupExport(CLI::App& app) {
         throw InputError("--grid " + Excerpt(g), axes.back().name + " is swept twice");
       }
     }
-    const nlohmann::json defaults = ResolveParams(graph, {});
+    const nlohmann::json defaults = ResolveParams(templated, {});
     nlohmann::json workflow = {{"points", nlohmann::json::array()}};
     std::map<std::string, Rule> rules;  // by output
     std::vector<std::string> rule_order;
@@ -150,7 +158,9 @@ std::function<int()> SetupExport(CLI::App& app) {
       for (const auto& point : GridPoints(axes)) {
         ParamSources sources = args->params;
         sources.sets.insert(sources.sets.end(), point.begin(), point.end());
-        const nlohmann::json resolved = ResolveParams(graph, sources);  // checks every value
+        const nlohmann::json resolved = ResolveParams(templated, sources);  // checks every value
+        // Each point reads the embeddings its own planning.embedding names.
+        const StageGraph graph = templated.Bind(resolved);
         std::map<std::string, std::string> key_of;
         nlohmann::json stage_files = nlohmann::json::object();
         for (const auto& def : graph.stages()) {
@@ -166,11 +176,11 @@ std::function<int()> SetupExport(CLI::App& app) {
           const std::string output = "store/" + def.name + "/" + key + ".h5";
           stage_files[def.name] = output;
           if (rules.count(output)) continue;
-          Rule rule{def.name + "_" + key, def.name, output, {}, ""};
+          Rule rule{PythonName(def.name) + "_" + key, def.name, output, {}, ""};
           std::string command = "{DEMOPLAN} stage " + def.name;
           for (const auto& i : def.inputs) {
-            rule.inputs.emplace_back(i, "store/" + i + "/" + key_of.at(i) + ".h5");
-            command += " --in " + i + "={input." + i + ":q}";
+            rule.inputs.emplace_back(PythonName(i), "store/" + i + "/" + key_of.at(i) + ".h5");
+            command += " --in " + i + "={input." + PythonName(i) + ":q}";
           }
           if (needs_dataset) command += " --dataset " + ShellWord(dataset.string());
           for (const auto& dir : args->allow_read) {

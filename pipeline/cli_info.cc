@@ -41,10 +41,16 @@ std::function<int()> SetupParams(CLI::App& app) {
   app.add_flag("--json", *json, "machine-readable output");
   return [stage, json]() {
     const StageGraph graph = DefaultStageGraph();
-    if (!stage->empty()) graph.Get(*stage);  // unknown stage: exit 2 with a suggestion
+    // A group of stages ("neighbours", "embed") lists each of them.
+    auto selected = [&](const std::string& name) {
+      return stage->empty() || name == *stage || name.rfind(*stage + ".", 0) == 0;
+    };
+    const bool any = std::any_of(graph.stages().begin(), graph.stages().end(),
+                                 [&](const StageDef& s) { return selected(s.name); });
+    if (!any) graph.Get(*stage);  // unknown stage: exit 2 with a suggestion
     nlohmann::json out = nlohmann::json::array();
     for (const auto& s : graph.stages()) {
-      if (!stage->empty() && s.name != *stage) continue;
+      if (!selected(s.name)) continue;
       for (const auto& p : s.params) {
         out.push_back({{"stage", s.name}, {"name", p.name}, {"type", p.TypeName()},
                        {"default", p.default_value}, {"allowed", AllowedJson(p)},
@@ -67,7 +73,9 @@ std::function<int()> SetupParams(CLI::App& app) {
                   p["allowed"]["text"].get<std::string>().c_str(),
                   p["meaning"].get<std::string>().c_str());
     }
-    if (!stage->empty() && !graph.Get(*stage).reference.empty()) std::cout << "\n" << graph.Get(*stage).reference;
+    if (!stage->empty() && graph.Has(*stage) && !graph.Get(*stage).reference.empty()) {
+      std::cout << "\n" << graph.Get(*stage).reference;
+    }
     return 0;
   };
 }
@@ -75,10 +83,17 @@ std::function<int()> SetupParams(CLI::App& app) {
 std::function<int()> SetupDag(CLI::App& app) {
   auto dot = std::make_shared<bool>(false);
   auto json = std::make_shared<bool>(false);
+  auto sources = std::make_shared<ParamSources>();
   app.add_flag("--dot", *dot, "Graphviz output");
   app.add_flag("--json", *json, "machine-readable output");
-  return [dot, json]() {
-    const StageGraph graph = DefaultStageGraph();
+  app.add_option("--params", sources->params_file,
+                 "YAML file of parameters (they choose the embedding the planning stages read)");
+  app.add_option("--set", sources->sets, "parameter override STAGE.PARAM=VALUE");
+  return [dot, json, sources]() {
+    const StageGraph templated = DefaultStageGraph();
+    // The graph these parameters run: planning.embedding and
+    // assess.embedding choose which embed stage the stages below read.
+    const StageGraph graph = templated.Bind(ResolveParams(templated, *sources));
     if (*json) {
       nlohmann::json stages = nlohmann::json::array();
       for (const auto& s : graph.stages()) {
@@ -89,6 +104,7 @@ std::function<int()> SetupDag(CLI::App& app) {
                           {"output_type", s.output_type},
                           {"reads_dataset", s.reads_dataset},
                           {"inputs", s.inputs},
+                          {"input_templates", templated.Get(s.name).inputs},
                           {"params", params}});
       }
       std::cout << stages.dump(2) << "\n";
@@ -98,9 +114,11 @@ std::function<int()> SetupDag(CLI::App& app) {
       std::cout << "digraph demoplan {\n  rankdir=LR;\n";
       if (graph.Has("ingest")) std::cout << "  dataset [shape=folder];\n  dataset -> ingest;\n";
       for (const auto& s : graph.stages()) {
-        std::cout << "  " << s.name << " [shape=box, label=\"" << s.name << "\\n(" << s.output_type
-                  << ")\"];\n";
-        for (const auto& i : s.inputs) std::cout << "  " << i << " -> " << s.name << ";\n";
+        std::cout << "  \"" << s.name << "\" [shape=box, label=\"" << s.name << "\\n("
+                  << s.output_type << ")\"];\n";
+        for (const auto& i : s.inputs) {
+          std::cout << "  \"" << i << "\" -> \"" << s.name << "\";\n";
+        }
       }
       std::cout << "}\n";
       return 0;
@@ -108,7 +126,15 @@ std::function<int()> SetupDag(CLI::App& app) {
     for (const auto& s : graph.stages()) {
       std::string inputs = s.reads_dataset ? "dataset" : "";
       for (const auto& i : s.inputs) inputs += (inputs.empty() ? "" : ", ") + i;
-      std::printf("%-11s v%-2d %-13s <- %s\n", s.name.c_str(), s.version, s.output_type.c_str(),
+      // A selected input shows the parameter that selected it.
+      const auto& given = templated.Get(s.name).inputs;
+      inputs = s.reads_dataset ? "dataset" : "";
+      for (std::size_t k = 0; k < s.inputs.size(); ++k) {
+        const std::string param = InputTemplateParam(given[k]);
+        inputs += (inputs.empty() ? "" : ", ") + s.inputs[k] +
+                  (param.empty() ? "" : " (" + param + ")");
+      }
+      std::printf("%-19s v%-2d %-13s <- %s\n", s.name.c_str(), s.version, s.output_type.c_str(),
                   inputs.c_str());
     }
     return 0;

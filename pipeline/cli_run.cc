@@ -61,7 +61,7 @@ class ConsoleObserver : public RunObserver {
     ++finished_;
     char head[128];
     const bool reused = r.value("reused", false);
-    std::snprintf(head, sizeof(head), "[%2d/%d] %-11s %-8s %7.2f s", finished_, stages_,
+    std::snprintf(head, sizeof(head), "[%2d/%d] %-19s %-8s %7.2f s", finished_, stages_,
                   r.value("name", "").c_str(), reused ? "reused" : "computed",
                   r.value("seconds", 0.0));
     table_ << head;
@@ -100,7 +100,7 @@ std::function<int()> SetupRun(CLI::App& app) {
                  "YAML file of parameters (`stage: {param: value}`)");
   app.add_option("--set", request->params.sets, "override one parameter: STAGE.PARAM=VALUE")
       ->allow_extra_args(false);
-  app.add_option("--until", request->until, "run only this stage and the stages it needs");
+  app.add_option("--until", request->until, "run only this stage (or group: neighbours, embed) and the stages it needs");
   app.add_option("--jobs", request->jobs, "stages run in parallel")->capture_default_str();
   app.add_option("--allow-read", request->allow_read,
                  "a folder the dataset's robot model and meshes may also be read from (besides "
@@ -118,8 +118,10 @@ std::function<int()> SetupRun(CLI::App& app) {
     if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
     if (!pattern->empty()) request->params.sets.push_back("ingest.demonstrator_pattern=" + *pattern);
     const StageGraph graph = DefaultStageGraph();
+    // Counted on the stages these parameters select (planning.embedding).
+    const StageGraph bound = graph.Bind(ResolveParams(graph, request->params));
     const int count = static_cast<int>(
-        request->until.empty() ? graph.stages().size() : graph.Upstream(request->until).size());
+        request->until.empty() ? bound.stages().size() : bound.UpstreamOfTarget(request->until).size());
     ConsoleObserver observer(count, *quiet, *json ? std::cerr : std::cout);
     std::cerr << "demoplan run: dataset " << request->dataset_dir << ", workdir "
               << request->workdir << "\n";
@@ -167,7 +169,7 @@ std::function<int()> SetupStatus(CLI::App& app) {
     std::cout << "workdir " << request->workdir << ": " << (up_to_date ? "up to date" : "stale")
               << "\n";
     for (const auto& s : status["stages"]) {
-      std::printf("  %-11s %-10s %s\n", s["name"].get<std::string>().c_str(),
+      std::printf("  %-19s %-10s %s\n", s["name"].get<std::string>().c_str(),
                   s["state"].get<std::string>().c_str(), s.value("reason", "").c_str());
     }
     return code;

@@ -104,10 +104,14 @@ std::function<int()> SetupStage(CLI::App& app) {
   app.add_option("--params", args->params.params_file, "YAML file of parameters");
   app.add_option("--set", args->params.sets, "parameter override STAGE.PARAM=VALUE");
   return [args]() {
-    const StageGraph graph = DefaultStageGraph();
+    const StageGraph templated = DefaultStageGraph();
+    templated.Get(args->name);  // an unknown stage is named before any parameter problem
+    const nlohmann::json resolved = ResolveParams(templated, args->params);
+    // The inputs a parameter selects (planning.embedding) are those of the
+    // parameters given.
+    const StageGraph graph = templated.Bind(resolved);
     const StageDef& def = graph.Get(args->name);
     const std::vector<std::string> in_files = OrderInputs(graph, def, args->in);
-    const nlohmann::json resolved = ResolveParams(graph, args->params);
     const nlohmann::json params = StageParams(def, resolved);
     std::vector<Artifact> loaded;
     std::vector<std::string> hashes;

@@ -8,8 +8,11 @@ StageGraph DefaultStageGraph() {
   // One line per stage; the graph orders them by their inputs.
   stages.push_back(IngestStage());
   stages.push_back(DenoiseStage());
-  stages.push_back(NeighboursStage());
-  stages.push_back(EmbedStage());
+  stages.push_back(NeighboursIsomapStage());
+  stages.push_back(NeighboursStisomapStage());
+  stages.push_back(EmbedSvdStage());
+  stages.push_back(EmbedIsomapStage());
+  stages.push_back(EmbedStisomapStage());
   stages.push_back(LiftStage());
   stages.push_back(SafesetStage());
   stages.push_back(RegionsStage());

@@ -6,11 +6,12 @@
 namespace demoplan {
 
 StageDef LiftStage() {
-  // Inputs: embed, denoise (the embedded samples) and ingest (every logged
-  // sample, so that any of them is a valid start: the start tolerance is
-  // measured on them).
+  // Inputs: the planning embedding, denoise (the embedded samples) and
+  // ingest (every logged sample, so that any of them is a valid start: the
+  // start tolerance is measured on them).
   return MakeStage<LiftOptions>(
-      "lift", kLiftStageVersion, {"embed", "denoise", "ingest"}, LiftMapData::kType, LiftParams(),
+      "lift", kLiftStageVersion, {kPlanningEmbeddingInput, "denoise", "ingest"}, LiftMapData::kType,
+      LiftParams(),
       [](const StageInputs& in, const LiftOptions& options, Reporter& reporter) {
         const Embeddings embeddings = Embeddings::FromArtifact(in.at(0));
         const Trajectories trajectories = Trajectories::FromArtifact(in.at(1));

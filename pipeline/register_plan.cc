@@ -8,11 +8,12 @@
 namespace demoplan {
 
 StageDef PlanStage() {
-  // Inputs: regions, lift, safeset, embed, denoise. The planning-space
-  // points come with the lift map, so the embedding itself is not read; it
-  // is an input so that the graph shows what the plans depend on.
+  // Inputs: regions, lift, safeset, the planning embedding, denoise. The
+  // planning-space points come with the lift map, so the embedding itself is
+  // not read; it is an input so that the graph shows what the plans depend on.
   return MakeStage<PlanOptions>(
-      "plan", kPlanStageVersion, {"regions", "lift", "safeset", "embed", "denoise"},
+      "plan", kPlanStageVersion,
+      {"regions", "lift", "safeset", kPlanningEmbeddingInput, "denoise"},
       Plans::kType, PlanParams(),
       [](const StageInputs& in, const PlanOptions& options, Reporter& reporter) {
         const Regions regions = Regions::FromArtifact(in.at(0));

@@ -7,11 +7,11 @@
 namespace demoplan {
 
 StageDef RegionsStage() {
-  // Inputs: safeset, embed. The safe set carries the embedded
-  // demonstrations the goal is built from; the embedding is read to check
-  // that the planning space is the one asked for.
+  // Inputs: safeset, the planning embedding. The safe set carries the
+  // embedded demonstrations the goal is built from; the embedding is read to
+  // check that the planning space is the one asked for.
   return MakeStage<RegionsOptions>(
-      "regions", kRegionsStageVersion, {"safeset", "embed"}, Regions::kType, RegionsParams(),
+      "regions", kRegionsStageVersion, {"safeset", kPlanningEmbeddingInput}, Regions::kType, RegionsParams(),
       [](const StageInputs& in, const RegionsOptions& options, Reporter& reporter) {
         const SafeSet safe_set = SafeSet::FromArtifact(in.at(0));
         const Embeddings embeddings = Embeddings::FromArtifact(in.at(1));

@@ -14,21 +14,23 @@
 namespace demoplan {
 
 StageDef ReportStage() {
-  static const std::vector<std::string> kInputs = {"denoise", "neighbours", "embed",
-                                                   "residual", "assess",     "lift",
-                                                   "safeset",  "regions",    "plan"};
+  // The ST-Isomap graph is read for its correspondences (fig. 4); the
+  // Isomap graph is not drawn, and reaches the report through the residual.
+  static const std::vector<std::string> kInputs = {
+      "denoise", "neighbours.stisomap", "embed.svd", "embed.isomap", "embed.stisomap", "residual",
+      "assess",  "lift",                "safeset",   "regions",      "plan"};
   return MakeStage<ReportOptions>(
       "report", kReportStageVersion, kInputs, Report::kType, ReportParams(),
       [](const StageInputs& in, const ReportOptions& options, Reporter& reporter) {
         const Trajectories trajectories = Trajectories::FromArtifact(in.at(0));
         const Graphs graphs = Graphs::FromArtifact(in.at(1));
-        const Embeddings embeddings = Embeddings::FromArtifact(in.at(2));
-        const Residuals residuals = Residuals::FromArtifact(in.at(3));
-        const Assessment assessment = Assessment::FromArtifact(in.at(4));
-        const LiftMapData lift = LiftMapData::FromArtifact(in.at(5));
-        const SafeSet safeset = SafeSet::FromArtifact(in.at(6));
-        const Regions regions = Regions::FromArtifact(in.at(7));
-        const Plans plans = Plans::FromArtifact(in.at(8));
+        const Embeddings embeddings = Embeddings::FromArtifacts({&in.at(2), &in.at(3), &in.at(4)});
+        const Residuals residuals = Residuals::FromArtifact(in.at(5));
+        const Assessment assessment = Assessment::FromArtifact(in.at(6));
+        const LiftMapData lift = LiftMapData::FromArtifact(in.at(7));
+        const SafeSet safeset = SafeSet::FromArtifact(in.at(8));
+        const Regions regions = Regions::FromArtifact(in.at(9));
+        const Plans plans = Plans::FromArtifact(in.at(10));
         ReportInputs inputs;
         inputs.trajectories = &trajectories;
         inputs.graphs = &graphs;

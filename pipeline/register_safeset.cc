@@ -11,7 +11,7 @@ namespace demoplan {
 
 StageDef SafesetStage() {
   StageDef def = MakeStage<SafeSetOptions>(
-      "safeset", kSafeSetStageVersion, {"embed", "lift", "denoise"}, SafeSet::kType,
+      "safeset", kSafeSetStageVersion, {kPlanningEmbeddingInput, "lift", "denoise"}, SafeSet::kType,
       SafeSetParams(),
       [](const StageInputs& in, const SafeSetOptions& given, Reporter& reporter) {
         SafeSetOptions options = given;

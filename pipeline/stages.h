@@ -5,11 +5,24 @@
 
 namespace demoplan {
 
+// The input of a planning stage that names the embedding it plans in: the
+// embed stage of planning.embedding's method, and no other.
+inline constexpr const char* kPlanningEmbeddingInput = "embed.{planning.embedding}";
+
+// The parameters the ST-Isomap graph is built from, and which of them it
+// reads given their values: neighbours.stisomap's, and assess's for each
+// demonstrator's own ST-Isomap graph.
+const std::vector<std::string>& StGraphParams();
+bool StGraphReads(const std::string& name, const nlohmann::json& params);
+
 // The stages of the default graph; each defined in register_<name>.cc.
 StageDef IngestStage();
 StageDef DenoiseStage();
-StageDef NeighboursStage();
-StageDef EmbedStage();
+StageDef NeighboursIsomapStage();
+StageDef NeighboursStisomapStage();
+StageDef EmbedSvdStage();
+StageDef EmbedIsomapStage();
+StageDef EmbedStisomapStage();
 StageDef ResidualStage();
 StageDef AssessStage();
 StageDef LiftStage();

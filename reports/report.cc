@@ -282,7 +282,7 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
                       return EmbeddingsFigure(panels, SessionLabels(*traj));
                     }});
   } else {
-    missing.push_back("the embeddings (denoise, embed)");
+    missing.push_back("the embeddings (denoise, embed.svd, embed.isomap, embed.stisomap)");
   }
 
   // Fig. 4: SVD projection, ST-Isomap correspondences, planned paths.

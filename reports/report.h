@@ -22,7 +22,7 @@
 
 namespace demoplan {
 
-constexpr int kReportStageVersion = 1;
+constexpr int kReportStageVersion = 2;
 
 struct ReportOptions {
   // Plans drawn in the figures (the first that succeeded); the tables list

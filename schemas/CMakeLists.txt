@@ -1,7 +1,7 @@
 set(DEMOPLAN_SCHEMA_DEFS
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/trajectories.v1.json
-  ${CMAKE_CURRENT_SOURCE_DIR}/defs/graph.v1.json
-  ${CMAKE_CURRENT_SOURCE_DIR}/defs/embedding.v1.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/graph.v2.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/defs/embedding.v2.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/residual.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/liftmap.v1.json
   ${CMAKE_CURRENT_SOURCE_DIR}/defs/plans.v1.json

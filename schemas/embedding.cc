@@ -1,5 +1,7 @@
 #include "schemas/embedding.h"
 
+#include <stdexcept>
+
 #include "schemas/error.h"
 #include "schemas/schema.h"
 
@@ -14,28 +16,27 @@ const MethodEmbedding& Embeddings::Method(const std::string& name) const {
 }
 
 Artifact Embeddings::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  nlohmann::json info = nlohmann::json::object();
-  std::vector<std::string> names;
-  for (const auto& [m, e] : methods) {
-    names.push_back(m);
-    a.PutMatrix(m + "/coords", e.coords);
-    a.PutVector(m + "/eigenvalues", e.eigenvalues);
-    a.PutInts(m + "/point_index", e.point_index);
-    if (e.mean.size() > 0) {
-      a.PutVector(m + "/mean", e.mean);
-      a.PutMatrix(m + "/components", e.components);
-    }
-    if (!e.landmarks.empty()) a.PutInts(m + "/landmarks", e.landmarks);
-    if (!e.landmark_partners.empty()) {
-      a.PutInts(m + "/landmark_partners", e.landmark_partners);
-      a.PutMatrixF(m + "/landmark_distances", e.landmark_distances);
-    }
-    info[m] = e.info;
+  if (methods.size() != 1) {
+    throw std::logic_error("an embedding artifact holds one method, not " +
+                           std::to_string(methods.size()));
   }
+  const auto& [m, e] = *methods.begin();
+  Artifact a(kType, CurrentSchemaVersion(kType));
+  a.PutMatrix("coords", e.coords);
+  a.PutVector("eigenvalues", e.eigenvalues);
+  a.PutInts("point_index", e.point_index);
+  if (e.mean.size() > 0) {
+    a.PutVector("mean", e.mean);
+    a.PutMatrix("components", e.components);
+  }
+  if (!e.landmarks.empty()) a.PutInts("landmarks", e.landmarks);
+  if (!e.landmark_partners.empty()) {
+    a.PutInts("landmark_partners", e.landmark_partners);
+    a.PutMatrixF("landmark_distances", e.landmark_distances);
+  }
+  a.meta()["method"] = m;
   a.meta()["dmax"] = dmax;
-  a.meta()["methods"] = names;
-  a.meta()["info"] = info;
+  a.meta()["info"] = e.info;
   a.meta()["summary"] = summary;
   return a;
 }
@@ -47,29 +48,46 @@ Embeddings Embeddings::FromArtifact(const Artifact& a) {
   Embeddings result;
   result.dmax = a.meta().at("dmax").get<int>();
   result.summary = a.meta().value("summary", "");
-  for (const auto& method : a.meta().at("methods")) {
-    const std::string m = method.get<std::string>();
-    MethodEmbedding e;
-    e.coords = a.GetMatrix(m + "/coords");
-    e.eigenvalues = a.GetVector(m + "/eigenvalues");
-    e.point_index = a.GetInts(m + "/point_index");
-    if (a.Has(m + "/mean")) {
-      e.mean = a.GetVector(m + "/mean");
-      e.components = a.GetMatrix(m + "/components");
+  const std::string m = a.meta().at("method").get<std::string>();
+  MethodEmbedding e;
+  e.coords = a.GetMatrix("coords");
+  e.eigenvalues = a.GetVector("eigenvalues");
+  e.point_index = a.GetInts("point_index");
+  if (a.Has("mean")) {
+    e.mean = a.GetVector("mean");
+    e.components = a.GetMatrix("components");
+  }
+  if (a.Has("landmarks")) e.landmarks = a.GetInts("landmarks");
+  if (a.Has("landmark_partners")) {
+    e.landmark_partners = a.GetInts("landmark_partners");
+    e.landmark_distances = a.GetMatrixF("landmark_distances");
+    if (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
+        e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size())) {
+      throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
     }
-    if (a.Has(m + "/landmarks")) e.landmarks = a.GetInts(m + "/landmarks");
-    if (a.Has(m + "/landmark_partners")) {
-      e.landmark_partners = a.GetInts(m + "/landmark_partners");
-      e.landmark_distances = a.GetMatrixF(m + "/landmark_distances");
-      if (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
-          e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size())) {
-        throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
-      }
+  }
+  if (a.meta().contains("info")) e.info = a.meta()["info"];
+  if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
+    throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");
+  }
+  result.methods[m] = std::move(e);
+  return result;
+}
+
+Embeddings Embeddings::FromArtifacts(const std::vector<const Artifact*>& artifacts) {
+  Embeddings result;
+  for (const Artifact* a : artifacts) {
+    Embeddings one = FromArtifact(*a);
+    auto& [m, e] = *one.methods.begin();
+    if (result.methods.count(m)) {
+      throw InputError(a->source(), "a second '" + m + "' embedding");
     }
-    if (a.meta().contains("info") && a.meta()["info"].contains(m)) e.info = a.meta()["info"][m];
-    if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
-      throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");
+    if (!result.methods.empty() && one.dmax != result.dmax) {
+      throw InputError(a->source(), "embedding '" + m + "' has dmax " + std::to_string(one.dmax) +
+                                        ", the others " + std::to_string(result.dmax));
     }
+    result.dmax = one.dmax;
+    result.summary += (result.summary.empty() ? "" : "; ") + one.summary;
     result.methods[m] = std::move(e);
   }
   return result;

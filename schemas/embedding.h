@@ -47,7 +47,9 @@ struct MethodEmbedding {
   nlohmann::json info = nlohmann::json::object();
 };
 
-// The `embedding` artifact: "svd", "isomap", "stisomap".
+// Embeddings by method ("svd", "isomap", "stisomap"). The `embedding`
+// artifact holds one method, so that each method is its own stage and a
+// parameter only one method reads re-runs only that method.
 struct Embeddings {
   static constexpr const char* kType = "embedding";
 
@@ -56,8 +58,12 @@ struct Embeddings {
   std::string summary;
 
   const MethodEmbedding& Method(const std::string& name) const;  // throws InputError
+  // The artifact of the one method held; a logic error for any other count.
   Artifact ToArtifact() const;
+  // One `embedding` artifact: a single method.
   static Embeddings FromArtifact(const Artifact& artifact);
+  // Several, one method each; they must agree on dmax and not repeat a method.
+  static Embeddings FromArtifacts(const std::vector<const Artifact*>& artifacts);
 };
 
 }  // namespace demoplan

@@ -33,16 +33,21 @@ struct NeighbourGraph {
   std::int64_t edges() const { return static_cast<std::int64_t>(indices.size()); }
 };
 
-// The `graph` artifact: one neighbour graph per embedding method that needs
-// one ("isomap", "stisomap").
+// Neighbour graphs by the embedding method that needs them ("isomap",
+// "stisomap"). The `graph` artifact holds one, so that each graph is its own
+// stage and a parameter only one graph reads re-runs only that graph.
 struct Graphs {
   static constexpr const char* kType = "graph";
 
   std::map<std::string, NeighbourGraph> methods;
   std::string summary;
 
+  // The artifact of the one graph held; a logic error for any other count.
   Artifact ToArtifact() const;
+  // One `graph` artifact: a single method's graph.
   static Graphs FromArtifact(const Artifact& artifact);
+  // Several, one graph each, not repeating a method.
+  static Graphs FromArtifacts(const std::vector<const Artifact*>& artifacts);
 };
 
 }  // namespace demoplan

@@ -104,7 +104,7 @@ TEST(Cli, InspectOfANonArtifactIsExitTwo) {
 TEST(Cli, UnknownStageSuggestsTheNearName) {
   const auto r = Demoplan("stage embedd --out /tmp/x.h5");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("did you mean 'embed'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'embed.svd'"), std::string::npos) << r.output;
 }
 
 TEST(Cli, VerifyOfAnEmptyWorkdirChecksNothing) {
@@ -118,8 +118,9 @@ TEST(Cli, VerifyOfAnEmptyWorkdirChecksNothing) {
 TEST(Cli, DagListsEveryStageWithItsInputs) {
   const auto r = Demoplan("dag");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* stage : {"ingest", "denoise", "neighbours", "embed", "residual", "assess", "lift",
-                            "safeset", "regions", "plan", "report"}) {
+  for (const char* stage : {"ingest", "denoise", "neighbours.isomap", "neighbours.stisomap",
+                            "embed.svd", "embed.isomap", "embed.stisomap", "residual", "assess",
+                            "lift", "safeset", "regions", "plan", "report"}) {
     EXPECT_NE(r.output.find(stage), std::string::npos) << stage;
   }
 }
@@ -147,12 +148,23 @@ TEST(Cli, DagAndVerifyHaveJson) {
   ASSERT_EQ(dag.exit_code, 0) << dag.output;
   std::map<std::string, nlohmann::json> stages;
   for (const auto& s : nlohmann::json::parse(dag.output)) stages[s.at("name")] = s;
-  EXPECT_EQ(stages.size(), 11u);
+  EXPECT_EQ(stages.size(), 14u);
   EXPECT_TRUE(stages.at("ingest").at("reads_dataset").get<bool>());
   EXPECT_EQ(stages.at("denoise").at("inputs"), nlohmann::json({"ingest"}));
-  EXPECT_NE(std::find(stages.at("neighbours").at("params").begin(),
-                      stages.at("neighbours").at("params").end(), "neighbours.k"),
-            stages.at("neighbours").at("params").end());
+  EXPECT_NE(std::find(stages.at("neighbours.isomap").at("params").begin(),
+                      stages.at("neighbours.isomap").at("params").end(), "neighbours.k"),
+            stages.at("neighbours.isomap").at("params").end());
+  // The planning stages read the embedding planning.embedding names, and
+  // that one only.
+  EXPECT_EQ(stages.at("lift").at("inputs"), nlohmann::json({"embed.stisomap", "denoise", "ingest"}));
+  EXPECT_EQ(stages.at("lift").at("input_templates")[0], "embed.{planning.embedding}");
+  const auto isomap = Demoplan("dag --json --set planning.embedding=isomap", false);
+  ASSERT_EQ(isomap.exit_code, 0) << isomap.output;
+  for (const auto& s : nlohmann::json::parse(isomap.output)) {
+    if (s.at("name") == "regions") {
+      EXPECT_EQ(s.at("inputs"), nlohmann::json({"safeset", "embed.isomap"}));
+    }
+  }
   const fs::path dir = Scratch("verify_json");
   const auto verify = Demoplan("verify --json --workdir " + dir.string(), false);
   ASSERT_EQ(verify.exit_code, 0) << verify.output;

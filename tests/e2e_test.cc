@@ -137,7 +137,8 @@ TEST_F(EndToEnd, DownstreamChangeReRunsOnlyItsStageAndDependants) {
             std::string::npos)
       << r.output;
   const auto after = ByStage(NewestRecord(work));
-  for (const char* upstream : {"ingest", "denoise", "neighbours", "embed", "residual", "assess",
+  for (const char* upstream : {"ingest", "denoise", "neighbours.isomap", "neighbours.stisomap",
+                               "embed.svd", "embed.isomap", "embed.stisomap", "residual", "assess",
                                "lift", "safeset"}) {
     EXPECT_TRUE(after.at(upstream)["reused"].get<bool>()) << upstream;
   }
@@ -152,7 +153,7 @@ TEST_F(EndToEnd, VerifyFindsAFlippedByte) {
   fs::create_directories(work);
   fs::copy(Work(), work, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
   EXPECT_EQ(Demoplan("verify --workdir " + work.string()).exit_code, 0);
-  const std::string key = ByStage(NewestRecord(work)).at("embed")["key"];
+  const std::string key = ByStage(NewestRecord(work)).at("embed.stisomap")["key"];
   const fs::path file = work / "store" / "embedding" / (key + ".h5");
   const auto size = fs::file_size(file);
   std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);

@@ -155,16 +155,32 @@ TEST_F(Runs, TwoRunsWithAnotherKAreComparedExportedAndTheirStatusScripted) {
     hash_of[st.at("name")] = st.at("content_hash");
   }
   const std::string embed_out = (root_ / "embed.h5").string();
-  const auto named = Demoplan("stage embed --set neighbours.k=10 --in neighbours='" +
-                              file_of.at("neighbours") + "' --in trajectories='" +
+  const auto named = Demoplan("stage embed.isomap --set neighbours.k=10 --in neighbours.isomap='" +
+                              file_of.at("neighbours.isomap") + "' --in trajectories='" +
                               file_of.at("denoise") + "' --out '" + embed_out + "'");
   ASSERT_EQ(named.exit_code, 0) << named.output;
-  EXPECT_NE(named.output.find("content " + hash_of.at("embed").substr(0, 12)), std::string::npos)
+  EXPECT_NE(named.output.find("content " + hash_of.at("embed.isomap").substr(0, 12)),
+            std::string::npos)
       << named.output;
-  const auto mixed = Demoplan("stage embed --in neighbours='" + file_of.at("neighbours") +
-                              "' --in '" + file_of.at("denoise") + "' --out '" + embed_out + "'");
+  const auto mixed = Demoplan("stage embed.isomap --in neighbours.isomap='" +
+                              file_of.at("neighbours.isomap") + "' --in '" + file_of.at("denoise") +
+                              "' --out '" + embed_out + "'");
   EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
   EXPECT_NE(mixed.output.find("denoise=FILE (trajectories)"), std::string::npos) << mixed.output;
+  // The planning embedding is the one planning.embedding names: lift takes
+  // embed.stisomap by default, and refuses it as embed.isomap's role.
+  const std::string lift_out = (root_ / "lift.h5").string();
+  const auto lift = Demoplan("stage lift --in ingest='" + file_of.at("ingest") +
+                             "' --in embedding='" + file_of.at("embed.stisomap") +
+                             "' --in denoise='" + file_of.at("denoise") + "' --out '" + lift_out + "'");
+  ASSERT_EQ(lift.exit_code, 0) << lift.output;
+  EXPECT_NE(lift.output.find("content " + hash_of.at("lift").substr(0, 12)), std::string::npos)
+      << lift.output;
+  const auto wrong = Demoplan("stage lift --in ingest='" + file_of.at("ingest") +
+                              "' --in embed.isomap='" + file_of.at("embed.isomap") +
+                              "' --in denoise='" + file_of.at("denoise") + "' --out '" + lift_out + "'");
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.output;
+  EXPECT_NE(wrong.output.find("embed.stisomap=FILE (embedding)"), std::string::npos) << wrong.output;
 
   const auto unknown = Demoplan("diff 1999 " + second + W());
   EXPECT_EQ(unknown.exit_code, 2) << unknown.output;

@@ -48,8 +48,10 @@ TEST(Snakemake, ExportedSweepMatchesDemoplanRunStageByStage) {
   for (const auto& p : workflow.at("points")) {
     for (const auto& [stage, file] : p.at("stages").items()) files.insert(file);
   }
-  // ingest and denoise do not depend on k: per dataset, 2 shared + 2 x 9.
-  EXPECT_EQ(files.size(), 2u * (2 + 2 * 9));
+  // Only the Isomap branch, residual and report read k (planning.embedding
+  // is stisomap, without spatial ST edges): per dataset the other 10 stages
+  // are shared by both values, and 4 are made per value.
+  EXPECT_EQ(files.size(), 2u * (10 + 2 * 4));
   std::size_t made = 0;
   for (const auto& entry : fs::recursive_directory_iterator(wf / "store")) {
     made += entry.is_regular_file() && entry.path().extension() == ".h5";

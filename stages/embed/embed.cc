@@ -852,6 +852,58 @@ MethodEmbedding EmbedSvd(const Eigen::MatrixXd& points, int dims) {
   return embedding;
 }
 
+namespace {
+
+void RequireGraphRows(const NeighbourGraph& graph, const std::string& method, Eigen::Index rows) {
+  if (method == "svd") throw InputError("graph", "a graph may not be named 'svd'");
+  for (std::int64_t row : graph.point_index) {
+    if (row < 0 || row >= rows) {
+      throw InputError("graph", "graph '" + method + "' refers to trajectory row " +
+                                    std::to_string(row) + ", but the trajectories have " +
+                                    WithThousands(rows) + " rows");
+    }
+  }
+}
+
+// ", isomap (exact, 1,234 points, 300 landmarks)".
+std::string MethodSummary(const std::string& method, const MethodEmbedding& e, int points) {
+  std::ostringstream summary;
+  summary << method << " (" << e.info["mode"].get<std::string>() << ", " << WithThousands(points)
+          << " points";
+  if (e.info.contains("landmarks")) summary << ", " << e.info["landmarks"].get<int>() << " landmarks";
+  summary << ")";
+  return summary.str();
+}
+
+}  // namespace
+
+Embeddings RunEmbedMethod(const std::string& method, const Trajectories& trajectories,
+                          const NeighbourGraph* graph, const EmbedOptions& options,
+                          Reporter& reporter) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("embed parameters", error);
+  const Eigen::MatrixXd stacked = trajectories.Stacked();
+  if (stacked.rows() == 0) throw InputError("trajectories", "no samples to embed");
+  Embeddings result;
+  result.dmax = options.dims;
+  std::ostringstream summary;
+  summary << "embedded " << WithThousands(stacked.rows()) << " samples in " << options.dims
+          << (options.dims == 1 ? " dimension: " : " dimensions: ");
+  if (method == "svd") {
+    result.methods["svd"] = EmbedSvd(stacked, options.dims);
+    summary << "svd";
+  } else {
+    if (graph == nullptr) throw std::logic_error("RunEmbedMethod: " + method + " needs its graph");
+    RequireGraphRows(*graph, method, stacked.rows());
+    MethodEmbedding& e = result.methods[method];
+    e = EmbedGraph(*graph, options, reporter, method);
+    summary << MethodSummary(method, e, graph->vertices());
+  }
+  reporter.Progress(1.0, method + " embedded");
+  result.summary = summary.str();
+  return result;
+}
+
 Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
                     const EmbedOptions& options, Reporter& reporter) {
   const Eigen::MatrixXd stacked = trajectories.Stacked();
@@ -862,16 +914,7 @@ Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
   std::ostringstream summary;
   summary << "embedded " << WithThousands(stacked.rows()) << " samples in " << options.dims
           << (options.dims == 1 ? " dimension: svd" : " dimensions: svd");
-  for (const auto& [method, graph] : graphs.methods) {
-    if (method == "svd") throw InputError("graph", "a graph may not be named 'svd'");
-    for (std::int64_t row : graph.point_index) {
-      if (row < 0 || row >= stacked.rows()) {
-        throw InputError("graph", "graph '" + method + "' refers to trajectory row " +
-                                      std::to_string(row) + ", but the trajectories have " +
-                                      WithThousands(stacked.rows()) + " rows");
-      }
-    }
-  }
+  for (const auto& [method, graph] : graphs.methods) RequireGraphRows(graph, method, stacked.rows());
   // The methods are independent: embedded at the same time, each using
   // both cores where its own work allows.
   std::map<std::string, MethodEmbedding> embedded;
@@ -884,10 +927,7 @@ Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,
   }
   group.wait();
   for (auto& [method, e] : embedded) {
-    summary << ", " << method << " (" << e.info["mode"].get<std::string>() << ", "
-            << WithThousands(graphs.methods.at(method).vertices()) << " points";
-    if (e.info.contains("landmarks")) summary << ", " << e.info["landmarks"].get<int>() << " landmarks";
-    summary << ")";
+    summary << ", " << MethodSummary(method, e, graphs.methods.at(method).vertices());
     result.methods[method] = std::move(e);
   }
   result.summary = summary.str();

@@ -19,7 +19,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 1;
+constexpr int kEmbedStageVersion = 2;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
@@ -241,7 +241,14 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
 // dimension are zero. point_index is 0..rows-1.
 MethodEmbedding EmbedSvd(const Eigen::MatrixXd& points, int dims);
 
-// The stage: SVD of every stacked sample, and Isomap / ST-Isomap from
+// One method's embedding, the stages embed.svd, embed.isomap and
+// embed.stisomap: "svd" of every stacked sample (`graph` unused), or
+// Isomap / ST-Isomap from that method's graph.
+Embeddings RunEmbedMethod(const std::string& method, const Trajectories& trajectories,
+                          const NeighbourGraph* graph, const EmbedOptions& options,
+                          Reporter& reporter);
+
+// SVD of every stacked sample, and Isomap / ST-Isomap from
 // whichever of the graphs "isomap", "stisomap" are present, the methods in
 // parallel.
 Embeddings RunEmbed(const Trajectories& trajectories, const Graphs& graphs,

@@ -389,10 +389,22 @@ TEST(Embed, RunEmbedWritesEveryMethodAndReadsBack) {
   const Embeddings e = RunEmbed(TwoSessions(x), graphs, o, SilentReporter());
   EXPECT_EQ(e.methods.size(), 3u);
   EXPECT_NE(e.summary.find("isomap (exact, 150 points)"), std::string::npos) << e.summary;
-  const Embeddings back = Embeddings::FromArtifact(e.ToArtifact());
+  // One artifact per method (the embed.<method> stages), read back together.
+  std::vector<Artifact> artifacts;
+  for (const char* method : {"svd", "isomap", "stisomap"}) {
+    const Embeddings one = RunEmbedMethod(method, TwoSessions(x),
+                                          graphs.methods.count(method) ? &graphs.methods.at(method) : nullptr,
+                                          o, SilentReporter());
+    ASSERT_EQ(one.methods.size(), 1u);
+    EXPECT_EQ(one.Method(method).coords, e.Method(method).coords) << method;
+    artifacts.push_back(one.ToArtifact());
+  }
+  EXPECT_THROW(e.ToArtifact(), std::logic_error) << "an artifact holds one method";
+  const Embeddings back = Embeddings::FromArtifacts({&artifacts[0], &artifacts[1], &artifacts[2]});
   EXPECT_EQ(back.Method("isomap").coords, e.Method("isomap").coords);
   EXPECT_EQ(back.Method("svd").components, e.Method("svd").components);
   EXPECT_EQ(back.dmax, 3);
+  EXPECT_THROW(Embeddings::FromArtifacts({&artifacts[1], &artifacts[1]}), InputError);
 
   graphs.methods["isomap"].point_index[4] = 150;
   EXPECT_THROW(RunEmbed(TwoSessions(x), graphs, o, SilentReporter()), InputError);

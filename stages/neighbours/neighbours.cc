@@ -472,54 +472,65 @@ NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int
   return g;
 }
 
-Graphs BuildGraphs(const Trajectories& trajectories, const NeighboursOptions& options,
-                   Reporter& reporter) {
+Graphs BuildGraph(const std::string& method, const Trajectories& trajectories,
+                  const NeighboursOptions& options, Reporter& reporter) {
   std::string error;
   if (!options.Check(&error)) throw InputError("neighbours parameters", error);
+  if (method != "isomap" && method != "stisomap") {
+    throw std::logic_error("BuildGraph: no '" + method + "' graph");
+  }
   const Eigen::MatrixXd points = NeighbourSpace(trajectories, options);
   if (points.rows() < 2) {
     throw InputError("neighbours", "needs at least 2 samples, the trajectories hold " +
                                        std::to_string(points.rows()));
   }
   Graphs graphs;
-  graphs.methods["isomap"] = BuildSpatialGraph(points, options, reporter);
-  graphs.methods["stisomap"] = BuildStGraph(points, trajectories.SessionOffsets(), options, reporter);
-  reporter.Progress(1.0, "neighbours done");
+  NeighbourGraph& g = graphs.methods[method];
+  g = method == "isomap" ? BuildSpatialGraph(points, options, reporter)
+                         : BuildStGraph(points, trajectories.SessionOffsets(), options, reporter);
+  reporter.Progress(1.0, method + " graph done");
 
   std::ostringstream summary;
-  bool first = true;
-  for (const auto& [method, g] : graphs.methods) {
-    summary << (first ? "" : "; ") << method << ": " << WithThousands(g.vertices()) << " points, "
-            << WithThousands(g.edges() / 2) << " edges";
-    if (method == "stisomap") {
-      summary << ", " << WithThousands(g.correspondences.size());
-      if (options.st_exact) {
-        summary << " exact correspondences";
-      } else {
-        const std::int64_t uncertified = g.connectivity.value("st_uncertified", std::int64_t{0});
-        summary << " APPROXIMATE correspondences (neighbours.st_exact = false): "
-                << WithThousands(uncertified) << " of " << WithThousands(g.vertices())
-                << " points not certified";
-        reporter.Warn("stisomap correspondences are approximate (neighbours.st_exact = false): " +
-                      WithThousands(uncertified) + " of " + WithThousands(g.vertices()) +
-                      " points could not be certified as the definition's nearest non-trivial "
-                      "neighbours");
-      }
+  summary << method << ": " << WithThousands(g.vertices()) << " points, "
+          << WithThousands(g.edges() / 2) << " edges";
+  if (method == "stisomap") {
+    summary << ", " << WithThousands(g.correspondences.size());
+    if (options.st_exact) {
+      summary << " exact correspondences";
+    } else {
+      const std::int64_t uncertified = g.connectivity.value("st_uncertified", std::int64_t{0});
+      summary << " APPROXIMATE correspondences (neighbours.st_exact = false): "
+              << WithThousands(uncertified) << " of " << WithThousands(g.vertices())
+              << " points not certified";
+      reporter.Warn("stisomap correspondences are approximate (neighbours.st_exact = false): " +
+                    WithThousands(uncertified) + " of " + WithThousands(g.vertices()) +
+                    " points could not be certified as the definition's nearest non-trivial "
+                    "neighbours");
     }
-    const int components = g.connectivity.value("components", 1);
-    if (components > 1) {
-      summary << ", " << components << " components ";
-      const int dropped = g.connectivity.value("dropped_points", 0);
-      if (dropped > 0) {
-        summary << "(kept the largest, dropped " << WithThousands(dropped) << " points)";
-      } else {
-        summary << "joined by " << g.connectivity.value("edges_added", 0) << " edges";
-      }
+  }
+  const int components = g.connectivity.value("components", 1);
+  if (components > 1) {
+    summary << ", " << components << " components ";
+    const int dropped = g.connectivity.value("dropped_points", 0);
+    if (dropped > 0) {
+      summary << "(kept the largest, dropped " << WithThousands(dropped) << " points)";
+    } else {
+      summary << "joined by " << g.connectivity.value("edges_added", 0) << " edges";
     }
-    first = false;
   }
   graphs.summary = summary.str();
   reporter.Info(graphs.summary);
+  return graphs;
+}
+
+Graphs BuildGraphs(const Trajectories& trajectories, const NeighboursOptions& options,
+                   Reporter& reporter) {
+  Graphs graphs;
+  for (const std::string method : {"isomap", "stisomap"}) {
+    Graphs one = BuildGraph(method, trajectories, options, reporter);
+    graphs.summary += (graphs.summary.empty() ? "" : "; ") + one.summary;
+    graphs.methods[method] = std::move(one.methods.at(method));
+  }
   return graphs;
 }
 

@@ -13,7 +13,7 @@
 
 namespace demoplan {
 
-constexpr int kNeighboursStageVersion = 2;
+constexpr int kNeighboursStageVersion = 3;
 
 struct NeighboursOptions {
   // Spatial neighbours per point. Larger k connects more of the data but
@@ -107,7 +107,13 @@ struct Components {
 };
 Components FindComponents(const NeighbourGraph& graph);
 
-// Both graphs of the neighbours stage ("isomap", "stisomap") with a summary.
+// One graph, "isomap" (BuildSpatialGraph) or "stisomap" (BuildStGraph), in
+// the neighbour space, with a summary: the neighbours.isomap and
+// neighbours.stisomap stages.
+Graphs BuildGraph(const std::string& method, const Trajectories& trajectories,
+                  const NeighboursOptions& options, Reporter& reporter);
+
+// Both graphs ("isomap", "stisomap") with a summary.
 Graphs BuildGraphs(const Trajectories& trajectories, const NeighboursOptions& options,
                    Reporter& reporter);
 

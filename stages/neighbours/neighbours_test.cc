@@ -374,8 +374,13 @@ TEST(Neighbours, BuildGraphsWritesBothMethodsAndASummary) {
   EXPECT_EQ(graphs.methods.at("stisomap").correspondences.size(),
             static_cast<std::size_t>(t.TotalSamples() * 3));
   EXPECT_NE(graphs.summary.find("stisomap"), std::string::npos);
-  const Graphs back = Graphs::FromArtifact(graphs.ToArtifact());
+  // One artifact per graph (the neighbours.<method> stages), read back together.
+  const Artifact isomap = BuildGraph("isomap", t, NeighboursOptions{}, SilentReporter()).ToArtifact();
+  const Artifact st = BuildGraph("stisomap", t, NeighboursOptions{}, SilentReporter()).ToArtifact();
+  const Graphs back = Graphs::FromArtifacts({&isomap, &st});
   EXPECT_EQ(back.methods.at("stisomap").correspondences, graphs.methods.at("stisomap").correspondences);
+  EXPECT_EQ(back.methods.at("isomap").indices, graphs.methods.at("isomap").indices);
+  EXPECT_THROW(graphs.ToArtifact(), std::logic_error) << "an artifact holds one graph";
 }
 
 TEST(Neighbours, OptionsCheckNamesTheParameter) {

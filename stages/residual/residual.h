@@ -18,7 +18,7 @@
 
 namespace demoplan {
 
-constexpr int kResidualStageVersion = 2;
+constexpr int kResidualStageVersion = 3;
 
 struct ResidualOptions {
   // Every pair of a point set is used while it has at most this many pairs;
