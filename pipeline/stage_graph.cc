@@ -98,11 +98,26 @@ StageGraph StageGraph::Bind(const nlohmann::json& resolved) const {
 const StageDef& StageGraph::Get(const std::string& name) const {
   auto it = index_.find(name);
   if (it == index_.end()) {
+    // Groups ("embed") are candidates too: a misspelt group is answered
+    // with its stages.
     std::vector<std::string> names;
-    for (const auto& s : stages_) names.push_back(s.name);
+    std::map<std::string, std::string> members;  // group -> 'a', 'b' (quoted, unclosed)
+    for (const auto& s : stages_) {
+      names.push_back(s.name);
+      const std::size_t dot = s.name.find('.');
+      if (dot == std::string::npos) continue;
+      std::string& list = members[s.name.substr(0, dot)];
+      list += (list.empty() ? "'" : "', '") + s.name;
+    }
+    for (const auto& [group, _] : members) names.push_back(group);
     const std::string near = DidYouMean(name, names);
-    throw InputError("stage", "unknown stage '" + name + "'" +
-                                  (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+    std::string hint;
+    if (members.count(near)) {
+      hint = " (did you mean one of " + members.at(near) + "'?)";
+    } else if (!near.empty()) {
+      hint = " (did you mean '" + near + "'?)";
+    }
+    throw InputError("stage", "unknown stage '" + name + "'" + hint);
   }
   return stages_[it->second];
 }

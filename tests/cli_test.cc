@@ -104,7 +104,12 @@ TEST(Cli, InspectOfANonArtifactIsExitTwo) {
 TEST(Cli, UnknownStageSuggestsTheNearName) {
   const auto r = Demoplan("stage embedd --out /tmp/x.h5");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("did you mean 'embed.svd'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean one of 'embed.svd', 'embed.isomap', 'embed.stisomap'"),
+            std::string::npos)
+      << r.output;
+  const auto one = Demoplan("stage embed.isomp --out /tmp/x.h5");
+  EXPECT_EQ(one.exit_code, 2) << one.output;
+  EXPECT_NE(one.output.find("did you mean 'embed.isomap'"), std::string::npos) << one.output;
 }
 
 TEST(Cli, VerifyOfAnEmptyWorkdirChecksNothing) {

@@ -62,7 +62,7 @@ TEST_F(EndToEnd, DefaultRunSucceedsAndWritesTheReport) {
   EXPECT_TRUE(fs::exists(Work() / "report" / "index.html"));
   const auto record = NewestRecord(Work());
   EXPECT_EQ(record["status"], "ok");
-  EXPECT_EQ(record["stages"].size(), 11u);
+  EXPECT_EQ(record["stages"].size(), 14u);
   for (const auto& s : record["stages"]) EXPECT_TRUE(s["computed"].get<bool>()) << s["name"];
 }
 
@@ -83,7 +83,7 @@ TEST_F(EndToEnd, SummaryHoldsTheContractFigures) {
     }
     EXPECT_TRUE(summary["elbow"].contains(method)) << method;
   }
-  EXPECT_EQ(summary["stages"].size(), 11u);
+  EXPECT_EQ(summary["stages"].size(), 14u);
   for (const char* key : {"count", "coverage", "invariant_violations"}) {
     EXPECT_TRUE(summary["regions"].contains(key)) << key;
   }

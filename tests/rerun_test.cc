@@ -116,15 +116,15 @@ TEST_F(Rerun, AnStIsomapParameterReRunsThePlanningHalfAndNotTheIsomapBranch) {
 
 TEST_F(Rerun, WithSpatialStEdgesNeighboursKReachesTheStGraph) {
   const fs::path work = Copy("spatial");
-  const nlohmann::json on = RunJson(work, "--set neighbours.st_spatial_edges=true");
+  // The graphs are what this is about: --until neighbours builds both.
+  const nlohmann::json on = RunJson(work, "--until neighbours --set neighbours.st_spatial_edges=true");
   EXPECT_TRUE(Computed(on).count("neighbours.stisomap"));
   EXPECT_TRUE(Reused(on).count("neighbours.isomap"));
   EXPECT_EQ(StageOf(on, "neighbours.stisomap").at("params").at("neighbours.k"), 8);
-  const nlohmann::json k = RunJson(work, "--set neighbours.st_spatial_edges=true --set neighbours.k=10");
-  for (const char* stage : {"neighbours.isomap", "neighbours.stisomap", "embed.isomap",
-                            "embed.stisomap", "lift"}) {
-    EXPECT_TRUE(Computed(k).count(stage)) << stage;
-  }
+  EXPECT_EQ(Reused(on), (std::set<std::string>{"ingest", "denoise", "neighbours.isomap"}));
+  const nlohmann::json k =
+      RunJson(work, "--until neighbours --set neighbours.st_spatial_edges=true --set neighbours.k=10");
+  EXPECT_EQ(Computed(k), (std::set<std::string>{"neighbours.isomap", "neighbours.stisomap"}));
   EXPECT_EQ(StageOf(k, "neighbours.stisomap").at("param_diff"),
             nlohmann::json::array({"neighbours.k 8 -> 10"}));
 }
@@ -153,10 +153,12 @@ TEST_F(Rerun, StatusNamesTheStagesAParameterMakesStale) {
                           false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::set<std::string> stale;
-  for (const auto& s : nlohmann::json::parse(r.output).at("stages")) {
+  const nlohmann::json status = nlohmann::json::parse(r.output);
+  for (const auto& s : status.at("stages")) {
     if (s.at("state") == "stale") stale.insert(s.at("name").get<std::string>());
   }
-  EXPECT_EQ(stale, (std::set<std::string>{"neighbours.isomap", "embed.isomap", "residual", "report"}));
+  EXPECT_EQ(stale, (std::set<std::string>{"neighbours.isomap", "embed.isomap", "residual", "report"}))
+      << r.output;
 }
 
 }  // namespace
