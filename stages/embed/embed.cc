@@ -94,6 +94,58 @@ std::vector<int> SeededSample(int n, int count, std::uint64_t seed) {
   return all;
 }
 
+// The two loops over whole rows that the exact geodesics and MDS spend their
+// time in, compiled for the vector units the machine has (the build targets
+// baseline x86-64). Element-wise minima and sums round the same on every
+// target, so LowerThrough gives the same bytes everywhere.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define DEMOPLAN_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define DEMOPLAN_VECTOR_CLONES
+#endif
+
+// dist[t] = min(dist[t], through + row[t]) for every t.
+template <class T>
+inline void LowerThroughRow(double through, const T* row, double* dist, int n) {
+  for (int t = 0; t < n; ++t) {
+    const double candidate = through + static_cast<double>(row[t]);
+    dist[t] = candidate < dist[t] ? candidate : dist[t];
+  }
+}
+DEMOPLAN_VECTOR_CLONES void LowerThrough(double through, const float* row, double* dist, int n) {
+  LowerThroughRow(through, row, dist, n);
+}
+DEMOPLAN_VECTOR_CLONES void LowerThrough(double through, const double* row, double* dist, int n) {
+  LowerThroughRow(through, row, dist, n);
+}
+
+// sum_j row[j]^2 x[j] in float64, in eight interleaved partial sums (vector
+// lanes) added at the end.
+template <class T>
+inline double SquaredDotRow(const T* row, const double* x, int n) {
+  typedef double Lanes __attribute__((vector_size(64)));
+  Lanes acc = {0, 0, 0, 0, 0, 0, 0, 0};
+  int j = 0;
+  for (; j + 8 <= n; j += 8) {
+    Lanes r, v;
+    for (int l = 0; l < 8; ++l) {
+      r[l] = static_cast<double>(row[j + l]);
+      v[l] = x[j + l];
+    }
+    acc += r * r * v;
+  }
+  double sum = 0;
+  for (int l = 0; l < 8; ++l) sum += acc[l];
+  for (; j < n; ++j) sum += static_cast<double>(row[j]) * row[j] * x[j];
+  return sum;
+}
+DEMOPLAN_VECTOR_CLONES double SquaredDot(const float* row, const double* x, int n) {
+  return SquaredDotRow(row, x, n);
+}
+DEMOPLAN_VECTOR_CLONES double SquaredDot(const double* row, const double* x, int n) {
+  return SquaredDotRow(row, x, n);
+}
+
 // Dijkstra from one source that reuses finished rows of the geodesic matrix.
 // When a vertex u whose row is finished is settled at distance d(s, u), every
 // vertex t gets d(s, u) + D(u, t) as an upper bound and u's edges are not
@@ -158,14 +210,6 @@ class ReusingShortestPaths {
   // a gain is not taken. Distances stay within this of exact.
   static constexpr double kFloatKeep = 1 - 2.5e-7;
   static constexpr double kDoubleKeep = 1 - 1e-12;
-  // dist[t] = min(dist[t], through + row[t]) for every t.
-  template <class T>
-  static void LowerThrough(double through, const T* row, double* dist, int n) {
-    for (int t = 0; t < n; ++t) {
-      const double candidate = through + static_cast<double>(row[t]);
-      dist[t] = candidate < dist[t] ? candidate : dist[t];
-    }
-  }
   static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
 
   const NeighbourGraph& graph_;
@@ -226,13 +270,8 @@ class CentredSquaredDistances {
     Eigen::Map<Eigen::VectorXd> y(y_out, n);
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& r) {
       for (int i = r.begin(); i < r.end(); ++i) {
-        if (d_.single_precision()) {
-          Eigen::Map<const Eigen::ArrayXf> row(d_.RowF(i), n);
-          y[i] = (row.cast<double>().square() * centred_.array()).sum();
-        } else {
-          Eigen::Map<const Eigen::ArrayXd> row(d_.RowD(i), n);
-          y[i] = (row.square() * centred_.array()).sum();
-        }
+        y[i] = d_.single_precision() ? SquaredDot(d_.RowF(i), centred_.data(), n)
+                                     : SquaredDot(d_.RowD(i), centred_.data(), n);
       }
     });
     const double mean = y.mean();
