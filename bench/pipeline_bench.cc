@@ -3,7 +3,7 @@
 // memory are measured here (wait4), and each stage's seconds are read from
 // the run record it writes.
 //
-//   pipeline_bench [--only lab|residual] [--dataset DIR] [--keep DIR]
+//   pipeline_bench [--only lab|residual|million] [--dataset DIR] [--keep DIR]
 //
 // lab:      `demoplan simulate --scenario wam-touch3 --experienced 50
 //           --inexperienced 50 --sessions 10` (1,000 sessions), then the full
@@ -14,6 +14,12 @@
 //           stisomap, all exact) against scikit-learn's Isomap alone on the
 //           same denoised points (n_neighbors = neighbours.k); target >= 10x
 //           faster and less memory.
+// million:  a dataset of 200 sessions x 5,000 samples (25 Hz, 7 channels:
+//           paths over a swiss roll rotated into 7-D) written here, so that
+//           denoising keeps all 1,000,000 points; `demoplan run --until
+//           neighbours`, then `demoplan run --until embed` (landmark mode) in
+//           a second process, whose CPU time over wall time is the embed
+//           stage's use of the cores; target < 30 s for the embed stage.
 // --dataset uses an existing dataset for the lab run instead of simulating.
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -21,12 +27,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
+#include <random>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -87,15 +95,18 @@ Process MustRun(const std::vector<std::string>& argv, const fs::path& log) {
   return p;
 }
 
-// The newest run record of a workdir.
-nlohmann::json LastRunRecord(const fs::path& workdir) {
-  fs::path newest;
+// The newest run record of a workdir but `skip` (0: the newest).
+nlohmann::json LastRunRecordBefore(const fs::path& workdir, int skip) {
+  std::vector<fs::path> records;
   for (const auto& entry : fs::directory_iterator(workdir / "runs")) {
-    if (entry.path().extension() == ".json" && entry.path() > newest) newest = entry.path();
+    if (entry.path().extension() == ".json") records.push_back(entry.path());
   }
-  std::ifstream in(newest);
+  std::sort(records.begin(), records.end());
+  std::ifstream in(records.at(records.size() - 1 - skip));
   return nlohmann::json::parse(in);
 }
+
+nlohmann::json LastRunRecord(const fs::path& workdir) { return LastRunRecordBefore(workdir, 0); }
 
 // Prints every stage; returns the seconds and CPU seconds of the one named,
 // or of its group (null when absent).
@@ -210,6 +221,91 @@ void Residual(const fs::path& root) {
   PrintLoad();
 }
 
+
+// 200 sessions of 5,000 samples at 25 Hz: each a smooth path (u(t), v(t))
+// over a swiss roll (u cos u, v, u sin u), rotated into 7-D by a fixed
+// random orthogonal matrix. The path never rests, so denoising keeps every
+// sample.
+fs::path WriteMillionDataset(const fs::path& dir) {
+  constexpr int kSessions = 200, kSamples = 5000;
+  constexpr double kRate = 25.0, kPi = 3.14159265358979323846;
+  fs::create_directories(dir / "sessions");
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double rotation[7][7];
+  {
+    // Gram-Schmidt of a random matrix.
+    std::normal_distribution<double> normal;
+    for (auto& row : rotation) for (double& v : row) v = normal(rng);
+    for (int i = 0; i < 7; ++i) {
+      for (int j = 0; j < i; ++j) {
+        double dot = 0;
+        for (int c = 0; c < 7; ++c) dot += rotation[i][c] * rotation[j][c];
+        for (int c = 0; c < 7; ++c) rotation[i][c] -= dot * rotation[j][c];
+      }
+      double norm = 0;
+      for (int c = 0; c < 7; ++c) norm += rotation[i][c] * rotation[i][c];
+      for (int c = 0; c < 7; ++c) rotation[i][c] /= std::sqrt(norm);
+    }
+  }
+  std::ofstream yaml(dir / "dataset.yaml");
+  yaml << "name: million\ndescription: swiss-roll paths in 7-D for the landmark benchmark\n"
+          "channels:\n";
+  for (int c = 0; c < 7; ++c) yaml << "  - {name: q" << c + 1 << ", unit: rad}\n";
+  yaml << "sessions:\n";
+  for (int s = 0; s < kSessions; ++s) {
+    const std::string file = "sessions/s" + std::to_string(s) + ".csv";
+    yaml << "  - {file: " << file << ", demonstrator: d" << s % 10 << "}\n";
+    const double pu = unit(rng) * 2 * kPi, pv = unit(rng) * 2 * kPi;
+    const double tu = 30 + 40 * unit(rng), tv = 20 + 40 * unit(rng);
+    std::ofstream csv(dir / file);
+    csv << "time,q1,q2,q3,q4,q5,q6,q7\n";
+    char line[256];
+    for (int i = 0; i < kSamples; ++i) {
+      const double t = i / kRate;
+      const double u = 1.5 * kPi * (2 + std::sin(2 * kPi * t / tu + pu));
+      const double v = 10 * (1 + std::sin(2 * kPi * t / tv + pv));
+      const double roll[7] = {0.1 * u * std::cos(u), 0.1 * v, 0.1 * u * std::sin(u), 0, 0, 0, 0};
+      int at = std::snprintf(line, sizeof line, "%.2f", t);
+      for (int c = 0; c < 7; ++c) {
+        double q = 0;
+        for (int k = 0; k < 3; ++k) q += rotation[c][k] * roll[k];
+        at += std::snprintf(line + at, sizeof line - at, ",%.6f", q);
+      }
+      csv << line << "\n";
+    }
+  }
+  return dir;
+}
+
+void Million(const fs::path& root) {
+  std::printf("\n== landmark embedding of 1,000,000 points: `demoplan run --until embed` ==\n");
+  const fs::path dataset = WriteMillionDataset(root / "million");
+  const fs::path work = root / "w_million";
+  const Process upstream = MustRun({DEMOPLAN_BINARY, "run", "--quiet", "--until", "neighbours",
+                                    "--dataset", dataset.string(), "--workdir", work.string()},
+                                   root / "million_neighbours.log");
+  PrintLoad();
+  const Process run = MustRun({DEMOPLAN_BINARY, "run", "--quiet", "--until", "embed", "--dataset",
+                               dataset.string(), "--workdir", work.string()},
+                              root / "million_embed.log");
+  PrintLoad();
+  const nlohmann::json first = LastRunRecordBefore(work, 1);
+  const nlohmann::json record = LastRunRecord(work);
+  std::printf("  upstream stages (run record %s; %.1f s wall, %.1f s CPU, peak %.0f MiB):\n",
+              first.value("run_id", "").c_str(), upstream.seconds, upstream.cpu_seconds,
+              upstream.peak_mib);
+  PrintStages(first, "");
+  std::printf("  embed (run record %s):\n", record.value("run_id", "").c_str());
+  const double embed = PrintStages(record, "embed").value("seconds", 0.0);
+  std::printf("  embed process: %.2f s wall, %.2f s CPU, CPU utilisation %.2f of %u cores, peak "
+              "%.0f MiB (DESIGN.md: < 4096 MiB: %s)\n",
+              run.seconds, run.cpu_seconds, run.cpu_seconds / run.seconds,
+              std::thread::hardware_concurrency(), run.peak_mib, Met(run.peak_mib < 4096));
+  std::printf("  embed stage: %.2f s (target < 30 s: %s, ratio %.2f)\n", embed, Met(embed < 30),
+              embed / 30);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -224,7 +320,7 @@ int main(int argc, char** argv) {
     } else if (flag == "--keep") {
       keep = argv[i + 1];
     } else {
-      std::fprintf(stderr, "usage: pipeline_bench [--only lab|residual] [--dataset DIR] [--keep DIR]\n");
+      std::fprintf(stderr, "usage: pipeline_bench [--only lab|residual|million] [--dataset DIR] [--keep DIR]\n");
       return 2;
     }
   }
@@ -236,6 +332,7 @@ int main(int argc, char** argv) {
   std::printf("cores: %u (std::thread::hardware_concurrency)\n", std::thread::hardware_concurrency());
   if (only.empty() || only == "residual") Residual(root);
   if (only.empty() || only == "lab") Lab(root, dataset);
+  if (only.empty() || only == "million") Million(root);
   if (keep.empty()) fs::remove_all(root);
   return 0;
 }
