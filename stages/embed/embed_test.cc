@@ -132,6 +132,83 @@ TEST(Embed, AllPairsGeodesicsDoNotDependOnTheThreadCount) {
   }
 }
 
+// A family of graphs the exact all-pairs search must get right, each
+// against Floyd-Warshall: k-NN graphs of many seeds, sizes and dimensions;
+// two clusters that are separate components until one edge joins them; an
+// integer grid (many shortest paths of exactly equal length); long chains
+// with few shortcuts (the shape of an ST-Isomap graph); coincident points
+// (zero-length edges).
+std::vector<std::pair<std::string, NeighbourGraph>> GeodesicFamily() {
+  std::vector<std::pair<std::string, NeighbourGraph>> family;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const int n = 97 + 31 * static_cast<int>(seed);
+    const Eigen::MatrixXd x = RandomPoints(n, 2 + seed % 4, 100 + seed);
+    NeighbourGraph g = KnnGraph(x, 4 + seed % 4);
+    family.push_back({"knn seed " + std::to_string(seed), std::move(g)});
+  }
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    Eigen::MatrixXd x = RandomPoints(240, 3, 200 + seed);
+    x.bottomRows(120).array() += 50.0;  // a second, far cluster
+    const NeighbourGraph apart = KnnGraph(x, 5);
+    EXPECT_THROW(RequireConnected(apart, "x"), InputError);
+    std::vector<std::tuple<int, int, double>> edges;
+    for (int i = 0; i < apart.vertices(); ++i) {
+      for (auto e = apart.indptr[i]; e < apart.indptr[i + 1]; ++e) {
+        if (i < apart.indices[e]) edges.push_back({i, apart.indices[e], apart.weights[e]});
+      }
+    }
+    const int a = static_cast<int>(seed * 7 % 120), b = 120 + static_cast<int>(seed * 11 % 120);
+    edges.push_back({a, b, (x.row(a) - x.row(b)).norm()});
+    family.push_back({"joined clusters seed " + std::to_string(seed), FromEdges(240, edges)});
+  }
+  {
+    constexpr int kSide = 17;
+    std::vector<std::tuple<int, int, double>> edges;
+    for (int r = 0; r < kSide; ++r) {
+      for (int c = 0; c < kSide; ++c) {
+        if (c + 1 < kSide) edges.push_back({r * kSide + c, r * kSide + c + 1, 1.0});
+        if (r + 1 < kSide) edges.push_back({r * kSide + c, (r + 1) * kSide + c, 1.0});
+      }
+    }
+    family.push_back({"unit grid", FromEdges(kSide * kSide, edges)});
+  }
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    std::mt19937 rng(300 + seed);
+    std::uniform_real_distribution<double> length(0.5, 1.5);
+    constexpr int kChains = 6, kLength = 60;
+    std::vector<std::tuple<int, int, double>> edges;
+    for (int c = 0; c < kChains; ++c) {
+      for (int i = 0; i + 1 < kLength; ++i) edges.push_back({c * kLength + i, c * kLength + i + 1, length(rng)});
+    }
+    for (int k = 0; k < 12; ++k) {
+      const int a = static_cast<int>(rng() % (kChains * kLength)), b = static_cast<int>(rng() % (kChains * kLength));
+      if (a != b) edges.push_back({a, b, 3 * length(rng)});
+    }
+    for (int c = 0; c + 1 < kChains; ++c) edges.push_back({c * kLength, (c + 1) * kLength, 1.0});
+    family.push_back({"chains seed " + std::to_string(seed), FromEdges(kChains * kLength, edges)});
+  }
+  {
+    Eigen::MatrixXd x = RandomPoints(150, 2, 400);
+    for (int i = 0; i < 150; i += 3) x.row(i + 1) = x.row(i);  // pairs of coincident points
+    family.push_back({"coincident points", KnnGraph(x, 5)});
+  }
+  return family;
+}
+
+TEST(Embed, AllPairsGeodesicsEqualFloydWarshallOnAFamilyOfGraphs) {
+  for (const auto& [name, g] : GeodesicFamily()) {
+    ASSERT_NO_THROW(RequireConnected(g, name)) << name;
+    const Eigen::MatrixXd expected = FloydWarshall(g);
+    const GeodesicMatrix d = AllPairsGeodesics(g, name, SilentReporter());
+    for (int i = 0; i < g.vertices(); ++i) {
+      for (int j = 0; j < g.vertices(); ++j) {
+        ASSERT_NEAR(d(i, j), expected(i, j), 1e-12 * (1 + expected(i, j)))
+            << name << ": (" << i << ", " << j << ")";
+      }
+    }
+  }
+}
+
 // Rows from a subset of sources, in the order given, are the Floyd-Warshall
 // rows of those sources, whatever the thread count.
 TEST(Embed, GeodesicRowsFromEqualFloydWarshallRows) {
