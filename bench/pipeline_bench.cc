@@ -216,6 +216,10 @@ void Residual(const fs::path& root) {
   const double ratio = fit / run.seconds;
   std::printf("  speed: scikit-learn's fit alone / demoplan's whole process = %.2fx (target >= 10x: %s)\n",
               ratio, Met(ratio >= 10));
+  // On a shared machine wall time depends on what else runs; CPU time much
+  // less so (scikit-learn's fit is mostly one thread, demoplan uses all cores).
+  std::printf("  CPU time: scikit-learn's process / demoplan's process = %.2fx\n",
+              sk.cpu_seconds / run.cpu_seconds);
   std::printf("  memory: demoplan / scikit-learn = %.2f (target < 1: %s)\n", run.peak_mib / sk.peak_mib,
               Met(run.peak_mib < sk.peak_mib));
   PrintLoad();
