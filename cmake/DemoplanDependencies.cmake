@@ -17,6 +17,12 @@ find_package(spdlog REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(assimp REQUIRED)
 
+# PLplot (the report's figures, through its cairo devices) ships a
+# pkg-config file only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET GLOBAL plplot)
+add_library(PLplot::plplot ALIAS PkgConfig::PLPLOT)
+
 # Spectra is header-only and ships no CMake config on Debian 12.
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsSolver.h REQUIRED)
 add_library(demoplan_spectra INTERFACE)

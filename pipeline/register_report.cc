@@ -1,3 +1,4 @@
+#include "pipeline/stage_graph.h"
 #include "pipeline/stages.h"
 #include "reports/report.h"
 #include "schemas/assessment.h"
@@ -41,6 +42,8 @@ StageDef ReportStage() {
         inputs.safeset = &safeset;
         inputs.regions = &regions;
         inputs.plans = &plans;
+        // The report marks the parameters that differ from their defaults.
+        for (const auto& [name, decl] : DefaultStageGraph().params()) inputs.param_defaults[name] = decl.default_value;
         for (std::size_t i = 0; i < kInputs.size(); ++i) {
           inputs.provenance.push_back(ProvenanceOf(kInputs[i], in.at(i)));
         }

@@ -1,10 +1,9 @@
-# The report: a small plotting library over OpenCV, the figures, the HTML
-# page, and the report stage.
+# The report: panels and series over PLplot (PNG and SVG through cairo),
+# the figures, the HTML page, and the report stage.
 demoplan_library(reports
   SOURCES plot.cc figures.cc html.cc report.cc report_assessment.cc
-  PUBLIC_LINK demoplan::schemas opencv_core
-  PRIVATE_LINK opencv_imgproc opencv_imgcodecs)
-target_include_directories(demoplan_reports SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+  PUBLIC_LINK demoplan::schemas
+  PRIVATE_LINK PLplot::plplot)
 
 if(DEMOPLAN_BUILD_TESTS)
   # A made-up run the report's tests draw from.
@@ -15,4 +14,10 @@ demoplan_test(reports plot_test SOURCES plot_test.cc
 demoplan_test(reports figures_test SOURCES figures_test.cc
   LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
 demoplan_test(reports report_test SOURCES report_test.cc
-  LINK demoplan::reports_testing opencv_imgcodecs)
+  LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
+# The tests decode the figures' PNGs with OpenCV to count pixels.
+foreach(test plot_test figures_test report_test)
+  if(TARGET reports_${test})
+    target_include_directories(reports_${test} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  endif()
+endforeach()

@@ -44,21 +44,6 @@ Style EndStyle(Color colour) {
   return s;
 }
 
-Style PlanStyle() {
-  Style s = plot::LineStyle(plot::kBlack, 1.2);
-  s.marker = Marker::kSquare;
-  s.marker_size = 7;
-  s.color = {20, 20, 20};
-  return s;
-}
-
-Style PlanMarkers() {
-  Style s = plot::MarkerStyle({60, 200, 60}, Marker::kSquare, 7);
-  s.marker_edge = {0, 80, 0};
-  s.marker_edge_width = 1.0;
-  return s;
-}
-
 // Draws the sessions as lines with their start and end marked.
 void DrawSessions(Axes& ax, const SessionPaths& sessions, double width, double alpha) {
   for (int s = 0; s < sessions.size(); ++s) {
@@ -78,21 +63,26 @@ void DrawSessions(Axes& ax, const SessionPaths& sessions, double width, double a
   ax.AddLegendEntry({"end", EndStyle(plot::kWhite)});
 }
 
+// Each plan its own colour and marker, over a white casing so that it
+// stands out of the sessions' colours.
 void DrawPlans(Axes& ax, const std::vector<PathInSpace>& plans) {
   for (std::size_t i = 0; i < plans.size(); ++i) {
     const Eigen::MatrixX2d& p = plans[i].points;
     if (p.rows() == 0) continue;
-    const std::string label = i == 0 ? (plans.size() > 1 ? "planned paths" : "planned path") : "";
-    Style line = plot::LineStyle({20, 20, 20}, 1.2);
-    ax.Plot(Column(p, 0), Column(p, 1), line);
-    // Markers at about every 12 px of path: subsample long paths.
+    const Style style = PlanStyle(static_cast<int>(i));
+    ax.Plot(Column(p, 0), Column(p, 1), plot::LineStyle(plot::kWhite, style.line_width + 2.2));
+    ax.Plot(Column(p, 0), Column(p, 1), plot::LineStyle(style.color, style.line_width, style.dash));
+    // Markers about every 40th sample: long paths are subsampled.
     const Eigen::Index step = std::max<Eigen::Index>(1, p.rows() / 40);
     std::vector<double> xs, ys;
     for (Eigen::Index r = 0; r < p.rows(); r += step) {
       xs.push_back(p(r, 0));
       ys.push_back(p(r, 1));
     }
-    ax.Scatter(xs, ys, PlanMarkers(), label);
+    Style markers = style;
+    markers.line_width = 0;
+    ax.Scatter(xs, ys, markers);
+    ax.AddLegendEntry({plans[i].label, style});
   }
 }
 
@@ -145,6 +135,30 @@ Color RegionColour(int region) {
 
 }  // namespace
 
+plot::Style PlanStyle(int i) {
+  // Dark, saturated colours the sessions' palette does not use.
+  static const Color kColours[] = {{20, 20, 20}, {190, 0, 120}, {0, 110, 110}, {120, 60, 0}, {70, 0, 160}};
+  static const Marker kMarkers[] = {Marker::kSquare, Marker::kDiamond, Marker::kTriangle, Marker::kCircle};
+  static const Dash kDashes[] = {Dash::kSolid, Dash::kDashed, Dash::kDotted};
+  const int n = static_cast<int>(std::size(kColours));
+  Style s = plot::LineStyle(kColours[((i % n) + n) % n], 1.8, kDashes[i % 3]);
+  s.marker = kMarkers[i % 4];
+  s.marker_size = 7;
+  s.marker_edge = plot::kWhite;
+  s.marker_edge_width = 0.8;
+  return s;
+}
+
+std::string WaypointPolicyText(const std::string& policy) {
+  if (policy == "centre") return "the exit boundary's centre";
+  if (policy == "nearest") return "the nearest visible point of the exit boundary";
+  if (policy == "compromise") {
+    return "a compromise between the exit boundary's centre and its nearest visible point, nearer "
+           "the centre where the boundary is narrow";
+  }
+  return policy;
+}
+
 plot::Style MethodStyle(const std::string& method) {
   Style s;
   s.line_width = 2.0;
@@ -176,14 +190,15 @@ std::string MethodTitle(const std::string& method) {
   return method;
 }
 
-cv::Mat ProjectionFigure(const ProjectionFigureData& data) {
+plot::Rendered ProjectionFigure(const ProjectionFigureData& data) {
   Box box = BoxOf(data.sessions);
   for (const auto& p : data.plans) box.Add(p.points);
   Figure figure(920, HeightForAspect(920, box, data.sessions.size()));
   figure.SetTitle(data.title);
   Axes& ax = figure.At(0);
-  Style link = plot::LineStyle({200, 40, 40}, 0.7);
-  link.alpha = 0.45;
+  // Thin and light, under the demonstrations (the paper's red links).
+  Style link = plot::LineStyle({215, 60, 60}, 0.5);
+  link.alpha = 0.3;
   ax.Segments(data.links, link, "ST-Isomap correspondences");
   DrawSessions(ax, data.sessions, 2.0, 1.0);
   DrawPlans(ax, data.plans);
@@ -194,7 +209,7 @@ cv::Mat ProjectionFigure(const ProjectionFigureData& data) {
   return figure.Render();
 }
 
-cv::Mat EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
+plot::Rendered EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
                          const std::vector<std::string>& session_labels) {
   const int n = std::max<int>(1, static_cast<int>(panels.size()));
   Figure figure(std::max(560, 500 * n), 580, 1, n);
@@ -212,7 +227,7 @@ cv::Mat EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
   return figure.Render();
 }
 
-cv::Mat TriangulationFigure(const LiftMapData& lift, const SessionPaths& sessions,
+plot::Rendered TriangulationFigure(const LiftMapData& lift, const SessionPaths& sessions,
                             const std::string& title) {
   Box box = BoxOf(sessions);
   box.Add(lift.vertex_coords);
@@ -254,47 +269,37 @@ cv::Mat TriangulationFigure(const LiftMapData& lift, const SessionPaths& session
   return figure.Render();
 }
 
-cv::Mat RegionsFigure(const RegionsFigureData& data) {
-  const Regions& regions = *data.regions;
+namespace {
+
+constexpr Color kUnconnected{185, 185, 185};
+
+// The region cells and the exit boundaries as two layers of cells.
+bool PaintRegionCells(Axes& ax, const Regions& regions, const SafeSet* safeset) {
   const PlanningGrid& grid = regions.grid;
-  Box box;
-  Eigen::MatrixX2d corners(2, 2);
-  corners << grid.origin.x(), grid.origin.y(), grid.upper().x(), grid.upper().y();
-  box.Add(corners);
-  Figure figure(960, HeightForAspect(960, box, 8));
-  figure.SetTitle(data.title);
-  Axes& ax = figure.At(0);
-  // Region cells as a raster, row 0 at the top.
-  cv::Mat cells(grid.ny, grid.nx, CV_8UC4, cv::Scalar(0, 0, 0, 0));
-  bool any_unreachable = false;
-  for (int iy = 0; iy < grid.ny; ++iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      const int index = grid.Index(ix, iy);
-      const std::int32_t label = regions.labels[index];
-      cv::Vec4b& px = cells.at<cv::Vec4b>(grid.ny - 1 - iy, ix);
-      Color c;
-      if (label >= 0) {
-        c = RegionColour(label);
-      } else if (label == Regions::kUnreachable ||
-                 (data.safeset != nullptr && data.safeset->Safe(index))) {
-        c = {185, 185, 185};
-        any_unreachable = true;
-      } else {
-        continue;
-      }
-      px = cv::Vec4b(c.b, c.g, c.r, 255);
+  std::vector<int> index(static_cast<std::size_t>(grid.cells()), -1);
+  std::vector<Color> palette;
+  const int unconnected = regions.count();
+  for (int r = 0; r < regions.count(); ++r) palette.push_back(RegionColour(r));
+  palette.push_back(kUnconnected);
+  bool any_unconnected = false;
+  for (int i = 0; i < grid.cells(); ++i) {
+    const std::int32_t label = regions.labels[i];
+    if (label >= 0 && label < regions.count()) {
+      index[i] = label;
+    } else if (label == Regions::kUnreachable || (safeset != nullptr && safeset->Safe(i))) {
+      index[i] = unconnected;
+      any_unconnected = true;
     }
   }
   const Eigen::Vector2d lo = grid.origin, hi = grid.upper();
-  ax.Raster(cells, lo.x(), hi.x(), lo.y(), hi.y(), 1.0);
-  // Exit boundaries, darkened.
-  cv::Mat exits(grid.ny, grid.nx, CV_8UC4, cv::Scalar(0, 0, 0, 0));
-  for (std::int64_t c : regions.exit_cells) {
-    exits.at<cv::Vec4b>(grid.ny - 1 - grid.Row(static_cast<int>(c)), grid.Column(static_cast<int>(c))) =
-        cv::Vec4b(40, 40, 40, 255);
-  }
-  if (!regions.exit_cells.empty()) ax.Raster(exits, lo.x(), hi.x(), lo.y(), hi.y(), 0.75);
-  // Outlines of the regions and of their holes.
+  ax.Cells(index, grid.nx, grid.ny, palette, lo.x(), hi.x(), lo.y(), hi.y(), 1.0);
+  std::vector<int> exits(static_cast<std::size_t>(grid.cells()), -1);
+  for (std::int64_t c : regions.exit_cells) exits[static_cast<std::size_t>(c)] = 0;
+  if (!regions.exit_cells.empty()) ax.Cells(exits, grid.nx, grid.ny, {{40, 40, 40}}, lo.x(), hi.x(), lo.y(), hi.y(), 0.75);
+  return any_unconnected;
+}
+
+void DrawRegionOutlines(Axes& ax, const Regions& regions) {
   for (std::size_t k = 0; k + 1 < regions.ring_offsets.size(); ++k) {
     std::vector<double> xs, ys;
     for (std::int64_t v = regions.ring_offsets[k]; v < regions.ring_offsets[k + 1]; ++v) {
@@ -306,82 +311,152 @@ cv::Mat RegionsFigure(const RegionsFigureData& data) {
     ys.push_back(ys.front());
     ax.Plot(xs, ys, plot::LineStyle({70, 70, 70}, 0.8));
   }
-  // The demonstrations, thin, under the plan: one polyline broken between
-  // sessions, drawn translucent once.
-  {
-    std::vector<double> xs, ys;
-    for (int s = 0; s < data.sessions.size(); ++s) {
-      const Eigen::MatrixX2d& p = data.sessions.paths[s];
-      for (Eigen::Index r = 0; r < p.rows(); ++r) {
-        xs.push_back(p(r, 0));
-        ys.push_back(p(r, 1));
-      }
-      xs.push_back(kNaN);
-      ys.push_back(kNaN);
+}
+
+// The demonstrations, thin, under the plans: one polyline broken between
+// sessions, drawn translucent once.
+void DrawThinDemonstrations(Axes& ax, const SessionPaths& sessions) {
+  std::vector<double> xs, ys;
+  for (const Eigen::MatrixX2d& p : sessions.paths) {
+    for (Eigen::Index r = 0; r < p.rows(); ++r) {
+      xs.push_back(p(r, 0));
+      ys.push_back(p(r, 1));
     }
-    Style line = plot::LineStyle({40, 40, 90}, 0.8);
-    line.alpha = 0.55;
-    if (!xs.empty()) ax.Plot(xs, ys, line, "demonstrations");
+    xs.push_back(kNaN);
+    ys.push_back(kNaN);
   }
+  Style line = plot::LineStyle({40, 40, 90}, 0.8);
+  line.alpha = 0.55;
+  if (!xs.empty()) ax.Plot(xs, ys, line, "demonstrations");
+}
+
+// Each cell's distance (in cells, chessboard) to the nearest cell outside
+// its region: a number placed at a large distance sits well inside.
+std::vector<int> InsideDepth(const Regions& regions) {
+  const PlanningGrid& grid = regions.grid;
+  std::vector<int> depth(static_cast<std::size_t>(grid.cells()), -1);
+  std::vector<int> frontier;
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      const int i = grid.Index(ix, iy), label = regions.labels[i];
+      if (label < 0) continue;
+      bool edge = ix == 0 || iy == 0 || ix == grid.nx - 1 || iy == grid.ny - 1;
+      for (int d = 0; d < 4 && !edge; ++d) {
+        const int jx = ix + (d == 0) - (d == 1), jy = iy + (d == 2) - (d == 3);
+        edge = regions.labels[grid.Index(jx, jy)] != label;
+      }
+      if (edge) depth[i] = 0, frontier.push_back(i);
+    }
+  }
+  for (int level = 1; !frontier.empty(); ++level) {
+    std::vector<int> next;
+    for (int i : frontier) {
+      const int ix = grid.Column(i), iy = grid.Row(i);
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int jx = ix + dx, jy = iy + dy;
+          if (jx < 0 || jy < 0 || jx >= grid.nx || jy >= grid.ny) continue;
+          const int j = grid.Index(jx, jy);
+          if (depth[j] >= 0 || regions.labels[j] != regions.labels[i]) continue;
+          depth[j] = level;
+          next.push_back(j);
+        }
+      }
+    }
+    frontier = std::move(next);
+  }
+  return depth;
+}
+
+}  // namespace
+
+std::vector<RegionNumber> PlaceRegionNumbers(const Regions& regions, double pixels_per_unit, int* left_out) {
+  const PlanningGrid& grid = regions.grid;
+  const std::vector<int> depth = InsideDepth(regions);
+  std::vector<std::vector<int>> candidates(regions.count());
+  for (int i = 0; i < grid.cells(); ++i) {
+    if (regions.labels[i] >= 0 && regions.labels[i] < regions.count()) candidates[regions.labels[i]].push_back(i);
+  }
+  std::vector<RegionNumber> placed;
+  *left_out = 0;
+  for (int r = 0; r < regions.count(); ++r) {
+    auto& cells = candidates[r];
+    if (cells.empty()) continue;
+    std::stable_sort(cells.begin(), cells.end(), [&](int a, int b) { return depth[a] > depth[b]; });
+    RegionNumber number{r, r == 0 ? "goal" : std::to_string(r), {}, 0, 0};
+    // 10 px text: about 6.5 px a character, with a margin.
+    number.half_width = (3.3 * static_cast<double>(number.text.size()) + 3) / pixels_per_unit;
+    number.half_height = 7.5 / pixels_per_unit;
+    bool done = false;
+    for (std::size_t k = 0; k < cells.size() && k < 400 && !done; ++k) {
+      number.at = grid.Centre(cells[k]);
+      done = std::none_of(placed.begin(), placed.end(), [&](const RegionNumber& o) {
+        return std::abs(number.at.x() - o.at.x()) < number.half_width + o.half_width &&
+               std::abs(number.at.y() - o.at.y()) < number.half_height + o.half_height;
+      });
+    }
+    if (done) {
+      placed.push_back(number);
+    } else {
+      ++*left_out;
+    }
+  }
+  return placed;
+}
+
+plot::Rendered RegionsFigure(const RegionsFigureData& data, int* numbers_left_out) {
+  const Regions& regions = *data.regions;
+  const PlanningGrid& grid = regions.grid;
+  Box box;
+  Eigen::MatrixX2d corners(2, 2);
+  corners << grid.origin.x(), grid.origin.y(), grid.upper().x(), grid.upper().y();
+  box.Add(corners);
+  const int width = 960, height = HeightForAspect(width, box, 9 + static_cast<int>(data.plans.size()));
+  Figure figure(width, height);
+  figure.SetTitle(data.title);
+  Axes& ax = figure.At(0);
+  const bool any_unconnected = PaintRegionCells(ax, regions, data.safeset);
+  DrawRegionOutlines(ax, regions);
+  DrawThinDemonstrations(ax, data.sessions);
   if (regions.goal_points.rows() > 0) {
     ax.Scatter(Column(regions.goal_points, 0), Column(regions.goal_points, 1),
                plot::MarkerStyle({110, 0, 0}, Marker::kCross, 7), "demonstration ends");
   }
-  // Waypoints: the centre of each region's exit boundary.
   std::vector<double> wx, wy;
   for (int r = 1; r < regions.count() && r < regions.boundary_centre.rows(); ++r) {
     if (!std::isfinite(regions.boundary_centre(r, 0))) continue;
     wx.push_back(regions.boundary_centre(r, 0));
     wy.push_back(regions.boundary_centre(r, 1));
   }
-  Style waypoint = plot::MarkerStyle(plot::kWhite, Marker::kCircle, 7);
-  waypoint.marker_edge_width = 1.3;
-  ax.Scatter(wx, wy, waypoint, "waypoint (exit boundary centre)");
+  Style centre = plot::MarkerStyle(plot::kWhite, Marker::kCircle, 7);
+  centre.marker_edge_width = 1.3;
+  ax.Scatter(wx, wy, centre, "exit boundary centre; waypoint rule: " + regions.waypoint_policy);
   DrawPlans(ax, data.plans);
-  // Region numbers at a cell near each region's middle.
-  if (regions.count() <= 60) {
-    std::vector<Eigen::Vector2d> sum(regions.count(), Eigen::Vector2d::Zero());
-    std::vector<int> count(regions.count(), 0);
-    for (int i = 0; i < grid.cells(); ++i) {
-      const int label = regions.labels[i];
-      if (label < 0 || label >= regions.count()) continue;
-      sum[label] += grid.Centre(i);
-      ++count[label];
-    }
-    std::vector<double> best(regions.count(), std::numeric_limits<double>::infinity());
-    std::vector<Eigen::Vector2d> at(regions.count());
-    for (int i = 0; i < grid.cells(); ++i) {
-      const int label = regions.labels[i];
-      if (label < 0 || label >= regions.count()) continue;
-      const double d = (grid.Centre(i) - sum[label] / count[label]).squaredNorm();
-      if (d < best[label]) {
-        best[label] = d;
-        at[label] = grid.Centre(i);
-      }
-    }
-    for (int r = 0; r < regions.count(); ++r) {
-      if (count[r] == 0) continue;
-      ax.Text(at[r].x(), at[r].y(), r == 0 ? "goal" : std::to_string(r), {20, 20, 20}, 10,
-              Align::kCentre, Align::kCentre, true);
-    }
+  // Pixels per data unit of the equal-aspect panel (plot::Figure's layout:
+  // 88 px beside the plot area, 112 px above and below it, and the legend).
+  const int legend_rows = (9 + static_cast<int>(data.plans.size()) + 2) / 3;
+  const double pixels_per_unit =
+      std::min((width - 88.0) / box.width(), (height - 112.0 - legend_rows * 19 - 16) / box.height());
+  int left_out = 0;
+  for (const RegionNumber& n : PlaceRegionNumbers(regions, pixels_per_unit, &left_out)) {
+    ax.Text(n.at.x(), n.at.y(), n.text, {20, 20, 20}, 10, Align::kCentre, Align::kCentre, true);
   }
+  if (numbers_left_out != nullptr) *numbers_left_out = left_out;
   ax.AddLegendEntry({"goal region", plot::LineStyle(RegionColour(0)), true});
   ax.AddLegendEntry({"regions (a colour each)", plot::LineStyle(RegionColour(1)), true});
   ax.AddLegendEntry({"exit boundary", plot::LineStyle({70, 70, 70}), true});
-  if (any_unreachable) {
-    ax.AddLegendEntry({"safe, not connected to the goal", plot::LineStyle({185, 185, 185}), true});
-  }
-  ax.SetXLimits(lo.x(), hi.x());
-  ax.SetYLimits(lo.y(), hi.y());
+  if (any_unconnected) ax.AddLegendEntry({"safe, not connected to the goal", plot::LineStyle(kUnconnected), true});
+  ax.SetXLimits(grid.origin.x(), grid.upper().x());
+  ax.SetYLimits(grid.origin.y(), grid.upper().y());
   ax.SetEqualAspect(true);
   ax.SetGrid(false);
-  ax.SetLegendColumns(2);
+  ax.SetLegend(plot::LegendPlace::kBelow);
   ax.SetXLabel("planning coordinate 1");
   ax.SetYLabel("planning coordinate 2");
   return figure.Render();
 }
 
-cv::Mat ResidualFigure(const Residuals& residuals) {
+plot::Rendered ResidualFigure(const Residuals& residuals) {
   struct Panel {
     std::string title;
     std::map<std::string, const ResidualCurve*> curves;
@@ -410,6 +485,7 @@ cv::Mat ResidualFigure(const Residuals& residuals) {
   Figure figure(std::max(520, 430 * n), 470, 1, n);
   figure.SetTitle("Residual variance against dimensionality");
   std::vector<std::string> methods_seen;
+  bool any_error_bar = false;
   for (int i = 0; i < n; ++i) {
     Axes& ax = figure.At(0, i);
     ax.SetTitle(panels[i].title);
@@ -424,7 +500,14 @@ cv::Mat ResidualFigure(const Residuals& residuals) {
         d.push_back(static_cast<double>(k + 1));
         r.push_back(c.r[k]);
         const double se = k < c.standard_error.size() ? c.standard_error[k] : 0;
-        if (se > 0) bars.push_back({k + 1.0, c.r[k] - 2 * se, k + 1.0, c.r[k] + 2 * se});
+        if (se > 0) {
+          // The bar and its caps: R(d) +- 2 standard errors (about 95 %).
+          const double x = k + 1.0, lo = c.r[k] - 2 * se, hi = c.r[k] + 2 * se;
+          bars.push_back({x, lo, x, hi});
+          bars.push_back({x - 0.07, lo, x + 0.07, lo});
+          bars.push_back({x - 0.07, hi, x + 0.07, hi});
+          any_error_bar = true;
+        }
       }
       const Style style = MethodStyle(method);
       if (!bars.empty()) ax.Segments(bars, plot::LineStyle(style.color, 1.2));
@@ -448,15 +531,13 @@ cv::Mat ResidualFigure(const Residuals& residuals) {
   }
   for (const auto& m : methods_seen) figure.AddSharedLegendEntry({MethodTitle(m), MethodStyle(m)});
   figure.AddSharedLegendEntry({"elbow", plot::MarkerStyle(plot::kBlack, Marker::kCircle, 12, false)});
-  bool sampled = false;
-  for (const auto& [m, res] : residuals.methods) sampled = sampled || res.overall.sampled;
-  if (sampled) {
-    figure.AddSharedLegendEntry({"+-2 standard errors (sampled pairs)", plot::LineStyle(plot::kGrey, 1.2)});
+  if (any_error_bar) {
+    figure.AddSharedLegendEntry({"±2 standard errors of R(d)", plot::LineStyle(plot::kGrey, 1.2)});
   }
   return figure.Render();
 }
 
-cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
+plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data) {
   const int channels = static_cast<int>(data.channel_names.size());
   const auto is_own = [&](std::size_t s) {
     return std::find(data.own_demonstration.begin(), data.own_demonstration.end(),
@@ -519,7 +600,9 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
     for (std::size_t i = 0; i < data.plans.size(); ++i) {
       const TimedPath& p = data.plans[i];
       if (p.q.cols() <= c) continue;
-      Style line = plot::LineStyle(plot::kBlack, i == 0 ? 2.4 : 1.6, i == 0 ? Dash::kSolid : Dash::kDashed);
+      Style line = PlanStyle(static_cast<int>(i));
+      line.marker = Marker::kNone;
+      line.line_width = 2.2;
       ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
               std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
     }
@@ -538,9 +621,10 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
   }
   for (int c = channels; c < rows * cols; ++c) figure.At(c / cols, c % cols).Hide();
   for (std::size_t i = 0; i < data.plans.size(); ++i) {
-    figure.AddSharedLegendEntry({data.plans[i].label,
-                                 plot::LineStyle(plot::kBlack, i == 0 ? 2.4 : 1.6,
-                                                 i == 0 ? Dash::kSolid : Dash::kDashed)});
+    Style line = PlanStyle(static_cast<int>(i));
+    line.marker = Marker::kNone;
+    line.line_width = 2.2;
+    figure.AddSharedLegendEntry({data.plans[i].label, line});
   }
   if (any_own) {
     for (std::size_t i = 0; i < data.plans.size() && i < data.own_demonstration.size(); ++i) {
@@ -559,7 +643,7 @@ cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data) {
   return figure.Render();
 }
 
-cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators) {
+plot::Rendered AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators) {
   Figure figure(1100, 480, 1, 2);
   figure.SetTitle("Skill assessment: each demonstrator's sessions embedded alone (ST-Isomap)");
   std::vector<std::string> labels;
@@ -625,7 +709,7 @@ cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators) {
   return figure.Render();
 }
 
-cv::Mat AssessmentFeaturesFigure(const AssessmentFeaturesData& data) {
+plot::Rendered AssessmentFeaturesFigure(const AssessmentFeaturesData& data) {
   const int panels = std::max<int>(1, static_cast<int>(data.panels.size()));
   // At most four panels a row, the rows as full as they can be.
   const int rows = (panels + 3) / 4;

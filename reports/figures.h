@@ -5,7 +5,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "reports/plot.h"
 #include "schemas/liftmap.h"
@@ -17,7 +16,7 @@ namespace demoplan {
 
 // The report's figures (Melchior & Simmons, figs. 3-8), each drawn from
 // plain data so that tests can build their own. Every function returns the
-// finished 8-bit BGR image.
+// finished figure as PNG and SVG.
 
 // The demonstrations as 2-D paths, one per session, in one space. A
 // session's colour is plot::Palette(index) in every figure, so figures
@@ -43,7 +42,7 @@ struct ProjectionFigureData {
   std::vector<plot::Segment> links;
   std::vector<PathInSpace> plans;
 };
-cv::Mat ProjectionFigure(const ProjectionFigureData& data);
+plot::Rendered ProjectionFigure(const ProjectionFigureData& data);
 
 // Fig. 5: embeddings side by side (SVD, Isomap, ST-Isomap), the same
 // colour per session in every panel.
@@ -51,17 +50,18 @@ struct EmbeddingPanel {
   std::string title;
   SessionPaths sessions;  // only .paths are used; labels come from `labels`
 };
-cv::Mat EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
+plot::Rendered EmbeddingsFigure(const std::vector<EmbeddingPanel>& panels,
                          const std::vector<std::string>& session_labels);
 
 // Fig. 6: the Delaunay triangulation of the planning space, with the
 // demonstrations over it.
-cv::Mat TriangulationFigure(const LiftMapData& lift, const SessionPaths& sessions,
+plot::Rendered TriangulationFigure(const LiftMapData& lift, const SessionPaths& sessions,
                             const std::string& title);
 
 // Figs. 3 and 7: the regions of the safe area, a colour per region, the
-// goal region, exit boundaries and each region's waypoint (the centre of
-// its exit boundary), with the demonstrations and planned paths.
+// goal region, exit boundaries and the centre of each exit boundary, with
+// the demonstrations and planned paths. Region numbers are placed where
+// they do not overlap; those that fit nowhere are left out and counted.
 struct RegionsFigureData {
   std::string title = "Regions for sequential composition";
   const Regions* regions = nullptr;
@@ -69,12 +69,26 @@ struct RegionsFigureData {
   SessionPaths sessions;
   std::vector<PathInSpace> plans;
 };
-cv::Mat RegionsFigure(const RegionsFigureData& data);
+// Where the region numbers go: each at the deepest cell of its region
+// whose label box (half-sizes in data units for `pixels_per_unit`) does
+// not overlap a number placed before; regions with no such cell are
+// counted in `left_out`.
+struct RegionNumber {
+  int region = 0;
+  std::string text;  // "goal" for region 0
+  Eigen::Vector2d at;
+  double half_width = 0, half_height = 0;
+};
+std::vector<RegionNumber> PlaceRegionNumbers(const Regions& regions, double pixels_per_unit, int* left_out);
+
+// `numbers_left_out`, when given, receives how many region numbers found
+// no free place.
+plot::Rendered RegionsFigure(const RegionsFigureData& data, int* numbers_left_out = nullptr);
 
 // Fig. 8: residual variance against dimensionality, one panel over every
 // point and one per demonstrator group, a line style per method, the elbow
 // marked.
-cv::Mat ResidualFigure(const Residuals& residuals);
+plot::Rendered ResidualFigure(const Residuals& residuals);
 
 // A lifted plan against the demonstrations, one panel per joint over time,
 // the region beyond each joint limit shaded.
@@ -95,7 +109,7 @@ struct LiftedPlanFigureData {
   // the others in grey, so a plan can be read against its own.
   std::vector<int> own_demonstration;
 };
-cv::Mat LiftedPlanFigure(const LiftedPlanFigureData& data);
+plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data);
 
 // The skill assessment: each demonstrator's own residual-variance curve
 // (ST-Isomap over their sessions alone), coloured by label, and the
@@ -106,7 +120,7 @@ struct DemonstratorCurve {
   std::vector<double> residual;  // R(d), d = 1..dmax
   double score = 0;
 };
-cv::Mat AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators);
+plot::Rendered AssessmentFigure(const std::vector<DemonstratorCurve>& demonstrators);
 
 // Each demonstrator's skill features against their level: one panel per
 // feature, the levels as rows (lowest at the bottom), each demonstrator a
@@ -120,7 +134,15 @@ struct AssessmentFeaturesData {
   std::vector<std::string> levels;  // ordered, lowest first; empty: rows by label
   std::vector<FeaturePanel> panels;
 };
-cv::Mat AssessmentFeaturesFigure(const AssessmentFeaturesData& data);
+plot::Rendered AssessmentFeaturesFigure(const AssessmentFeaturesData& data);
+
+// Planned path i's colour and marker, the same in every figure, apart
+// from the sessions' palette.
+plot::Style PlanStyle(int i);
+
+// The waypoint rule in words ("compromise between the exit boundary's
+// centre and its nearest visible point").
+std::string WaypointPolicyText(const std::string& policy);
 
 // The style of each embedding method in every figure.
 plot::Style MethodStyle(const std::string& method);

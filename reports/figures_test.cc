@@ -1,31 +1,33 @@
 #include "reports/figures.h"
 
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "reports/figure_testing.h"
 #include "reports/synthetic_world.h"
 
 namespace demoplan {
 namespace {
 
-void Save(const std::string& name, const cv::Mat& image) {
-  const char* dir = std::getenv("DEMOPLAN_FIGURE_DIR");
-  const std::string path = std::string(dir != nullptr ? dir : testing::TempDir().c_str()) + "/" + name;
-  const auto png = plot::EncodePng(image);
-  std::ofstream(path, std::ios::binary)
-      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+using testing_figures::Decode;
+using testing_figures::GlyphUses;
+
+void Save(const std::string& name, const plot::Rendered& figure) {
+  testing_figures::Save(name.substr(0, name.rfind('.')), figure);
 }
 
-// A figure is readable when it is of a sensible size and has ink (text,
-// axes, data) spread over it rather than in one corner.
-void ExpectReadable(const cv::Mat& image, int min_width, int min_height) {
-  ASSERT_EQ(image.type(), CV_8UC3);
+// A figure is readable when it is of a sensible size, has ink (text, axes,
+// data) spread over it rather than in one corner, and its SVG is a
+// document of the same size with text in it.
+void ExpectReadable(const plot::Rendered& figure, int min_width, int min_height) {
+  const cv::Mat image = Decode(figure);
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, figure.width);
+  EXPECT_EQ(image.rows, figure.height);
   EXPECT_GE(image.cols, min_width);
   EXPECT_GE(image.rows, min_height);
   cv::Mat grey;
@@ -37,6 +39,16 @@ void ExpectReadable(const cv::Mat& image, int min_width, int min_height) {
       EXPECT_GT(cv::countNonZero(ink(quarter)), 200) << "quarter " << qx << "," << qy;
     }
   }
+  testing_figures::ExpectSvgOfSize(figure);
+  EXPECT_GT(GlyphUses(figure.svg), 30);
+}
+
+// Pixels of exactly this colour.
+int PixelsOf(const cv::Mat& m, plot::Color c, int tolerance = 0) {
+  cv::Mat mask;
+  cv::inRange(m, cv::Scalar(c.b - tolerance, c.g - tolerance, c.r - tolerance),
+              cv::Scalar(c.b + tolerance, c.g + tolerance, c.r + tolerance), mask);
+  return cv::countNonZero(mask);
 }
 
 TEST(Figures, ProjectionShowsSessionsLinksAndPlan) {
@@ -45,7 +57,7 @@ TEST(Figures, ProjectionShowsSessionsLinksAndPlan) {
   data.sessions = world.svd_paths;
   data.links = world.links;
   data.plans = {{"plan", world.plan_svd}};
-  const cv::Mat image = ProjectionFigure(data);
+  const plot::Rendered image = ProjectionFigure(data);
   ExpectReadable(image, 800, 400);
   Save("fig4_projection.png", image);
 }
@@ -55,14 +67,14 @@ TEST(Figures, EmbeddingsSideBySide) {
   std::vector<EmbeddingPanel> panels = {{"SVD", world.svd_paths},
                                         {"Isomap", world.isomap_paths},
                                         {"ST-Isomap", world.planning_paths}};
-  const cv::Mat image = EmbeddingsFigure(panels, world.svd_paths.labels);
+  const plot::Rendered image = EmbeddingsFigure(panels, world.svd_paths.labels);
   ExpectReadable(image, 1200, 450);
   Save("fig5_embeddings.png", image);
 }
 
 TEST(Figures, TriangulationDrawsEveryEdge) {
   const SyntheticWorld world = MakeSyntheticWorld(6, 7);
-  const cv::Mat image = TriangulationFigure(world.lift, world.planning_paths, "Delaunay triangulation");
+  const plot::Rendered image = TriangulationFigure(world.lift, world.planning_paths, "Delaunay triangulation");
   ExpectReadable(image, 800, 400);
   Save("fig6_triangulation.png", image);
 }
@@ -74,33 +86,29 @@ TEST(Figures, RegionsWithGoalExitsAndWaypoints) {
   data.safeset = &world.safeset;
   data.sessions = world.planning_paths;
   data.plans = {{"plan", world.plan_planning}};
-  const cv::Mat image = RegionsFigure(data);
+  const plot::Rendered image = RegionsFigure(data);
   ExpectReadable(image, 800, 400);
   Save("fig7_regions.png", image);
 }
 
 TEST(Figures, ResidualVariancePanelPerGroup) {
   const SyntheticWorld world = MakeSyntheticWorld(6, 7);
-  const cv::Mat image = ResidualFigure(world.residuals);
+  const plot::Rendered image = ResidualFigure(world.residuals);
   ExpectReadable(image, 1000, 400);
   Save("fig8_residual.png", image);
 }
 
 TEST(Figures, LiftedPlanPerJointWithLimits) {
   const SyntheticWorld world = MakeSyntheticWorld(6, 7);
-  const cv::Mat image = LiftedPlanFigure(world.lifted);
+  const plot::Rendered image = LiftedPlanFigure(world.lifted);
   ExpectReadable(image, 1000, 800);
   Save("lifted_plan.png", image);
   // Against its own demonstration: that one in its colour, the others grey.
   LiftedPlanFigureData own = world.lifted;
   own.own_demonstration = {2};
-  const cv::Mat against_own = LiftedPlanFigure(own);
+  const plot::Rendered against_own = LiftedPlanFigure(own);
   ExpectReadable(against_own, 1000, 800);
-  const auto count = [](const cv::Mat& m, plot::Color c) {
-    cv::Mat mask;
-    cv::inRange(m, cv::Scalar(c.b, c.g, c.r), cv::Scalar(c.b, c.g, c.r), mask);
-    return cv::countNonZero(mask);
-  };
+  const auto count = [](const plot::Rendered& r, plot::Color c) { return PixelsOf(Decode(r), c); };
   EXPECT_GT(count(against_own, plot::Palette(2)), 200);  // drawn at full colour, 2 px wide
   // Without it every demonstration is lightened: the full colour is rare.
   EXPECT_LT(4 * count(image, plot::Palette(2)), count(against_own, plot::Palette(2)));
@@ -118,7 +126,7 @@ TEST(Figures, AssessmentCurvesAndScores) {
     d.score = -std::log10(level);
     demonstrators.push_back(d);
   }
-  const cv::Mat image = AssessmentFigure(demonstrators);
+  const plot::Rendered image = AssessmentFigure(demonstrators);
   ExpectReadable(image, 900, 400);
   Save("assessment.png", image);
 }
@@ -133,7 +141,7 @@ TEST(Figures, AssessmentFeaturesAgainstTheirLevels) {
     for (int d = 0; d < 10; ++d) panel.values.push_back(d % 3 + 0.1 * f + (d == 4 ? std::nan("") : 0.0));
     data.panels.push_back(panel);
   }
-  const cv::Mat image = AssessmentFeaturesFigure(data);
+  const plot::Rendered image = AssessmentFeaturesFigure(data);
   ExpectReadable(image, 900, 500);
   Save("assessment_features.png", image);
   // Without levels the rows are the labels.
@@ -153,13 +161,86 @@ TEST(Figures, AllFiguresRenderToNonTrivialImages) {
                                         {"Isomap", world.isomap_paths},
                                         {"ST-Isomap", world.planning_paths}};
   std::size_t bytes = 0;
-  bytes += plot::EncodePng(ProjectionFigure(projection)).size();
-  bytes += plot::EncodePng(EmbeddingsFigure(panels, world.svd_paths.labels)).size();
-  bytes += plot::EncodePng(TriangulationFigure(world.lift, world.planning_paths, "t")).size();
-  bytes += plot::EncodePng(RegionsFigure(regions)).size();
-  bytes += plot::EncodePng(ResidualFigure(world.residuals)).size();
-  bytes += plot::EncodePng(LiftedPlanFigure(world.lifted)).size();
+  for (const plot::Rendered& r :
+       {ProjectionFigure(projection), EmbeddingsFigure(panels, world.svd_paths.labels),
+        TriangulationFigure(world.lift, world.planning_paths, "t"), RegionsFigure(regions),
+        ResidualFigure(world.residuals), LiftedPlanFigure(world.lifted)}) {
+    bytes += r.png.size();
+    testing_figures::ExpectSvgOfSize(r);
+  }
   EXPECT_GT(bytes, 100'000u);
+}
+
+// Every planned path in its own colour, in the planning space and in the
+// lifted-plan figure.
+TEST(Figures, EveryPlannedPathHasItsOwnColour) {
+  const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  RegionsFigureData data;
+  data.regions = &world.regions;
+  data.sessions = world.planning_paths;
+  LiftedPlanFigureData lifted = world.lifted;
+  lifted.plans.clear();
+  for (int i = 0; i < 3; ++i) {
+    Eigen::MatrixX2d shifted = world.plan_planning;
+    shifted.col(1).array() += 0.04 * i;
+    data.plans.push_back({"plan " + std::to_string(i), shifted});
+    TimedPath p = world.lifted.plans.front();
+    p.q.array() += 0.1 * i;
+    p.label = "plan " + std::to_string(i);
+    lifted.plans.push_back(p);
+  }
+  const cv::Mat regions = Decode(RegionsFigure(data)), joints = Decode(LiftedPlanFigure(lifted));
+  for (int i = 0; i < 3; ++i) {
+    const plot::Color c = PlanStyle(i).color;
+    EXPECT_GT(PixelsOf(regions, c, 6), 40) << "plan " << i << " in the planning space";
+    EXPECT_GT(PixelsOf(joints, c, 6), 200) << "plan " << i << " per joint";
+    for (int j = 0; j < i; ++j) {
+      const plot::Color o = PlanStyle(j).color;
+      EXPECT_GT(std::abs(c.r - o.r) + std::abs(c.g - o.g) + std::abs(c.b - o.b), 120) << i << " vs " << j;
+      EXPECT_NE(PlanStyle(i).marker, PlanStyle(j).marker);
+    }
+  }
+}
+
+// Region numbers lie inside their own region and no two label boxes
+// overlap, on crowded grids too (many narrow bands).
+TEST(Figures, RegionNumbersDoNotCollide) {
+  for (const double pixels_per_unit : {2000.0, 600.0, 150.0}) {
+    const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+    int left_out = -1;
+    const auto numbers = PlaceRegionNumbers(world.regions, pixels_per_unit, &left_out);
+    ASSERT_GE(left_out, 0);
+    std::set<int> with_cells;
+    for (const auto label : world.regions.labels) {
+      if (label >= 0) with_cells.insert(label);
+    }
+    EXPECT_EQ(static_cast<int>(numbers.size()) + left_out, static_cast<int>(with_cells.size()));
+    for (std::size_t a = 0; a < numbers.size(); ++a) {
+      const PlanningGrid& g = world.regions.grid;
+      const int ix = static_cast<int>(std::floor((numbers[a].at.x() - g.origin.x()) / g.cell));
+      const int iy = static_cast<int>(std::floor((numbers[a].at.y() - g.origin.y()) / g.cell));
+      EXPECT_EQ(world.regions.labels[g.Index(ix, iy)], numbers[a].region);
+      for (std::size_t b = 0; b < a; ++b) {
+        const bool overlap =
+            std::abs(numbers[a].at.x() - numbers[b].at.x()) < numbers[a].half_width + numbers[b].half_width &&
+            std::abs(numbers[a].at.y() - numbers[b].at.y()) < numbers[a].half_height + numbers[b].half_height;
+        EXPECT_FALSE(overlap) << numbers[a].text << " and " << numbers[b].text << " at " << pixels_per_unit << " px/unit";
+      }
+    }
+    if (pixels_per_unit >= 2000) EXPECT_EQ(left_out, 0);
+  }
+}
+
+// The legend names the waypoint rule the regions were built with.
+TEST(Figures, RegionsLegendNamesTheWaypointPolicy) {
+  SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  RegionsFigureData data;
+  data.regions = &world.regions;
+  world.regions.waypoint_policy = "centre";
+  const int centre = GlyphUses(RegionsFigure(data).svg);
+  world.regions.waypoint_policy = "compromise";
+  const int compromise = GlyphUses(RegionsFigure(data).svg);
+  EXPECT_EQ(compromise - centre, 4);  // "compromise" has 4 letters more than "centre"
 }
 
 }  // namespace

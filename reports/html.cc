@@ -54,11 +54,15 @@ void HtmlPage::Table(const std::vector<std::string>& header,
   body_ += "</table>\n";
 }
 
-void HtmlPage::Figure(const std::string& file, int width, int height, const std::string& caption) {
+void HtmlPage::Figure(const std::string& file, int width, int height, const std::string& caption,
+                      const std::string& vector_file) {
   figures_.push_back(file);
+  if (!vector_file.empty()) figures_.push_back(vector_file);
+  const std::string link =
+      vector_file.empty() ? "" : " <a href=\"" + HtmlEscape(vector_file) + "\">SVG</a>";
   body_ += "<figure><img src=\"" + HtmlEscape(file) + "\" width=\"" + std::to_string(width) +
            "\" height=\"" + std::to_string(height) + "\" alt=\"" + HtmlEscape(caption) +
-           "\"><figcaption>" + HtmlEscape(caption) + "</figcaption></figure>\n";
+           "\"><figcaption>" + HtmlEscape(caption) + link + "</figcaption></figure>\n";
 }
 
 std::string HtmlPage::Str() const {
@@ -78,7 +82,7 @@ std::string HtmlPage::Str() const {
          " border: 1px solid #e4e4e4; }\n"
          "figcaption { color: #444; font-size: 0.92em; max-width: 1000px; }\n"
          ".note { color: #666; font-size: 0.92em; } code { font-size: 0.95em; }\n"
-         "nav a { margin-right: 1em; }\n"
+         "nav a { margin-right: 1em; } tr.changed td { font-weight: bold; }\n"
          "</style>\n</head>\n<body>\n<h1>" +
          HtmlEscape(title_) + "</h1>\n" + body_ + "</body>\n</html>\n";
 }

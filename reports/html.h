@@ -22,8 +22,10 @@ class HtmlPage {
   void Table(const std::vector<std::string>& header,
              const std::vector<std::vector<std::string>>& rows,
              const std::vector<bool>& numeric = {}, const std::string& caption = "");
-  // A figure file beside the page, shown at its own size (100 % zoom).
-  void Figure(const std::string& file, int width, int height, const std::string& caption);
+  // A figure file beside the page, shown at its own size (100 % zoom),
+  // with a link to its vector version when there is one.
+  void Figure(const std::string& file, int width, int height, const std::string& caption,
+              const std::string& vector_file = "");
   void Note(const std::string& text);  // a greyed remark, escaped
 
   // The figure files the page names, in order.

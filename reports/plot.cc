@@ -1,334 +1,56 @@
 #include "reports/plot.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <regex>
 #include <stdexcept>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <plplot.h>
 
 namespace demoplan::plot {
 
 namespace {
 
-constexpr int S = kSupersample;
-constexpr int kShift = 3;  // fixed-point bits of OpenCV's sub-pixel drawing
-constexpr double kOne = 1 << kShift;
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-
-// Font sizes (cap height, px at 100 %).
-constexpr double kTickText = 11;
-constexpr double kLabelText = 12;
-constexpr double kTitleText = 13;
-constexpr double kFigureTitleText = 15;
-constexpr double kLegendText = 11;
-
-cv::Scalar Bgr(Color c) { return cv::Scalar(c.b, c.g, c.r); }
-
-cv::Point Fixed(cv::Point2d p) {
-  return cv::Point(static_cast<int>(std::lround(p.x * kOne)),
-                   static_cast<int>(std::lround(p.y * kOne)));
-}
-
-int Thickness(double width_px) { return std::max(1, static_cast<int>(std::lround(width_px * S))); }
-
 bool Finite(double v) { return std::isfinite(v); }
 
-// --- text -----------------------------------------------------------------
+// Font sizes (character height, px).
+constexpr double kTickText = 10.5;
+constexpr double kLabelText = 11.5;
+constexpr double kTitleText = 12.5;
+constexpr double kFigureTitleText = 14;
+constexpr double kLegendText = 10.5;
 
-double FontScale(double cap_height_px) {
-  static const double cap_at_one = [] {
-    int baseline = 0;
-    return static_cast<double>(cv::getTextSize("H", kFont, 1.0, 1, &baseline).height);
-  }();
-  return cap_height_px * S / cap_at_one;
-}
+// PLplot's cairo devices map 72 dots to the inch; character heights are
+// given in millimetres.
+double Mm(double px) { return px * 25.4 / 72.0; }
+void TextHeight(double px) { plschr(Mm(px), 1.0); }
 
-int TextThickness(double cap_height_px, bool bold) {
-  const double t = cap_height_px * S / (bold ? 8.0 : 11.0);
-  return std::max(1, static_cast<int>(std::lround(t)));
-}
-
-struct TextBox {
-  int width = 0, height = 0, baseline = 0;
-};
-
-TextBox MeasureText(const std::string& text, double height, bool bold = false) {
-  TextBox box;
-  const cv::Size size =
-      cv::getTextSize(text, kFont, FontScale(height), TextThickness(height, bold), &box.baseline);
-  box.width = size.width;
-  box.height = size.height;
-  return box;
-}
-
-// Draws `text` so that its box is aligned to `anchor` (supersampled pixels).
-void DrawText(cv::Mat& image, const std::string& text, cv::Point2d anchor, double height,
-              Color color, Align horizontal, Align vertical, bool bold = false, bool halo = false) {
-  if (text.empty()) return;
-  const TextBox box = MeasureText(text, height, bold);
-  double x = anchor.x, y = anchor.y;
-  if (horizontal == Align::kCentre) x -= box.width / 2.0;
-  if (horizontal == Align::kEnd) x -= box.width;
-  // y is the baseline; the box spans [y - height, y].
-  if (vertical == Align::kStart) y += box.height;
-  if (vertical == Align::kCentre) y += box.height / 2.0;
-  const cv::Point origin(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
-  if (halo) {
-    cv::putText(image, text, origin, kFont, FontScale(height), cv::Scalar(255, 255, 255),
-                TextThickness(height, bold) + 3 * S, cv::LINE_AA);
+// '#' starts an escape sequence in PLplot's text.
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    out += c;
+    if (c == '#') out += '#';
   }
-  cv::putText(image, text, origin, kFont, FontScale(height), Bgr(color), TextThickness(height, bold),
-              cv::LINE_AA);
+  return out;
 }
 
-// Text turned 90 degrees counter-clockwise, centred on `centre`.
-void DrawVerticalText(cv::Mat& image, const std::string& text, cv::Point2d centre, double height,
-                      Color color) {
-  if (text.empty()) return;
-  const TextBox box = MeasureText(text, height);
-  const int pad = 2 * S;
-  cv::Mat mask(box.height + box.baseline + 2 * pad, box.width + 2 * pad, CV_8UC1, cv::Scalar(0));
-  cv::putText(mask, text, cv::Point(pad, pad + box.height), kFont, FontScale(height),
-              cv::Scalar(255), TextThickness(height, false), cv::LINE_AA);
-  cv::Mat turned;
-  cv::rotate(mask, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
-  const int x0 = static_cast<int>(std::lround(centre.x - turned.cols / 2.0));
-  const int y0 = static_cast<int>(std::lround(centre.y - turned.rows / 2.0));
-  for (int r = 0; r < turned.rows; ++r) {
-    const int y = y0 + r;
-    if (y < 0 || y >= image.rows) continue;
-    for (int c = 0; c < turned.cols; ++c) {
-      const int x = x0 + c;
-      if (x < 0 || x >= image.cols) continue;
-      const double a = turned.at<std::uint8_t>(r, c) / 255.0;
-      if (a == 0) continue;
-      cv::Vec3b& px = image.at<cv::Vec3b>(y, x);
-      px[0] = static_cast<std::uint8_t>(px[0] * (1 - a) + color.b * a);
-      px[1] = static_cast<std::uint8_t>(px[1] * (1 - a) + color.g * a);
-      px[2] = static_cast<std::uint8_t>(px[2] * (1 - a) + color.r * a);
-    }
-  }
+// Colour-map 0 slots: 0 the background, 1 the colour being drawn with, 2
+// black, 3 grey, from 4 the legend's entries.
+constexpr int kDrawSlot = 1, kBlackSlot = 2, kGreySlot = 3, kFirstLegendSlot = 4, kSlots = 160;
+
+void UseColour(Color c, double alpha = 1.0) {
+  plscol0a(kDrawSlot, c.r, c.g, c.b, std::clamp(alpha, 0.0, 1.0));
+  plcol0(kDrawSlot);
 }
 
-// --- strokes and markers --------------------------------------------------
-
-// The visible pieces of a polyline for a dash pattern (lengths in
-// supersampled px).
-std::vector<std::vector<cv::Point2d>> DashPieces(const std::vector<cv::Point2d>& points, Dash dash,
-                                                 double width) {
-  if (dash == Dash::kSolid || points.size() < 2) return {points};
-  const double w = std::max(1.0, width) * S;
-  const double on = dash == Dash::kDashed ? 4.0 * w + 3 * S : 0.01;
-  const double off = dash == Dash::kDashed ? 2.5 * w + 2 * S : 2.2 * w + S;
-  std::vector<std::vector<cv::Point2d>> pieces;
-  bool drawing = true;
-  double left = on;
-  std::vector<cv::Point2d> current{points[0]};
-  for (std::size_t i = 1; i < points.size(); ++i) {
-    cv::Point2d a = points[i - 1];
-    const cv::Point2d b = points[i];
-    double length = std::hypot(b.x - a.x, b.y - a.y);
-    while (length > left) {
-      const double t = left / length;
-      const cv::Point2d cut = a + (b - a) * t;
-      if (drawing) {
-        current.push_back(cut);
-        pieces.push_back(current);
-        current.clear();
-      } else {
-        current = {cut};
-      }
-      drawing = !drawing;
-      length -= left;
-      a = cut;
-      left = drawing ? on : off;
-    }
-    left -= length;
-    if (drawing) current.push_back(b);
-  }
-  if (drawing && current.size() >= 2) pieces.push_back(current);
-  return pieces;
-}
-
-void StrokePolyline(cv::Mat& image, const std::vector<cv::Point2d>& points, const Style& style) {
-  if (style.line_width <= 0 || points.size() < 2) return;
-  const int thickness = Thickness(style.line_width);
-  for (const auto& piece : DashPieces(points, style.dash, style.line_width)) {
-    if (piece.size() < 2) continue;
-    std::vector<cv::Point> fixed;
-    fixed.reserve(piece.size());
-    for (const auto& p : piece) fixed.push_back(Fixed(p));
-    cv::polylines(image, fixed, false, Bgr(style.color), thickness, cv::LINE_AA, kShift);
-  }
-}
-
-std::vector<cv::Point2d> MarkerOutline(Marker marker, cv::Point2d c, double r) {
-  switch (marker) {
-    case Marker::kSquare: {
-      const double h = r * 0.88;
-      return {{c.x - h, c.y - h}, {c.x + h, c.y - h}, {c.x + h, c.y + h}, {c.x - h, c.y + h}};
-    }
-    case Marker::kTriangle:
-      return {{c.x, c.y - 1.15 * r}, {c.x + r, c.y + 0.75 * r}, {c.x - r, c.y + 0.75 * r}};
-    case Marker::kDiamond:
-      return {{c.x, c.y - 1.2 * r}, {c.x + 0.9 * r, c.y}, {c.x, c.y + 1.2 * r}, {c.x - 0.9 * r, c.y}};
-    default:
-      return {};
-  }
-}
-
-void DrawMarker(cv::Mat& image, cv::Point2d c, const Style& style) {
-  const double r = style.marker_size * S / 2.0;
-  const cv::Scalar colour = Bgr(style.color);
-  const int edge = style.marker_edge_width > 0 ? Thickness(style.marker_edge_width) : 0;
-  switch (style.marker) {
-    case Marker::kNone:
-      return;
-    case Marker::kCircle: {
-      const int radius = static_cast<int>(std::lround(r * kOne));
-      if (style.marker_filled) {
-        cv::circle(image, Fixed(c), radius, colour, cv::FILLED, cv::LINE_AA, kShift);
-        if (edge > 0) {
-          cv::circle(image, Fixed(c), radius, Bgr(style.marker_edge), edge, cv::LINE_AA, kShift);
-        }
-      } else {
-        cv::circle(image, Fixed(c), radius, colour, Thickness(1.3), cv::LINE_AA, kShift);
-      }
-      return;
-    }
-    case Marker::kCross:
-    case Marker::kPlus: {
-      const double h = style.marker == Marker::kCross ? r * 0.8 : r;
-      const int t = Thickness(std::max(1.3, style.marker_size / 5.0));
-      if (style.marker == Marker::kCross) {
-        cv::line(image, Fixed({c.x - h, c.y - h}), Fixed({c.x + h, c.y + h}), colour, t, cv::LINE_AA, kShift);
-        cv::line(image, Fixed({c.x - h, c.y + h}), Fixed({c.x + h, c.y - h}), colour, t, cv::LINE_AA, kShift);
-      } else {
-        cv::line(image, Fixed({c.x - h, c.y}), Fixed({c.x + h, c.y}), colour, t, cv::LINE_AA, kShift);
-        cv::line(image, Fixed({c.x, c.y - h}), Fixed({c.x, c.y + h}), colour, t, cv::LINE_AA, kShift);
-      }
-      return;
-    }
-    default: {
-      std::vector<cv::Point> fixed;
-      for (const auto& p : MarkerOutline(style.marker, c, r)) fixed.push_back(Fixed(p));
-      if (style.marker_filled) {
-        cv::fillConvexPoly(image, fixed, colour, cv::LINE_AA, kShift);
-        if (edge > 0) cv::polylines(image, fixed, true, Bgr(style.marker_edge), edge, cv::LINE_AA, kShift);
-      } else {
-        cv::polylines(image, fixed, true, colour, Thickness(1.3), cv::LINE_AA, kShift);
-      }
-    }
-  }
-}
-
-// Draws with `draw` at the given opacity: the part of `image` inside `bounds`
-// (where `draw` paints) is kept and blended back.
-template <class Draw>
-void WithAlpha(cv::Mat& image, double alpha, cv::Rect bounds, Draw draw) {
-  if (alpha >= 1.0) {
-    draw(image);
-    return;
-  }
-  bounds &= cv::Rect(0, 0, image.cols, image.rows);
-  if (bounds.empty()) return;
-  const cv::Mat before = image(bounds).clone();
-  draw(image);
-  cv::Mat after = image(bounds);
-  cv::addWeighted(after, alpha, before, 1.0 - alpha, 0.0, after);
-}
-
-template <class Draw>
-void WithAlpha(cv::Mat& image, double alpha, Draw draw) {
-  WithAlpha(image, alpha, cv::Rect(0, 0, image.cols, image.rows), draw);
-}
-
-// The pixels a set of points with lines and markers of `style` may touch.
-cv::Rect Footprint(const std::vector<cv::Point2d>& points, const Style& style) {
-  if (points.empty()) return {};
-  double x0 = points[0].x, x1 = x0, y0 = points[0].y, y1 = y0;
-  for (const auto& p : points) {
-    x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
-  }
-  const double pad = (style.line_width + style.marker_size + style.marker_edge_width + 2) * S;
-  return cv::Rect(cv::Point(static_cast<int>(std::floor(x0 - pad)), static_cast<int>(std::floor(y0 - pad))),
-                  cv::Point(static_cast<int>(std::ceil(x1 + pad)), static_cast<int>(std::ceil(y1 + pad))));
-}
-
-// --- legends --------------------------------------------------------------
-
-constexpr double kLegendSample = 26;  // px of the line sample
-constexpr double kLegendRow = kLegendText + 8;
-constexpr double kLegendPad = 6;
-
-struct LegendLayout {
-  int columns = 1, rows = 0;
-  std::vector<double> column_widths;  // supersampled px
-  cv::Size size;
-};
-
-LegendLayout MeasureLegend(const std::vector<LegendEntry>& entries, int columns) {
-  LegendLayout layout;
-  layout.columns = std::max(1, std::min<int>(columns, entries.size()));
-  layout.rows = (static_cast<int>(entries.size()) + layout.columns - 1) / layout.columns;
-  layout.column_widths.assign(layout.columns, 0);
-  for (std::size_t i = 0; i < entries.size(); ++i) {
-    const int col = static_cast<int>(i) / layout.rows;
-    const double w = (kLegendSample + 6) * S + MeasureText(entries[i].label, kLegendText).width;
-    layout.column_widths[col] = std::max(layout.column_widths[col], w);
-  }
-  double width = 2 * kLegendPad * S;
-  for (double w : layout.column_widths) width += w;
-  width += (layout.columns - 1) * 14 * S;
-  layout.size = cv::Size(static_cast<int>(width),
-                         static_cast<int>((2 * kLegendPad + layout.rows * kLegendRow - 4) * S));
-  return layout;
-}
-
-void DrawLegendSample(cv::Mat& image, const LegendEntry& entry, cv::Point2d left_centre) {
-  const double w = kLegendSample * S;
-  if (entry.patch) {
-    const Color fill = Mix(kWhite, entry.style.color, std::clamp(entry.style.alpha, 0.0, 1.0));
-    const cv::Rect box(static_cast<int>(left_centre.x + 5 * S), static_cast<int>(left_centre.y - 5 * S),
-                       static_cast<int>(w - 10 * S), 10 * S);
-    cv::rectangle(image, box, Bgr(fill), cv::FILLED);
-    cv::rectangle(image, box, Bgr(Mix(fill, kBlack, 0.35)), S);
-    return;
-  }
-  Style style = entry.style;
-  style.line_width = style.line_width > 0 ? std::max(style.line_width, 1.2) : 0;
-  const cv::Rect footprint(static_cast<int>(left_centre.x - S), static_cast<int>(left_centre.y - 12 * S),
-                           static_cast<int>(w + 2 * S), 24 * S);
-  WithAlpha(image, std::max(style.alpha, 0.8), footprint, [&](cv::Mat& layer) {
-    StrokePolyline(layer, {left_centre, {left_centre.x + w, left_centre.y}}, style);
-    DrawMarker(layer, {left_centre.x + w / 2, left_centre.y}, style);
-  });
-}
-
-void DrawLegend(cv::Mat& image, const std::vector<LegendEntry>& entries,
-                const LegendLayout& layout, cv::Point top_left, bool framed) {
-  const cv::Rect box(top_left, layout.size);
-  if (framed) {
-    cv::Mat roi = image(box & cv::Rect(0, 0, image.cols, image.rows));
-    cv::Mat white(roi.size(), roi.type(), cv::Scalar(255, 255, 255));
-    cv::addWeighted(white, 0.88, roi, 0.12, 0, roi);
-    cv::rectangle(image, box, Bgr({175, 175, 175}), S);
-  }
-  double x = top_left.x + kLegendPad * S;
-  for (int col = 0; col < layout.columns; ++col) {
-    for (int row = 0; row < layout.rows; ++row) {
-      const std::size_t i = static_cast<std::size_t>(col * layout.rows + row);
-      if (i >= entries.size()) break;
-      const double y = top_left.y + (kLegendPad + row * kLegendRow + kLegendText / 2 + 1) * S;
-      DrawLegendSample(image, entries[i], {x, y});
-      DrawText(image, entries[i].label, {x + (kLegendSample + 6) * S, y}, kLegendText, kBlack,
-               Align::kStart, Align::kCentre);
-    }
-    x += layout.column_widths[col] + 14 * S;
-  }
-}
+// PLplot's line styles: 1 solid, 2 short dashes, 3 long dashes.
+int LineStyleCode(Dash dash) { return dash == Dash::kDashed ? 3 : dash == Dash::kDotted ? 2 : 1; }
 
 }  // namespace
 
@@ -414,13 +136,15 @@ std::vector<std::string> TickLabels(const std::vector<double>& ticks) {
 // --- axes -----------------------------------------------------------------
 
 struct Axes::Item {
-  enum class Kind { kPolyline, kScatter, kSegments, kPolygon, kBand, kRaster, kText } kind;
+  enum class Kind { kPolyline, kScatter, kSegments, kPolygon, kBand, kCells, kText } kind;
   std::vector<double> xs, ys;
   std::vector<Segment> segments;
   Style style;
   Color fill;
   double alpha = 1;
-  cv::Mat image;
+  std::vector<int> cells;
+  int nx = 0, ny = 0;
+  std::vector<Color> palette;
   double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
   std::string text;
   double text_height = 11;
@@ -438,6 +162,7 @@ void Axes::SetXLimits(double lo, double hi) {
   xlo_ = lo;
   xhi_ = hi;
 }
+
 void Axes::SetYLimits(double lo, double hi) {
   ylo_ = lo;
   yhi_ = hi;
@@ -445,7 +170,6 @@ void Axes::SetYLimits(double lo, double hi) {
 
 void Axes::Plot(const std::vector<double>& xs, const std::vector<double>& ys, const Style& style,
                 const std::string& label) {
-  if (xs.size() != ys.size()) throw std::logic_error("Axes::Plot: xs and ys differ in length");
   auto item = std::make_unique<Item>();
   item->kind = Item::Kind::kPolyline;
   item->xs = xs;
@@ -457,15 +181,8 @@ void Axes::Plot(const std::vector<double>& xs, const std::vector<double>& ys, co
 
 void Axes::Scatter(const std::vector<double>& xs, const std::vector<double>& ys, const Style& style,
                    const std::string& label) {
-  if (xs.size() != ys.size()) throw std::logic_error("Axes::Scatter: xs and ys differ in length");
-  auto item = std::make_unique<Item>();
-  item->kind = Item::Kind::kScatter;
-  item->xs = xs;
-  item->ys = ys;
-  item->style = style;
-  item->style.line_width = 0;
-  item->label = label;
-  items_.push_back(std::move(item));
+  Plot(xs, ys, style, label);
+  items_.back()->kind = Item::Kind::kScatter;
 }
 
 void Axes::Segments(const std::vector<Segment>& segments, const Style& style,
@@ -480,44 +197,37 @@ void Axes::Segments(const std::vector<Segment>& segments, const Style& style,
 
 void Axes::Polygon(const std::vector<double>& xs, const std::vector<double>& ys, Color fill,
                    double alpha, const Style& edge, const std::string& label) {
-  if (xs.size() != ys.size()) throw std::logic_error("Axes::Polygon: xs and ys differ in length");
-  auto item = std::make_unique<Item>();
-  item->kind = Item::Kind::kPolygon;
-  item->xs = xs;
-  item->ys = ys;
-  item->fill = fill;
-  item->alpha = alpha;
-  item->style = edge;
-  item->label = label;
-  items_.push_back(std::move(item));
+  Plot(xs, ys, edge, label);
+  items_.back()->kind = Item::Kind::kPolygon;
+  items_.back()->fill = fill;
+  items_.back()->alpha = alpha;
 }
 
 void Axes::HorizontalBand(double y0, double y1, Color fill, double alpha, const std::string& label) {
   auto item = std::make_unique<Item>();
   item->kind = Item::Kind::kBand;
-  item->y0 = std::min(y0, y1);
-  item->y1 = std::max(y0, y1);
+  item->y0 = y0;
+  item->y1 = y1;
   item->fill = fill;
   item->alpha = alpha;
+  item->style.line_width = 0;
   item->label = label;
   items_.push_back(std::move(item));
 }
 
-void Axes::Raster(const cv::Mat& image, double x0, double x1, double y0, double y1, double alpha) {
-  if (image.type() != CV_8UC3 && image.type() != CV_8UC4) {
-    throw std::logic_error("Axes::Raster: image must be 8-bit BGR or BGRA");
+void Axes::Cells(const std::vector<int>& index, int nx, int ny, const std::vector<Color>& palette,
+                 double x0, double x1, double y0, double y1, double alpha) {
+  if (nx <= 0 || ny <= 0 || static_cast<std::size_t>(nx) * ny != index.size()) {
+    throw std::invalid_argument("plot::Axes::Cells: index holds " + std::to_string(index.size()) +
+                                " cells, not " + std::to_string(nx) + " x " + std::to_string(ny));
   }
   auto item = std::make_unique<Item>();
-  item->kind = Item::Kind::kRaster;
-  if (image.type() == CV_8UC3) {
-    cv::cvtColor(image, item->image, cv::COLOR_BGR2BGRA);
-  } else {
-    item->image = image.clone();
-  }
-  item->x0 = x0;
-  item->x1 = x1;
-  item->y0 = y0;
-  item->y1 = y1;
+  item->kind = Item::Kind::kCells;
+  item->cells = index;
+  item->nx = nx;
+  item->ny = ny;
+  item->palette = palette;
+  item->x0 = x0, item->x1 = x1, item->y0 = y0, item->y1 = y1;
   item->alpha = alpha;
   items_.push_back(std::move(item));
 }
@@ -552,7 +262,7 @@ struct Range {
   bool Empty() const { return !(hi >= lo); }
 };
 
-// The data range padded by a margin; a degenerate range gets a unit width.
+// The data range padded by a margin; a degenerate range gets a width.
 void Pad(Range& r, double fraction) {
   if (r.Empty()) {
     r.lo = 0;
@@ -570,44 +280,332 @@ void Pad(Range& r, double fraction) {
   r.hi += span * fraction;
 }
 
-// Data -> supersampled pixels inside the plot area (origin at the area's
-// top-left corner).
-struct Mapping {
-  double xlo, xhi, ylo, yhi;
-  double width, height;
-  cv::Point2d operator()(double x, double y) const {
-    return {(x - xlo) / (xhi - xlo) * width, (yhi - y) / (yhi - ylo) * height};
-  }
+// A rectangle in pixels of the figure, y down from the top.
+struct PixelBox {
+  double x = 0, y = 0, width = 0, height = 0;
 };
+
+// Sets PLplot's viewport to `box` of a `width` x `height` figure.
+void Viewport(const PixelBox& box, int width, int height) {
+  plvpor(box.x / width, (box.x + box.width) / width, 1.0 - (box.y + box.height) / height,
+         1.0 - box.y / height);
+}
+
+// Tick labels with as many decimals as the step needs, thousands grouped.
+struct TickSteps {
+  double x = 0, y = 0;
+};
+
+void FormatTick(PLINT axis, PLFLT value, char* label, PLINT length, PLPointer data) {
+  const auto* steps = static_cast<const TickSteps*>(data);
+  const double step = axis == PL_X_AXIS ? steps->x : steps->y;
+  if (std::abs(value) < std::abs(step) * 1e-9) value = 0;
+  std::string text = TickLabels({value, value + (step > 0 ? step : 1)}).front();
+  if (!text.empty() && text[0] == '-') text = "\u2212" + text.substr(1);  // a true minus sign
+  std::snprintf(label, static_cast<std::size_t>(length), "%s", text.c_str());
+}
+
+std::vector<std::vector<std::pair<double, double>>> SplitAtGaps(const std::vector<double>& xs,
+                                                                const std::vector<double>& ys) {
+  std::vector<std::vector<std::pair<double, double>>> pieces(1);
+  for (std::size_t i = 0; i < xs.size() && i < ys.size(); ++i) {
+    if (Finite(xs[i]) && Finite(ys[i])) {
+      pieces.back().push_back({xs[i], ys[i]});
+    } else if (!pieces.back().empty()) {
+      pieces.emplace_back();
+    }
+  }
+  return pieces;
+}
+
+void Polyline(const std::vector<std::pair<double, double>>& points) {
+  if (points.size() < 2) return;
+  std::vector<PLFLT> x, y;
+  for (const auto& [px, py] : points) x.push_back(px), y.push_back(py);
+  plline(static_cast<PLINT>(x.size()), x.data(), y.data());
+}
+
+void Fill(const std::vector<double>& xs, const std::vector<double>& ys) {
+  if (xs.size() < 3) return;
+  plfill(static_cast<PLINT>(xs.size()), xs.data(), ys.data());
+}
+
+void SetStroke(const Style& style) {
+  plwidth(style.line_width);
+  pllsty(LineStyleCode(style.dash));
+}
+
+// A marker's outline around (0, 0), radius 1, in pixel directions (y up).
+std::vector<std::pair<double, double>> MarkerShape(Marker marker, double radius_px) {
+  std::vector<std::pair<double, double>> shape;
+  const double pi = std::acos(-1.0);
+  auto ring = [&](int corners, double phase, double scale) {
+    for (int k = 0; k < corners; ++k) {
+      const double a = phase + 2 * pi * k / corners;
+      shape.push_back({scale * std::cos(a), scale * std::sin(a)});
+    }
+  };
+  switch (marker) {
+    case Marker::kCircle: ring(radius_px < 3 ? 8 : 20, 0, 1); break;
+    case Marker::kSquare: ring(4, pi / 4, 0.92 * std::sqrt(2.0)); break;
+    case Marker::kTriangle: ring(3, pi / 2, 1.15); break;
+    case Marker::kDiamond: ring(4, 0, 1.2); break;
+    default: break;
+  }
+  for (auto& [x, y] : shape) x *= radius_px, y *= radius_px;
+  return shape;
+}
 
 }  // namespace
 
-class Renderer {
+// Draws one panel: limits, grid, items, frame, titles and its legend.
+class PanelPainter {
  public:
-  // Draws `axes` into `cell` (supersampled px) of `canvas`.
-  static void Draw(const Axes& axes, cv::Mat& canvas, cv::Rect cell);
+  PanelPainter(const Axes& axes, PixelBox plot_area, int width, int height)
+      : axes_(axes), area_(plot_area), width_(width), height_(height) {}
+
+  void Paint() {
+    FindLimits();
+    Viewport(area_, width_, height_);
+    plwind(xlo_, xhi_, ylo_, yhi_);
+    Frame(/*grid=*/true);
+    for (const auto& item : axes_.items_) Item(*item);
+    pllsty(1);
+    Frame(/*grid=*/false);
+    Titles();
+    if (!axes_.legend_hidden_) Legend();
+  }
+
+  static std::vector<LegendEntry> LegendEntries(const Axes& axes);
+  // A legend of `entries` placed by `position` (PL_POSITION_*) inside the
+  // current viewport; `columns` > 1 lays it out in rows.
+  static void DrawLegend(const std::vector<LegendEntry>& entries, int position, int columns,
+                         double sample_fraction, bool box);
 
  private:
-  static std::vector<LegendEntry> LegendEntries(const Axes& axes);
-  static void DrawItem(const Axes::Item& item, cv::Mat& area, const Mapping& map);
+  void FindLimits();
+  void Frame(bool grid);
+  void Titles();
+  void Legend();
+  void Item(const Axes::Item& item);
+  void Markers(const Axes::Item& item);
+  void CellsItem(const Axes::Item& item);
+  void TextItem(const Axes::Item& item);
+  double XPerPixel() const { return (xhi_ - xlo_) / area_.width; }
+  double YPerPixel() const { return (yhi_ - ylo_) / area_.height; }
+
+  const Axes& axes_;
+  PixelBox area_;
+  int width_, height_;
+  double xlo_ = 0, xhi_ = 1, ylo_ = 0, yhi_ = 1;
+  TickSteps steps_;
 };
 
-std::vector<LegendEntry> Renderer::LegendEntries(const Axes& axes) {
+void PanelPainter::FindLimits() {
+  Range x, y;
+  for (const auto& item : axes_.items_) {
+    for (std::size_t i = 0; i < item->xs.size() && item->kind != Axes::Item::Kind::kText; ++i) {
+      if (Finite(item->xs[i]) && Finite(item->ys[i])) x.Add(item->xs[i]), y.Add(item->ys[i]);
+    }
+    for (const auto& s : item->segments) x.Add(s.x0), x.Add(s.x1), y.Add(s.y0), y.Add(s.y1);
+    if (item->kind == Axes::Item::Kind::kCells) x.Add(item->x0), x.Add(item->x1), y.Add(item->y0), y.Add(item->y1);
+  }
+  Pad(x, 0.04);
+  Pad(y, 0.05);
+  xlo_ = Finite(axes_.xlo_) ? axes_.xlo_ : x.lo;
+  xhi_ = Finite(axes_.xhi_) ? axes_.xhi_ : x.hi;
+  ylo_ = Finite(axes_.ylo_) ? axes_.ylo_ : y.lo;
+  yhi_ = Finite(axes_.yhi_) ? axes_.yhi_ : y.hi;
+  if (axes_.equal_aspect_) {
+    // Widen the range that has more pixels per unit.
+    const double per_x = area_.width / (xhi_ - xlo_), per_y = area_.height / (yhi_ - ylo_);
+    if (per_x > per_y) {
+      const double half = area_.width / per_y / 2, mid = (xlo_ + xhi_) / 2;
+      xlo_ = mid - half, xhi_ = mid + half;
+    } else {
+      const double half = area_.height / per_x / 2, mid = (ylo_ + yhi_) / 2;
+      ylo_ = mid - half, yhi_ = mid + half;
+    }
+  }
+  auto step = [](double lo, double hi, double pixels, double spacing, bool integer) {
+    const auto ticks = NiceTicks(lo, hi, std::max(2, static_cast<int>(pixels / spacing)), integer);
+    return ticks.size() >= 2 ? ticks[1] - ticks[0] : hi - lo;
+  };
+  steps_.x = step(xlo_, xhi_, area_.width, 95, axes_.integer_x_ticks_);
+  steps_.y = step(ylo_, yhi_, area_.height, 55, false);
+}
+
+void PanelPainter::Frame(bool grid) {
+  const bool categorical = !axes_.y_tick_positions_.empty();
+  if (grid) {
+    if (!axes_.grid_) return;
+    UseColour({225, 225, 225});
+    plwidth(0.7);
+    plbox("g", steps_.x, 0, categorical ? "" : "g", steps_.y, 0);
+    return;
+  }
+  plcol0(kBlackSlot);
+  plwidth(0.9);
+  TextHeight(kTickText);
+  plslabelfunc(FormatTick, &steps_);
+  const int x_minor = axes_.integer_x_ticks_ ? 1 : 0;
+  plbox("bcnsto", steps_.x, x_minor, categorical ? "bc" : "bcnstvo", steps_.y, 0);
+  plslabelfunc(nullptr, nullptr);
+  for (std::size_t i = 0; i < axes_.y_tick_positions_.size() && i < axes_.y_tick_labels_.size(); ++i) {
+    const double at = (axes_.y_tick_positions_[i] - ylo_) / (yhi_ - ylo_);
+    if (at < 0 || at > 1) continue;
+    plmtex("lv", 0.7, at, 1.0, Escape(axes_.y_tick_labels_[i]).c_str());
+  }
+}
+
+void PanelPainter::Titles() {
+  plcol0(kBlackSlot);
+  TextHeight(kLabelText);
+  if (!axes_.xlabel_.empty()) plmtex("b", 2.9, 0.5, 0.5, Escape(axes_.xlabel_).c_str());
+  const double ylabel_at = axes_.y_tick_positions_.empty() ? 4.6 : 9.0;
+  if (!axes_.ylabel_.empty()) plmtex("l", ylabel_at, 0.5, 0.5, Escape(axes_.ylabel_).c_str());
+  TextHeight(kTitleText);
+  if (!axes_.title_.empty()) plmtex("t", 0.9, 0.5, 0.5, Escape(axes_.title_).c_str());
+}
+
+void PanelPainter::Item(const Axes::Item& item) {
+  using Kind = Axes::Item::Kind;
+  const Style& style = item.style;
+  switch (item.kind) {
+    case Kind::kPolyline:
+      if (style.line_width > 0) {
+        UseColour(style.color, style.alpha);
+        SetStroke(style);
+        for (const auto& piece : SplitAtGaps(item.xs, item.ys)) Polyline(piece);
+        pllsty(1);
+      }
+      Markers(item);
+      break;
+    case Kind::kScatter: Markers(item); break;
+    case Kind::kSegments:
+      UseColour(style.color, style.alpha);
+      SetStroke(style);
+      for (const auto& s : item.segments) pljoin(s.x0, s.y0, s.x1, s.y1);
+      pllsty(1);
+      break;
+    case Kind::kPolygon: {
+      UseColour(item.fill, item.alpha);
+      Fill(item.xs, item.ys);
+      if (style.line_width > 0 && item.xs.size() >= 2) {
+        UseColour(style.color, style.alpha);
+        SetStroke(style);
+        auto ring = SplitAtGaps(item.xs, item.ys).front();
+        if (!ring.empty()) ring.push_back(ring.front());
+        Polyline(ring);
+      }
+      break;
+    }
+    case Kind::kBand: {
+      const double y0 = std::max(item.y0, ylo_), y1 = std::min(item.y1, yhi_);
+      if (y1 <= y0) break;
+      UseColour(item.fill, item.alpha);
+      Fill({xlo_, xhi_, xhi_, xlo_}, {y0, y0, y1, y1});
+      break;
+    }
+    case Kind::kCells: CellsItem(item); break;
+    case Kind::kText: TextItem(item); break;
+  }
+}
+
+void PanelPainter::Markers(const Axes::Item& item) {
+  const Style& style = item.style;
+  if (style.marker == Marker::kNone) return;
+  const double r = style.marker_size / 2, sx = XPerPixel(), sy = YPerPixel();
+  const auto shape = MarkerShape(style.marker, r);
+  for (std::size_t i = 0; i < item.xs.size() && i < item.ys.size(); ++i) {
+    const double x = item.xs[i], y = item.ys[i];
+    if (!Finite(x) || !Finite(y)) continue;
+    if (shape.empty()) {  // a cross or a plus: two strokes
+      UseColour(style.color, style.alpha);
+      plwidth(1.4);
+      if (style.marker == Marker::kCross) {
+        const double a = 0.75 * r;
+        pljoin(x - a * sx, y - a * sy, x + a * sx, y + a * sy);
+        pljoin(x - a * sx, y + a * sy, x + a * sx, y - a * sy);
+      } else {
+        pljoin(x - r * sx, y, x + r * sx, y);
+        pljoin(x, y - r * sy, x, y + r * sy);
+      }
+      continue;
+    }
+    std::vector<double> xs, ys;
+    for (const auto& [dx, dy] : shape) xs.push_back(x + dx * sx), ys.push_back(y + dy * sy);
+    if (style.marker_filled) {
+      UseColour(style.color, style.alpha);
+      Fill(xs, ys);
+    }
+    const bool edge = !style.marker_filled || style.marker_edge_width > 0;
+    if (!edge) continue;
+    UseColour(style.marker_filled ? style.marker_edge : style.color, style.alpha);
+    plwidth(style.marker_filled ? style.marker_edge_width : 1.4);
+    xs.push_back(xs.front());
+    ys.push_back(ys.front());
+    plline(static_cast<PLINT>(xs.size()), xs.data(), ys.data());
+  }
+}
+
+void PanelPainter::CellsItem(const Axes::Item& item) {
+  const double cw = (item.x1 - item.x0) / item.nx, ch = (item.y1 - item.y0) / item.ny;
+  // Opaque runs overlap their neighbours by a fraction of a pixel, which
+  // hides the anti-aliasing seam between adjacent rectangles.
+  const double ox = item.alpha >= 1 ? 0.4 * XPerPixel() : 0, oy = item.alpha >= 1 ? 0.4 * YPerPixel() : 0;
+  std::map<int, std::vector<std::array<double, 4>>> runs;  // colour -> x0, x1, y0, y1
+  for (int iy = 0; iy < item.ny; ++iy) {
+    for (int ix = 0; ix < item.nx;) {
+      const int colour = item.cells[static_cast<std::size_t>(iy) * item.nx + ix];
+      int end = ix + 1;
+      while (end < item.nx && item.cells[static_cast<std::size_t>(iy) * item.nx + end] == colour) ++end;
+      if (colour >= 0 && colour < static_cast<int>(item.palette.size())) {
+        runs[colour].push_back({item.x0 + ix * cw, item.x0 + end * cw + ox, item.y0 + iy * ch,
+                                item.y0 + (iy + 1) * ch + oy});
+      }
+      ix = end;
+    }
+  }
+  for (const auto& [colour, rects] : runs) {
+    UseColour(item.palette[colour], item.alpha);
+    for (const auto& r : rects) Fill({r[0], r[1], r[1], r[0]}, {r[2], r[2], r[3], r[3]});
+  }
+}
+
+void PanelPainter::TextItem(const Axes::Item& item) {
+  if (item.text.empty()) return;
+  const double just = item.horizontal == Align::kStart ? 0 : item.horizontal == Align::kEnd ? 1 : 0.5;
+  // PLplot's reference point is half a capital's height above the
+  // baseline; shift it for the other vertical alignments.
+  const double shift = item.vertical == Align::kStart ? -0.5 : item.vertical == Align::kEnd ? 0.5 : 0;
+  const double x = item.xs[0], y = item.ys[0] + shift * item.text_height * YPerPixel();
+  if (item.halo) {
+    const double w = 0.62 * item.text_height * static_cast<double>(item.text.size()) + 4, h = item.text_height * 1.5;
+    const double left = x - just * w * XPerPixel();
+    UseColour(kWhite, 0.8);
+    Fill({left, left + w * XPerPixel(), left + w * XPerPixel(), left},
+         {y - h / 2 * YPerPixel(), y - h / 2 * YPerPixel(), y + h / 2 * YPerPixel(), y + h / 2 * YPerPixel()});
+  }
+  UseColour(item.style.color);
+  TextHeight(item.text_height);
+  plptex(x, y, 1, 0, just, Escape(item.text).c_str());
+}
+
+std::vector<LegendEntry> PanelPainter::LegendEntries(const Axes& axes) {
   std::vector<LegendEntry> entries;
   auto seen = [&entries](const std::string& label) {
-    return std::any_of(entries.begin(), entries.end(),
-                       [&](const LegendEntry& e) { return e.label == label; });
+    return std::any_of(entries.begin(), entries.end(), [&](const LegendEntry& e) { return e.label == label; });
   };
   for (const auto& item : axes.items_) {
     if (item->label.empty() || seen(item->label)) continue;
-    LegendEntry entry;
-    entry.label = item->label;
-    entry.style = item->style;
+    LegendEntry entry{item->label, item->style};
     if (item->kind == Axes::Item::Kind::kPolygon || item->kind == Axes::Item::Kind::kBand) {
       entry.patch = true;
       entry.style.color = item->fill;
       entry.style.alpha = item->alpha;
     }
+    if (item->kind == Axes::Item::Kind::kScatter) entry.style.line_width = 0;
     entries.push_back(entry);
   }
   for (const auto& e : axes.extra_legend_) {
@@ -616,387 +614,227 @@ std::vector<LegendEntry> Renderer::LegendEntries(const Axes& axes) {
   return entries;
 }
 
-void Renderer::DrawItem(const Axes::Item& item, cv::Mat& area, const Mapping& map) {
-  using Kind = Axes::Item::Kind;
-  switch (item.kind) {
-    case Kind::kPolyline:
-    case Kind::kScatter: {
-      std::vector<cv::Point2d> mapped;
-      mapped.reserve(item.xs.size());
-      for (std::size_t i = 0; i < item.xs.size(); ++i) {
-        mapped.push_back(Finite(item.xs[i]) && Finite(item.ys[i])
-                             ? map(item.xs[i], item.ys[i])
-                             : cv::Point2d(std::nan(""), std::nan("")));
-      }
-      std::vector<cv::Point2d> finite;
-      for (const auto& p : mapped) {
-        if (Finite(p.x)) finite.push_back(p);
-      }
-      WithAlpha(area, item.style.alpha, Footprint(finite, item.style), [&](cv::Mat& layer) {
-        std::vector<cv::Point2d> run;
-        auto flush = [&] {
-          StrokePolyline(layer, run, item.style);
-          run.clear();
-        };
-        for (const auto& p : mapped) {
-          if (!Finite(p.x)) {
-            flush();
-            continue;
-          }
-          run.push_back(p);
-        }
-        flush();
-        if (item.style.marker != Marker::kNone) {
-          for (const auto& p : finite) DrawMarker(layer, p, item.style);
-        }
-      });
-      return;
-    }
-    case Kind::kSegments: {
-      std::vector<cv::Point2d> ends;
-      ends.reserve(2 * item.segments.size());
-      for (const Segment& s : item.segments) {
-        ends.push_back(map(s.x0, s.y0));
-        ends.push_back(map(s.x1, s.y1));
-      }
-      WithAlpha(area, item.style.alpha, Footprint(ends, item.style), [&](cv::Mat& layer) {
-        for (std::size_t i = 0; i + 1 < ends.size(); i += 2) {
-          StrokePolyline(layer, {ends[i], ends[i + 1]}, item.style);
-        }
-      });
-      return;
-    }
-    case Kind::kPolygon: {
-      std::vector<cv::Point2d> outline;
-      for (std::size_t i = 0; i < item.xs.size(); ++i) outline.push_back(map(item.xs[i], item.ys[i]));
-      if (outline.size() < 3) return;
-      std::vector<cv::Point> fixed;
-      for (const auto& p : outline) fixed.push_back(Fixed(p));
-      WithAlpha(area, item.alpha, Footprint(outline, Style{}), [&](cv::Mat& layer) {
-        cv::fillPoly(layer, std::vector<std::vector<cv::Point>>{fixed}, Bgr(item.fill), cv::LINE_AA,
-                     kShift);
-      });
-      if (item.style.line_width > 0) {
-        outline.push_back(outline.front());
-        WithAlpha(area, item.style.alpha, Footprint(outline, item.style),
-                  [&](cv::Mat& layer) { StrokePolyline(layer, outline, item.style); });
-      }
-      return;
-    }
-    case Kind::kBand: {
-      const double top = std::clamp(map(0, item.y1).y, -1.0, area.rows + 1.0);
-      const double bottom = std::clamp(map(0, item.y0).y, -1.0, area.rows + 1.0);
-      if (bottom - top <= 0) return;
-      WithAlpha(area, item.alpha, [&](cv::Mat& layer) {
-        cv::rectangle(layer, Fixed({-1, top}), Fixed({area.cols + 1.0, bottom}), Bgr(item.fill),
-                      cv::FILLED, cv::LINE_AA, kShift);
-      });
-      return;
-    }
-    case Kind::kRaster: {
-      // Image pixel (c, r) -> area pixel, row 0 at y1; only the part of the
-      // area the image covers is warped and blended.
-      const cv::Point2d tl = map(item.x0, item.y1);
-      const cv::Point2d br = map(item.x1, item.y0);
-      const cv::Rect covered =
-          cv::Rect(cv::Point(static_cast<int>(std::floor(tl.x)), static_cast<int>(std::floor(tl.y))),
-                   cv::Point(static_cast<int>(std::ceil(br.x)), static_cast<int>(std::ceil(br.y)))) &
-          cv::Rect(0, 0, area.cols, area.rows);
-      if (covered.empty()) return;
-      const double sx = (br.x - tl.x) / item.image.cols;
-      const double sy = (br.y - tl.y) / item.image.rows;
-      cv::Mat transform =
-          (cv::Mat_<double>(2, 3) << sx, 0, tl.x - covered.x, 0, sy, tl.y - covered.y);
-      cv::Mat warped;
-      cv::warpAffine(item.image, warped, transform, covered.size(), cv::INTER_NEAREST,
-                     cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0, 0));
-      cv::Mat target = area(covered);
-      const int opacity = static_cast<int>(std::lround(std::clamp(item.alpha, 0.0, 1.0) * 256));
-      for (int r = 0; r < target.rows; ++r) {
-        const cv::Vec4b* src = warped.ptr<cv::Vec4b>(r);
-        cv::Vec3b* dst = target.ptr<cv::Vec3b>(r);
-        for (int c = 0; c < target.cols; ++c) {
-          const int a = src[c][3] * opacity / 255;  // 0..256
-          if (a == 0) continue;
-          for (int k = 0; k < 3; ++k) {
-            dst[c][k] = static_cast<std::uint8_t>((dst[c][k] * (256 - a) + src[c][k] * a) >> 8);
-          }
-        }
-      }
-      return;
-    }
-    case Kind::kText:
-      DrawText(area, item.text, map(item.xs[0], item.ys[0]), item.text_height, item.style.color,
-               item.horizontal, item.vertical, false, item.halo);
-      return;
+namespace {
+
+// The glyph PLplot's legend draws for a marker (DejaVu Sans has them all).
+const char* MarkerGlyph(Marker marker, bool filled) {
+  switch (marker) {
+    case Marker::kCircle: return filled ? "\u25CF" : "\u25CB";
+    case Marker::kSquare: return filled ? "\u25A0" : "\u25A1";
+    case Marker::kTriangle: return filled ? "\u25B2" : "\u25B3";
+    case Marker::kDiamond: return filled ? "\u25C6" : "\u25C7";
+    case Marker::kCross: return "\u2715";
+    case Marker::kPlus: return "+";
+    case Marker::kNone: return "";
   }
+  return "";
 }
 
-void Renderer::Draw(const Axes& axes, cv::Mat& canvas, cv::Rect cell) {
-  using Kind = Axes::Item::Kind;
-  if (axes.hidden_) return;
-  // Data ranges.
-  Range xr, yr;
-  for (const auto& item : axes.items_) {
-    switch (item->kind) {
-      case Kind::kPolyline:
-      case Kind::kScatter:
-      case Kind::kPolygon:
-        for (double x : item->xs) xr.Add(x);
-        for (double y : item->ys) yr.Add(y);
-        break;
-      case Kind::kSegments:
-        for (const auto& s : item->segments) {
-          xr.Add(s.x0), xr.Add(s.x1), yr.Add(s.y0), yr.Add(s.y1);
-        }
-        break;
-      case Kind::kBand:
-        yr.Add(item->y0), yr.Add(item->y1);
-        break;
-      case Kind::kRaster:
-        xr.Add(item->x0), xr.Add(item->x1), yr.Add(item->y0), yr.Add(item->y1);
-        break;
-      case Kind::kText:
-        break;
-    }
-  }
-  Pad(xr, 0.04);
-  Pad(yr, 0.05);
-  if (Finite(axes.xlo_)) xr.lo = axes.xlo_;
-  if (Finite(axes.xhi_)) xr.hi = axes.xhi_;
-  if (Finite(axes.ylo_)) yr.lo = axes.ylo_;
-  if (Finite(axes.yhi_)) yr.hi = axes.yhi_;
-  if (!(xr.hi > xr.lo)) xr.hi = xr.lo + 1;
-  if (!(yr.hi > yr.lo)) yr.hi = yr.lo + 1;
+}  // namespace
 
-  const std::vector<LegendEntry> legend = axes.legend_hidden_ ? std::vector<LegendEntry>{}
-                                                              : LegendEntries(axes);
-  const LegendLayout legend_layout = MeasureLegend(legend, axes.legend_columns_);
-  const bool legend_outside = !legend.empty() && axes.legend_place_ == LegendPlace::kOutsideRight;
-
-  // Margins around the plot area, supersampled px.
-  const TextBox tick_box = MeasureText("0", kTickText);
-  const int top = (axes.title_.empty() ? 10 : static_cast<int>(kTitleText + 16)) * S;
-  const int bottom = static_cast<int>((5 + 5 + kTickText + 6 +
-                                       (axes.xlabel_.empty() ? 0 : kLabelText + 8) + 6) * S);
-  const int right = 18 * S + (legend_outside ? legend_layout.size.width + 10 * S : 0);
-  int left = 0;
-  cv::Rect plot;
-  Range xv = xr, yv = yr;
-  std::vector<double> xticks, yticks;
-  std::vector<std::string> xlabels, ylabels;
-  for (int pass = 0; pass < 2; ++pass) {
-    int widest = 0;
-    for (const auto& l : ylabels) widest = std::max(widest, MeasureText(l, kTickText).width);
-    if (pass == 0) widest = MeasureText("0.00", kTickText).width;
-    if (pass == 0 && !axes.y_tick_labels_.empty()) {
-      for (const auto& l : axes.y_tick_labels_) widest = std::max(widest, MeasureText(l, kTickText).width);
+void PanelPainter::DrawLegend(const std::vector<LegendEntry>& given, int position, int columns,
+                              double sample_fraction, bool box) {
+  const std::size_t n = std::min<std::size_t>(given.size(), kSlots - kFirstLegendSlot);
+  if (n == 0) return;
+  std::vector<PLINT> opt(n), colour(n), text_colour(n, kBlackSlot), patterns(n, 0), styles(n, 1), numbers(n, 1);
+  std::vector<PLFLT> box_scale(n, 0.8), box_width(n, 0.5), widths(n, 1), symbol_scale(n, 1);
+  std::vector<std::string> texts(n), symbols(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const LegendEntry& e = given[i];
+    const int slot = kFirstLegendSlot + static_cast<int>(i);
+    colour[i] = slot;
+    plscol0a(slot, e.style.color.r, e.style.color.g, e.style.color.b, std::clamp(e.style.alpha, 0.15, 1.0));
+    texts[i] = Escape(e.label);
+    if (e.patch) {
+      opt[i] = PL_LEGEND_COLOR_BOX;
+      continue;
     }
-    left = static_cast<int>(8 * S + (axes.ylabel_.empty() ? 0 : (kLabelText + 10) * S) + widest +
-                            (5 + 5) * S);
-    plot = cv::Rect(cell.x + left, cell.y + top, std::max(10, cell.width - left - right),
-                    std::max(10, cell.height - top - bottom));
-    xv = xr;
-    yv = yr;
-    if (axes.equal_aspect_) {
-      const double scale = std::min(plot.width / (xr.hi - xr.lo), plot.height / (yr.hi - yr.lo));
-      const double xc = (xr.lo + xr.hi) / 2, yc = (yr.lo + yr.hi) / 2;
-      const double xs = plot.width / scale / 2, ys = plot.height / scale / 2;
-      xv.lo = xc - xs, xv.hi = xc + xs, yv.lo = yc - ys, yv.hi = yc + ys;
+    opt[i] = 0;
+    if (e.style.line_width > 0) {
+      opt[i] |= PL_LEGEND_LINE;
+      widths[i] = e.style.line_width;
+      styles[i] = LineStyleCode(e.style.dash);
     }
-    const int xtarget = std::clamp(plot.width / (80 * S), 3, 10);
-    const int ytarget = std::clamp(plot.height / (55 * S), 3, 10);
-    xticks = NiceTicks(xv.lo, xv.hi, xtarget, axes.integer_x_ticks_);
-    xlabels = TickLabels(xticks);
-    if (axes.y_tick_positions_.empty()) {
-      yticks = NiceTicks(yv.lo, yv.hi, ytarget);
-      ylabels = TickLabels(yticks);
-    } else {
-      yticks = axes.y_tick_positions_;
-      ylabels = axes.y_tick_labels_;
-      ylabels.resize(yticks.size());
-    }
-  }
-  const Mapping map{xv.lo, xv.hi, yv.lo, yv.hi, static_cast<double>(plot.width),
-                    static_cast<double>(plot.height)};
-  cv::Mat area = canvas(plot);
-
-  const Color grid{232, 232, 232};
-  if (axes.grid_) {
-    for (double t : xticks) {
-      const double x = map(t, 0).x;
-      cv::line(area, Fixed({x, 0}), Fixed({x, static_cast<double>(plot.height)}), Bgr(grid), S,
-               cv::LINE_AA, kShift);
-    }
-    for (double t : yticks) {
-      const double y = map(0, t).y;
-      cv::line(area, Fixed({0, y}), Fixed({static_cast<double>(plot.width), y}), Bgr(grid), S,
-               cv::LINE_AA, kShift);
-    }
-  }
-  for (const auto& item : axes.items_) DrawItem(*item, area, map);
-
-  // Frame, ticks and tick labels.
-  const Color ink{40, 40, 40};
-  cv::rectangle(canvas, plot, Bgr({90, 90, 90}), S);
-  for (std::size_t i = 0; i < xticks.size(); ++i) {
-    const double x = plot.x + map(xticks[i], 0).x;
-    const double y = plot.y + plot.height;
-    cv::line(canvas, Fixed({x, y}), Fixed({x, y + 5 * S}), Bgr(ink), S, cv::LINE_AA, kShift);
-    DrawText(canvas, xlabels[i], {x, y + 10 * S}, kTickText, ink, Align::kCentre, Align::kStart);
-  }
-  for (std::size_t i = 0; i < yticks.size(); ++i) {
-    const double x = plot.x;
-    const double y = plot.y + map(0, yticks[i]).y;
-    cv::line(canvas, Fixed({x - 5 * S, y}), Fixed({x, y}), Bgr(ink), S, cv::LINE_AA, kShift);
-    DrawText(canvas, ylabels[i], {x - 9 * S, y}, kTickText, ink, Align::kEnd, Align::kCentre);
-  }
-  if (!axes.xlabel_.empty()) {
-    DrawText(canvas, axes.xlabel_,
-             {plot.x + plot.width / 2.0, plot.y + plot.height + (10 + kTickText + 8) * S + tick_box.baseline},
-             kLabelText, kBlack, Align::kCentre, Align::kStart);
-  }
-  if (!axes.ylabel_.empty()) {
-    DrawVerticalText(canvas, axes.ylabel_, {cell.x + (8 + kLabelText / 2 + 1) * S, plot.y + plot.height / 2.0},
-                     kLabelText, kBlack);
-  }
-  if (!axes.title_.empty()) {
-    DrawText(canvas, axes.title_, {plot.x + plot.width / 2.0, cell.y + 8.0 * S}, kTitleText, kBlack,
-             Align::kCentre, Align::kStart, true);
-  }
-
-  if (legend.empty()) return;
-  const cv::Size ls = legend_layout.size;
-  const int inset = 8 * S;
-  if (legend_outside) {
-    DrawLegend(canvas, legend, legend_layout, {plot.x + plot.width + 10 * S, plot.y}, false);
-    return;
-  }
-  std::vector<std::pair<LegendPlace, cv::Point>> corners = {
-      {LegendPlace::kUpperRight, {plot.width - inset - ls.width, inset}},
-      {LegendPlace::kUpperLeft, {inset, inset}},
-      {LegendPlace::kLowerRight, {plot.width - inset - ls.width, plot.height - inset - ls.height}},
-      {LegendPlace::kLowerLeft, {inset, plot.height - inset - ls.height}}};
-  cv::Point chosen = corners[0].second;
-  if (axes.legend_place_ == LegendPlace::kBest) {
-    // The corner that hides the fewest drawn points.
-    long best = -1;
-    for (const auto& [place, corner] : corners) {
-      const cv::Rect box(corner, ls);
-      long covered = 0;
-      for (const auto& item : axes.items_) {
-        if (item->kind == Kind::kSegments) {
-          for (const auto& s : item->segments) {
-            covered += box.contains(map((s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2)) ? 1 : 0;
-          }
-        }
-        if (item->kind == Kind::kRaster) {
-          // A raster counts by its footprint, in units of about one point.
-          const cv::Point2d a = map(item->x0, item->y1), b = map(item->x1, item->y0);
-          const cv::Rect2d footprint(a, b);
-          covered += static_cast<long>((footprint & cv::Rect2d(box)).area() / (64.0 * S * S));
-        }
-        if (item->kind != Kind::kPolyline && item->kind != Kind::kScatter &&
-            item->kind != Kind::kPolygon) {
-          continue;
-        }
-        for (std::size_t i = 0; i < item->xs.size(); ++i) {
-          covered += box.contains(map(item->xs[i], item->ys[i])) ? 4 : 0;
-        }
-      }
-      if (best < 0 || covered < best) {
-        best = covered;
-        chosen = corner;
+    if (e.style.marker != Marker::kNone) {
+      opt[i] |= PL_LEGEND_SYMBOL;
+      symbols[i] = MarkerGlyph(e.style.marker, e.style.marker_filled);
+      symbol_scale[i] = std::clamp(e.style.marker_size / 9.0, 0.5, 1.6);
+      // A filled marker with an edge in a light colour (white) reads as its edge.
+      if (e.style.marker_filled && e.style.color.r > 240 && e.style.color.g > 240 && e.style.color.b > 240) {
+        symbols[i] = MarkerGlyph(e.style.marker, false);
+        plscol0a(slot, e.style.marker_edge.r, e.style.marker_edge.g, e.style.marker_edge.b, 1.0);
       }
     }
-  } else {
-    for (const auto& [place, corner] : corners) {
-      if (place == axes.legend_place_) chosen = corner;
-    }
+    if (opt[i] == 0) opt[i] = PL_LEGEND_NONE;
   }
-  DrawLegend(canvas, legend, legend_layout, chosen + plot.tl(), true);
+  std::vector<const char*> text_ptr, symbol_ptr;
+  for (std::size_t i = 0; i < n; ++i) text_ptr.push_back(texts[i].c_str()), symbol_ptr.push_back(symbols[i].c_str());
+  const int cols = std::clamp(columns, 1, static_cast<int>(n));
+  const int rows = (static_cast<int>(n) + cols - 1) / cols;
+  plscol0a(kGreySlot, 170, 170, 170, 1.0);
+  PLFLT legend_width = 0, legend_height = 0;
+  TextHeight(kLegendText);
+  pllegend(&legend_width, &legend_height,
+           PL_LEGEND_BACKGROUND | (box ? PL_LEGEND_BOUNDING_BOX : 0) | (cols > 1 ? PL_LEGEND_ROW_MAJOR : 0),
+           position, 0.015, 0.015, sample_fraction, 0, kGreySlot, 1, rows, cols, static_cast<PLINT>(n),
+           opt.data(), 0.8, 1.0, 1.9, 0.0, text_colour.data(), text_ptr.data(), colour.data(), patterns.data(),
+           box_scale.data(), box_width.data(), colour.data(), styles.data(), widths.data(), colour.data(),
+           symbol_scale.data(), numbers.data(), symbol_ptr.data());
 }
 
-// --- figure ---------------------------------------------------------------
+void PanelPainter::Legend() {
+  const std::vector<LegendEntry> entries = LegendEntries(axes_);
+  if (entries.empty()) return;
+  int corner = PL_POSITION_TOP | PL_POSITION_RIGHT;
+  switch (axes_.legend_place_) {
+    case LegendPlace::kUpperLeft: corner = PL_POSITION_TOP | PL_POSITION_LEFT; break;
+    case LegendPlace::kLowerLeft: corner = PL_POSITION_BOTTOM | PL_POSITION_LEFT; break;
+    case LegendPlace::kLowerRight: corner = PL_POSITION_BOTTOM | PL_POSITION_RIGHT; break;
+    case LegendPlace::kUpperRight: break;
+    case LegendPlace::kBelow: return;  // drawn by the figure
+    case LegendPlace::kBest: {
+      // The corner quarter of the panel with the fewest data points.
+      int counts[4] = {0, 0, 0, 0};
+      const int corners[4] = {PL_POSITION_TOP | PL_POSITION_RIGHT, PL_POSITION_TOP | PL_POSITION_LEFT,
+                              PL_POSITION_BOTTOM | PL_POSITION_RIGHT, PL_POSITION_BOTTOM | PL_POSITION_LEFT};
+      for (const auto& item : axes_.items_) {
+        for (std::size_t i = 0; i < item->xs.size() && i < item->ys.size(); ++i) {
+          const double u = (item->xs[i] - xlo_) / (xhi_ - xlo_), v = (item->ys[i] - ylo_) / (yhi_ - ylo_);
+          if (!(u >= 0 && u <= 1 && v >= 0 && v <= 1)) continue;
+          if (u > 0.55 && v > 0.55) ++counts[0];
+          if (u < 0.45 && v > 0.55) ++counts[1];
+          if (u > 0.55 && v < 0.45) ++counts[2];
+          if (u < 0.45 && v < 0.45) ++counts[3];
+        }
+      }
+      corner = corners[std::min_element(counts, counts + 4) - counts];
+      break;
+    }
+  }
+  const int position = PL_POSITION_INSIDE | PL_POSITION_VIEWPORT | corner;
+  DrawLegend(entries, position, axes_.legend_columns_, 32.0 / area_.width, true);
+}
+
+// --- figures --------------------------------------------------------------
 
 Figure::Figure(int width, int height, int rows, int cols)
-    : width_(width), height_(height), rows_(rows), cols_(cols) {
-  if (rows < 1 || cols < 1 || width < 50 || height < 50) {
-    throw std::logic_error("Figure: bad size or panel grid");
-  }
-  axes_.resize(static_cast<std::size_t>(rows * cols));
+    : width_(width), height_(height), rows_(std::max(1, rows)), cols_(std::max(1, cols)) {
+  axes_.resize(static_cast<std::size_t>(rows_) * cols_);
 }
 
 Axes& Figure::At(int row, int col) {
   if (row < 0 || row >= rows_ || col < 0 || col >= cols_) {
-    throw std::logic_error("Figure::At: no such panel");
+    throw std::out_of_range("plot::Figure::At(" + std::to_string(row) + ", " + std::to_string(col) + ")");
   }
-  return axes_[static_cast<std::size_t>(row * cols_ + col)];
+  return axes_[static_cast<std::size_t>(row) * cols_ + col];
 }
 
-cv::Mat Figure::Render() const {
-  cv::Mat canvas(height_ * S, width_ * S, CV_8UC3, cv::Scalar(255, 255, 255));
-  int top = 0;
+namespace {
+
+constexpr double kTitleBand = 34, kLegendRow = 19, kLegendColumn = 250;
+constexpr double kPanelLeft = 72, kPanelRight = 16, kPanelTop = 30, kPanelBottom = 48;
+
+int LegendColumns(int width, std::size_t entries) {
+  return std::clamp(static_cast<int>((width - 40) / kLegendColumn), 1, std::max<int>(1, static_cast<int>(entries)));
+}
+
+}  // namespace
+
+void Figure::Draw() const {
+  pladv(0);
+  const double top = title_.empty() ? 6 : kTitleBand;
+  std::vector<LegendEntry> below = shared_legend_;
+  for (const Axes& ax : axes_) {
+    if (ax.hidden_ || ax.legend_hidden_ || ax.legend_place_ != LegendPlace::kBelow) continue;
+    for (const LegendEntry& e : PanelPainter::LegendEntries(ax)) below.push_back(e);
+  }
+  const int legend_cols = LegendColumns(width_, below.size());
+  const int legend_rows = below.empty() ? 0 : (static_cast<int>(below.size()) + legend_cols - 1) / legend_cols;
+  const double legend_band = legend_rows > 0 ? legend_rows * kLegendRow + 16 : 0;
+  const double cell_w = static_cast<double>(width_) / cols_;
+  const double cell_h = (height_ - top - legend_band) / rows_;
   if (!title_.empty()) {
-    DrawText(canvas, title_, {canvas.cols / 2.0, 10.0 * S}, kFigureTitleText, kBlack, Align::kCentre,
-             Align::kStart, true);
-    top = static_cast<int>((kFigureTitleText + 22) * S);
+    Viewport({0, 0, static_cast<double>(width_), kTitleBand}, width_, height_);
+    plcol0(kBlackSlot);
+    TextHeight(kFigureTitleText);
+    plmtex("t", -1.9, 0.5, 0.5, Escape(title_).c_str());
   }
-  int bottom = 0;
-  // The shared legend: rows of entries across the figure, centred.
-  std::vector<std::vector<std::size_t>> legend_rows;
-  if (!shared_legend_.empty()) {
-    const double available = canvas.cols - 40.0 * S;
-    double used = 0;
-    legend_rows.emplace_back();
-    for (std::size_t i = 0; i < shared_legend_.size(); ++i) {
-      const double w = (kLegendSample + 8) * S +
-                       MeasureText(shared_legend_[i].label, kLegendText).width + 18 * S;
-      if (used + w > available && !legend_rows.back().empty()) {
-        legend_rows.emplace_back();
-        used = 0;
-      }
-      legend_rows.back().push_back(i);
-      used += w;
-    }
-    bottom = static_cast<int>((legend_rows.size() * kLegendRow + 12) * S);
-  }
-  const int cell_w = canvas.cols / cols_;
-  const int cell_h = (canvas.rows - top - bottom) / rows_;
   for (int r = 0; r < rows_; ++r) {
     for (int c = 0; c < cols_; ++c) {
-      Renderer::Draw(axes_[static_cast<std::size_t>(r * cols_ + c)], canvas,
-                     cv::Rect(c * cell_w, top + r * cell_h, cell_w, cell_h));
+      const Axes& ax = axes_[static_cast<std::size_t>(r) * cols_ + c];
+      if (ax.hidden_) continue;
+      const double left = ax.y_tick_positions_.empty() ? kPanelLeft : kPanelLeft + 50;
+      const PixelBox plot{c * cell_w + left, top + r * cell_h + kPanelTop, cell_w - left - kPanelRight,
+                          cell_h - kPanelTop - kPanelBottom};
+      if (plot.width < 20 || plot.height < 20) continue;
+      PanelPainter(ax, plot, width_, height_).Paint();
     }
   }
-  double y = canvas.rows - bottom + 4.0 * S + kLegendText / 2 * S;
-  for (const auto& row : legend_rows) {
-    double width = 0;
-    std::vector<double> widths;
-    for (std::size_t i : row) {
-      widths.push_back((kLegendSample + 8) * S + MeasureText(shared_legend_[i].label, kLegendText).width);
-      width += widths.back() + (widths.size() > 1 ? 18 * S : 0);
-    }
-    double x = (canvas.cols - width) / 2;
-    for (std::size_t k = 0; k < row.size(); ++k) {
-      DrawLegendSample(canvas, shared_legend_[row[k]], {x, y});
-      DrawText(canvas, shared_legend_[row[k]].label, {x + (kLegendSample + 6) * S, y}, kLegendText,
-               kBlack, Align::kStart, Align::kCentre);
-      x += widths[k] + 18 * S;
-    }
-    y += kLegendRow * S;
+  if (legend_rows > 0) {
+    Viewport({10, height_ - legend_band, width_ - 20.0, legend_band - 6}, width_, height_);
+    PanelPainter::DrawLegend(below, PL_POSITION_INSIDE | PL_POSITION_VIEWPORT | PL_POSITION_TOP,
+                             legend_cols, 32.0 / (width_ - 20.0), false);
   }
-  cv::Mat result;
-  cv::resize(canvas, result, cv::Size(width_, height_), 0, 0, cv::INTER_AREA);
-  return result;
 }
 
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3})) {
-    throw std::runtime_error("PNG encoding failed");
+std::string NormaliseSvgIds(const std::string& svg) {
+  static const std::regex kSurface("surface[0-9]+");
+  std::map<std::string, std::string> renamed;
+  std::string out;
+  auto begin = std::sregex_iterator(svg.begin(), svg.end(), kSurface);
+  std::size_t last = 0;
+  for (auto it = begin; it != std::sregex_iterator(); ++it) {
+    const std::string id = it->str();
+    const auto at = renamed.emplace(id, "surface" + std::to_string(renamed.size() + 1)).first;
+    out.append(svg, last, static_cast<std::size_t>(it->position()) - last);
+    out += at->second;
+    last = static_cast<std::size_t>(it->position() + it->length());
   }
-  return bytes;
+  out.append(svg, last, std::string::npos);
+  return out;
+}
+
+namespace {
+
+// PLplot keeps the current stream in global state.
+std::mutex& PlplotMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+}  // namespace
+
+Figure::Rendered Figure::Render() const {
+  std::lock_guard<std::mutex> lock(PlplotMutex());
+  Rendered out;
+  out.width = width_;
+  out.height = height_;
+  for (const char* device : {"pngcairo", "svgcairo"}) {
+    char* buffer = nullptr;
+    std::size_t length = 0;
+    FILE* stream = open_memstream(&buffer, &length);
+    if (stream == nullptr) throw std::runtime_error("plot: cannot open a memory stream");
+    PLINT id = 0;
+    plmkstrm(&id);
+    plsdev(device);
+    plsfile(stream);  // closed by plend1
+    plspage(0, 0, width_, height_, 0, 0);
+    plscolbg(255, 255, 255);
+    plscmap0n(kSlots);
+    plinit();
+    plscol0a(kBlackSlot, 0, 0, 0, 1.0);
+    plscol0a(kGreySlot, 128, 128, 128, 1.0);
+    Draw();
+    plend1();
+    const std::string bytes(buffer, length);
+    std::free(buffer);
+    if (device[0] == 'p') {
+      out.png.assign(bytes.begin(), bytes.end());
+    } else {
+      out.svg = NormaliseSvgIds(bytes);
+    }
+  }
+  return out;
 }
 
 }  // namespace demoplan::plot

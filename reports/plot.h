@@ -7,16 +7,14 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 namespace demoplan::plot {
 
-// A small plotting library over OpenCV for the report's figures: axes with
-// ticks, tick labels, axis titles and legends, panels, anti-aliased lines,
-// markers, polygons and rasters. Every size is in pixels of the final image
-// (100 % zoom); the figure is drawn at kSupersample times that size and
-// reduced by area averaging, which smooths text and thin lines.
-inline constexpr int kSupersample = 2;
+// The report's figures as panels of data items, drawn by PLplot through its
+// cairo devices: one code path writes a PNG and an SVG (vector, text as
+// outlines of the system's sans font) of the same figure. PLplot draws the
+// axes, ticks and legends; this layer lays out panels, keeps one style per
+// series and makes the output reproducible byte for byte. Every size is in
+// pixels of the PNG (points of the SVG).
 
 struct Color {
   std::uint8_t r = 0, g = 0, b = 0;
@@ -49,7 +47,8 @@ Style LineStyle(Color color, double width = 1.5, Dash dash = Dash::kSolid);
 Style MarkerStyle(Color color, Marker marker, double size = 7, bool filled = true);
 
 enum class Align { kStart, kCentre, kEnd };
-enum class LegendPlace { kBest, kUpperLeft, kUpperRight, kLowerLeft, kLowerRight, kOutsideRight };
+// kBelow: in the figure's shared legend below the panels, clear of the data.
+enum class LegendPlace { kBest, kUpperLeft, kUpperRight, kLowerLeft, kLowerRight, kBelow };
 
 struct Segment {
   double x0, y0, x1, y1;
@@ -64,7 +63,7 @@ struct LegendEntry {
 };
 
 // One panel: data coordinates, the items drawn in them, and the decorations.
-class Renderer;
+class PanelPainter;
 
 class Axes {
  public:
@@ -105,9 +104,12 @@ class Axes {
   // whole panel.
   void HorizontalBand(double y0, double y1, Color fill, double alpha,
                       const std::string& label = "");
-  // An image (8-bit BGR or BGRA, row 0 at the top = y1) stretched over the
-  // data rectangle [x0, x1] x [y0, y1], nearest neighbour, with opacity.
-  void Raster(const cv::Mat& image, double x0, double x1, double y0, double y1, double alpha);
+  // A grid of nx x ny cells over the data rectangle [x0, x1] x [y0, y1],
+  // row 0 at the bottom (y0): cell (ix, iy) is painted palette[index[iy * nx
+  // + ix]], or left empty where the index is negative. Drawn as one
+  // rectangle per run of equal cells, so the SVG stays vector and small.
+  void Cells(const std::vector<int>& index, int nx, int ny, const std::vector<Color>& palette,
+             double x0, double x1, double y0, double y1, double alpha);
   // `halo`: a white outline keeps the text readable over lines and colours.
   void Text(double x, double y, const std::string& text, Color color, double height = 11,
             Align horizontal = Align::kCentre, Align vertical = Align::kCentre, bool halo = false);
@@ -122,7 +124,7 @@ class Axes {
 
  private:
   friend class Figure;
-  friend class Renderer;
+  friend class PanelPainter;
   std::string title_, xlabel_, ylabel_;
   double xlo_ = std::numeric_limits<double>::quiet_NaN(), xhi_ = xlo_, ylo_ = xlo_, yhi_ = xlo_;
   bool equal_aspect_ = false;
@@ -147,25 +149,35 @@ class Figure {
   void SetTitle(std::string title) { title_ = std::move(title); }
   void AddSharedLegendEntry(LegendEntry entry) { shared_legend_.push_back(std::move(entry)); }
 
-  // The figure at its final size, 8-bit BGR.
-  cv::Mat Render() const;
+  // The figure at its final size as PNG and SVG. Rendering holds a lock:
+  // PLplot keeps its current stream in global state.
+  struct Rendered {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> png;
+    std::string svg;
+  };
+  Rendered Render() const;
 
  private:
   int width_, height_, rows_, cols_;
   std::string title_;
   std::vector<Axes> axes_;
   std::vector<LegendEntry> shared_legend_;
+  void Draw() const;  // into PLplot's current stream
 };
 
-// PNG bytes of an 8-bit image (fast compression: the report is re-rendered on
-// every downstream change).
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image);
+using Rendered = Figure::Rendered;
 
 // Tick positions in [lo, hi] at a "nice" step (1, 2 or 5 times a power of
 // ten) giving about `target` ticks; and their labels, with as many decimals
 // as the step needs.
 std::vector<double> NiceTicks(double lo, double hi, int target, bool integer_only = false);
 std::vector<std::string> TickLabels(const std::vector<double>& ticks);
+
+// cairo numbers the groups of an SVG from a process-wide counter: renumber
+// them in order of appearance so that the same figure gives the same bytes
+// whatever was drawn before it.
+std::string NormaliseSvgIds(const std::string& svg);
 
 }  // namespace demoplan::plot
 

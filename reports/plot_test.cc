@@ -1,21 +1,19 @@
 #include "reports/plot.h"
 
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
+#include <limits>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "reports/figure_testing.h"
 
 namespace demoplan::plot {
 namespace {
 
-// Where a test may leave its picture for a person to look at.
-std::string OutputPath(const std::string& name) {
-  const char* dir = std::getenv("DEMOPLAN_FIGURE_DIR");
-  return std::string(dir != nullptr ? dir : testing::TempDir().c_str()) + "/" + name;
-}
+using testing_figures::Decode;
+using testing_figures::GlyphUses;
+using testing_figures::Save;
 
 int DarkPixels(const cv::Mat& image, cv::Rect roi) {
   cv::Mat grey;
@@ -69,18 +67,35 @@ TEST(Figure, RendersAtItsSizeWithInkInEveryPanel) {
     ax.SetYLabel("angle (rad)");
     ax.SetTitle(c == 0 ? "left" : "right");
   }
-  const cv::Mat image = figure.Render();
+  const Rendered rendered = figure.Render();
+  Save("plot_two_panels", rendered);
+  const cv::Mat image = Decode(rendered);
   ASSERT_EQ(image.cols, 900);
   ASSERT_EQ(image.rows, 420);
-  EXPECT_EQ(image.type(), CV_8UC3);
   EXPECT_GT(DarkPixels(image, cv::Rect(0, 0, 450, 420)), 500);
   EXPECT_GT(DarkPixels(image, cv::Rect(450, 0, 450, 420)), 500);
-  const auto png = EncodePng(image);
-  std::ofstream(OutputPath("plot_two_panels.png"), std::ios::binary)
-      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-  const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_COLOR);
-  ASSERT_FALSE(decoded.empty());
-  EXPECT_EQ(cv::norm(decoded, image, cv::NORM_INF), 0);
+  testing_figures::ExpectSvgOfSize(rendered);
+}
+
+TEST(Figure, RenderingTwiceGivesTheSameBytes) {
+  auto draw = [] {
+    Figure figure(500, 360);
+    figure.At(0).Cells({0, 1, -1, 0}, 2, 2, {{200, 0, 0}, {0, 200, 0}}, 0, 1, 0, 1, 1.0);
+    figure.At(0).Plot({0, 1}, {0, 1}, LineStyle(kBlack, 2), "diagonal");
+    figure.SetTitle("reproducible");
+    return figure.Render();
+  };
+  const Rendered a = draw(), b = draw();
+  EXPECT_EQ(a.png, b.png);
+  EXPECT_EQ(a.svg, b.svg);
+  // Nothing that changes from run to run: no dates, no process-wide ids.
+  EXPECT_EQ(a.svg.find("date"), std::string::npos);
+  EXPECT_EQ(a.svg.find("surface2\""), std::string::npos);
+}
+
+TEST(NormaliseSvgIds, RenumbersSurfacesInOrderOfAppearance) {
+  EXPECT_EQ(NormaliseSvgIds("<g id=\"surface17\"><use xlink:href=\"#surface9\"/></g><x href=\"#surface17\"/>"),
+            "<g id=\"surface1\"><use xlink:href=\"#surface2\"/></g><x href=\"#surface1\"/>");
 }
 
 TEST(Figure, EqualAspectKeepsACircleRound) {
@@ -94,7 +109,7 @@ TEST(Figure, EqualAspectKeepsACircleRound) {
   ax.Plot(xs, ys, LineStyle({255, 0, 0}, 2));
   ax.SetEqualAspect(true);
   ax.HideLegend();
-  const cv::Mat image = figure.Render();
+  const cv::Mat image = Decode(figure.Render());
   // The bounding box of the red ring is square.
   std::vector<cv::Mat> channels;
   cv::split(image, channels);
@@ -106,19 +121,36 @@ TEST(Figure, EqualAspectKeepsACircleRound) {
   EXPECT_GT(box.height, 200);
 }
 
-TEST(Figure, RasterAndBandsAreDrawnBeneathLines) {
+TEST(Figure, CellsAndBandsAreDrawnWhereTheirDataIs) {
   Figure figure(500, 400);
   Axes& ax = figure.At(0);
-  cv::Mat cells(4, 4, CV_8UC3, cv::Scalar(0, 0, 255));  // red in BGR
-  ax.Raster(cells, 0, 1, 0, 1, 1.0);
+  // Left half red, right half empty.
+  std::vector<int> index(16, -1);
+  for (int iy = 0; iy < 4; ++iy) index[iy * 4] = index[iy * 4 + 1] = 0;
+  ax.Cells(index, 4, 4, {{255, 0, 0}}, 0, 1, 0, 1, 1.0);
   ax.HorizontalBand(0.9, std::numeric_limits<double>::infinity(), {0, 0, 255}, 0.3, "limit");
   ax.SetXLimits(0, 1);
   ax.SetYLimits(0, 1);
-  const cv::Mat image = figure.Render();
-  // The middle of the panel is red.
-  const cv::Vec3b centre = image.at<cv::Vec3b>(200, 280);
-  EXPECT_GT(centre[2], 200);
-  EXPECT_LT(centre[0], 60);
+  ax.SetGrid(false);
+  ax.HideLegend();
+  const Rendered rendered = figure.Render();
+  const cv::Mat image = Decode(rendered);
+  // The plot area spans x 72..484, y 30..352 (plot::Figure's margins).
+  const cv::Vec3b left = image.at<cv::Vec3b>(200, 150), right = image.at<cv::Vec3b>(200, 400);
+  EXPECT_GT(left[2], 200);
+  EXPECT_LT(left[0], 60);
+  EXPECT_GT(right[0], 240);  // white
+  EXPECT_GT(right[2], 240);
+  // The band tints the top of the right half blue.
+  const cv::Vec3b band = image.at<cv::Vec3b>(40, 400);
+  EXPECT_GT(band[0], band[2] + 40);
+  // One rectangle per row's run of cells, at least.
+  EXPECT_GE(testing_figures::Occurrences(rendered.svg, "<path "), 4);
+}
+
+TEST(Cells, RefusesAnIndexOfTheWrongSize) {
+  Axes ax;
+  EXPECT_THROW(ax.Cells({0, 1, 2}, 2, 2, {{0, 0, 0}}, 0, 1, 0, 1, 1.0), std::invalid_argument);
 }
 
 TEST(Figure, DashedLinesLeaveGaps) {
@@ -130,24 +162,27 @@ TEST(Figure, DashedLinesLeaveGaps) {
     f->At(0).SetGrid(false);
   }
   const cv::Rect inside(120, 100, 200, 80);
-  const int a = DarkPixels(solid.Render(), inside);
-  const int b = DarkPixels(dashed.Render(), inside);
+  const int a = DarkPixels(Decode(solid.Render()), inside);
+  const int b = DarkPixels(Decode(dashed.Render()), inside);
   EXPECT_GT(a, 0);
   EXPECT_LT(b, a * 0.8);
   EXPECT_GT(b, a * 0.3);
 }
 
-TEST(Figure, SharedLegendFitsBelowThePanels) {
-  Figure figure(800, 300, 1, 3);
-  for (int c = 0; c < 3; ++c) figure.At(0, c).Plot({0, 1}, {0, 1}, LineStyle(Palette(c)));
-  for (int i = 0; i < 12; ++i) {
-    figure.AddSharedLegendEntry({"session " + std::to_string(i), LineStyle(Palette(i), 2)});
-  }
-  const cv::Mat image = figure.Render();
-  EXPECT_GT(DarkPixels(image, cv::Rect(0, 250, 800, 50)), 100);
-  const auto png = EncodePng(image);
-  std::ofstream(OutputPath("plot_shared_legend.png"), std::ios::binary)
-      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+TEST(Figure, SharedLegendFitsBelowThePanelsAndWritesEveryLetter) {
+  auto draw = [](int entries) {
+    Figure figure(800, 300, 1, 3);
+    for (int c = 0; c < 3; ++c) figure.At(0, c).Plot({0, 1}, {0, 1}, LineStyle(Palette(c)));
+    for (int i = 0; i < entries; ++i) {
+      figure.AddSharedLegendEntry({"session" + std::to_string(i % 10), LineStyle(Palette(i), 2)});
+    }
+    return figure.Render();
+  };
+  const Rendered rendered = draw(12);
+  Save("plot_shared_legend", rendered);
+  EXPECT_GT(DarkPixels(Decode(rendered), cv::Rect(0, 250, 800, 50)), 100);
+  // One more entry of 8 characters places 8 more glyphs in the SVG.
+  EXPECT_EQ(GlyphUses(draw(13).svg) - GlyphUses(rendered.svg), 8);
 }
 
 }  // namespace

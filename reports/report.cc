@@ -1,11 +1,12 @@
 #include "reports/report.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <future>
+#include <optional>
 #include <map>
 #include <set>
 
@@ -14,6 +15,7 @@
 #include "reports/plot.h"
 #include "reports/report_assessment.h"
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 namespace {
@@ -103,19 +105,6 @@ Eigen::MatrixX2d ProjectSvd(const MethodEmbedding& svd, const Eigen::MatrixXd& q
 }
 
 const std::vector<std::string> kMethods = {"svd", "isomap", "stisomap"};
-
-struct RenderedFigure {
-  std::string file;
-  std::string caption;
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> png;
-};
-
-struct FigureJob {
-  std::string file;
-  std::string caption;
-  std::function<cv::Mat()> draw;
-};
 
 std::string Short(const std::string& hash) { return hash.size() > 12 ? hash.substr(0, 12) : hash; }
 
@@ -240,14 +229,23 @@ nlohmann::json SummaryJson(const ReportInputs& in) {
   return j;
 }
 
-Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter& reporter) {
-  reporter.Progress(0.0, "preparing figures");
-  const Trajectories* traj = in.trajectories;
-  const Embeddings* emb = in.embeddings;
-  const std::vector<const Plan*> shown = ShownPlans(in.plans, options.plans_shown);
-  const std::string planning =
-      in.lift != nullptr ? in.lift->embedding : in.regions != nullptr ? in.regions->embedding : "";
-  auto r2 = [&](const std::string& method, const std::string& group = "") -> double {
+namespace {
+
+std::string Count(const nlohmann::json& j) {
+  return j.is_number() ? WithThousands(std::llround(j.get<double>())) : "-";
+}
+
+// What every figure and table of the report reads.
+struct ReportContext {
+  const ReportInputs& in;
+  const ReportOptions& options;
+  std::vector<const Plan*> shown;  // the plans the figures draw
+  std::string planning;            // the planning embedding
+
+  bool HaveEmbeddings() const { return in.trajectories != nullptr && in.embeddings != nullptr; }
+  bool HasMethod(const std::string& m) const { return HaveEmbeddings() && in.embeddings->methods.count(m) > 0; }
+  SessionPaths Paths(const std::string& m) const { return PathsIn(in.embeddings->methods.at(m), *in.trajectories); }
+  double R2(const std::string& method, const std::string& group = "") const {
     if (in.residuals == nullptr) return kNaN;
     auto it = in.residuals->methods.find(method);
     if (it == in.residuals->methods.end()) return kNaN;
@@ -258,356 +256,509 @@ Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter&
       c = &g->second;
     }
     return c->r.size() >= 2 ? c->r[1] : kNaN;
-  };
+  }
+};
 
+// A figure to draw: its files' stem and caption; drawing may complete the
+// caption with what only the drawing knows (links shown, numbers left out).
+struct FigureJob {
+  std::string stem;
+  std::string caption;
+  std::function<plot::Rendered(std::string& caption)> draw;
+};
+
+struct RenderedFigure {
+  std::string caption;
+  plot::Rendered image;
+};
+
+std::string PlansPhrase(const ReportContext& c) {
+  return c.shown.empty() ? "no planned path" : Counted(static_cast<long long>(c.shown.size()), "planned path", "planned paths");
+}
+
+RegionsFigureData RegionsData(const ReportContext& c, bool with_plans) {
+  const ReportInputs& in = c.in;
+  RegionsFigureData data;
+  data.regions = in.regions;
+  data.safeset = in.safeset;
+  if (in.safeset != nullptr) {
+    const PlanningDemos& d = in.safeset->demos;
+    for (int s = 0; s < d.demos(); ++s) {
+      data.sessions.paths.push_back(d.points.middleRows(d.offsets[s], d.offsets[s + 1] - d.offsets[s]));
+      data.sessions.labels.push_back(s < static_cast<int>(d.session_ids.size()) ? d.session_ids[s] : "");
+    }
+  } else if (c.HasMethod(in.regions->embedding)) {
+    data.sessions = c.Paths(in.regions->embedding);
+  }
+  if (with_plans) {
+    for (const Plan* p : c.shown) data.plans.push_back({PlanLabel(*p), p->planning});
+  }
+  return data;
+}
+
+std::string NumbersLeftOut(int left_out) {
+  return left_out == 0 ? "" : " " + Counted(left_out, "region number", "region numbers") +
+                                  " found no free place and " + (left_out == 1 ? "is" : "are") + " left out.";
+}
+
+std::optional<FigureJob> Fig3Regions(const ReportContext& c) {
+  if (c.in.regions == nullptr) return std::nullopt;
+  const Regions& r = *c.in.regions;
+  const nlohmann::json& inv = r.invariants;
+  return FigureJob{"fig3_regions",
+                   "Figure 3. The regions learned from the demonstrations in the " + MethodTitle(r.embedding) +
+                       " planning space: " + Counted(r.count(), "region", "regions") + " (" + r.model +
+                       " safe-set model), covering " + Percent(inv.value("coverage", kNaN)) +
+                       " of the safe area. Each colour is one region, inside which a straight line reaches its "
+                       "exit boundary; the goal region (red) holds the demonstrations' ends. Look whether the "
+                       "regions follow the demonstrations' course, and for grey safe cells that no region "
+                       "connects to the goal.",
+                   [&c](std::string& caption) {
+                     RegionsFigureData data = RegionsData(c, false);
+                     data.title = "Regions in the " + MethodTitle(c.in.regions->embedding) + " planning space";
+                     int left_out = 0;
+                     plot::Rendered image = RegionsFigure(data, &left_out);
+                     caption += NumbersLeftOut(left_out);
+                     return image;
+                   }};
+}
+
+// The ST-Isomap correspondences as segments in the SVD projection, thinned
+// evenly to at most `limit`; `total` receives how many there are.
+std::vector<plot::Segment> CorrespondenceLinks(const ReportContext& c, std::size_t* total) {
+  std::vector<plot::Segment> links;
+  *total = 0;
+  if (c.in.graphs == nullptr || !c.in.graphs->methods.count("stisomap")) return links;
+  const MethodEmbedding& svd = c.in.embeddings->methods.at("svd");
+  const NeighbourGraph& g = c.in.graphs->methods.at("stisomap");
+  std::map<std::int64_t, Eigen::Index> svd_row;
+  for (Eigen::Index p = 0; p < static_cast<Eigen::Index>(svd.point_index.size()); ++p) svd_row[svd.point_index[p]] = p;
+  *total = g.correspondences.size();
+  const std::size_t limit = static_cast<std::size_t>(c.options.links_shown);
+  const double stride = *total > limit && limit > 0 ? static_cast<double>(*total) / limit : 1.0;
+  auto row = [&](std::int64_t v) -> std::int64_t {
+    return v >= 0 && v < static_cast<std::int64_t>(g.point_index.size()) ? g.point_index[v] : -1;
+  };
+  for (double k = 0; limit > 0 && k < static_cast<double>(*total); k += stride) {
+    const auto& pair = g.correspondences[static_cast<std::size_t>(k)];
+    auto a = svd_row.find(row(pair[0])), b = svd_row.find(row(pair[1]));
+    if (a == svd_row.end() || b == svd_row.end()) continue;
+    links.push_back({svd.coords(a->second, 0), svd.coords(a->second, 1), svd.coords(b->second, 0),
+                     svd.coords(b->second, 1)});
+  }
+  return links;
+}
+
+std::optional<FigureJob> Fig4Projection(const ReportContext& c) {
+  if (!c.HasMethod("svd")) return std::nullopt;
+  return FigureJob{"fig4_projection",
+                   "Figure 4. The 2-D SVD projection of the demonstrations (a colour per session; circles "
+                   "mark starts, squares ends), ST-Isomap's correspondences as thin light-red links, and " +
+                       PlansPhrase(c) +
+                       " (lifted to joint space, then projected; a colour and marker each). Look where "
+                       "different parts of the task overlap: the links join samples of different "
+                       "demonstrations that ST-Isomap treats as the same moment of the task.",
+                   [&c](std::string& caption) {
+                     ProjectionFigureData data;
+                     data.title = "SVD projection with ST-Isomap correspondences and planned paths";
+                     data.sessions = c.Paths("svd");
+                     std::size_t total = 0;
+                     data.links = CorrespondenceLinks(c, &total);
+                     if (total > 0) {
+                       caption += " " + WithThousands(static_cast<long long>(data.links.size())) + " of " +
+                                  WithThousands(static_cast<long long>(total)) + " correspondences are drawn.";
+                     }
+                     for (const Plan* p : c.shown) {
+                       data.plans.push_back({PlanLabel(*p), ProjectSvd(c.in.embeddings->methods.at("svd"), p->q)});
+                     }
+                     return ProjectionFigure(data);
+                   }};
+}
+
+std::optional<FigureJob> Fig5Embeddings(const ReportContext& c) {
+  if (!c.HaveEmbeddings()) return std::nullopt;
+  return FigureJob{"fig5_embeddings",
+                   "Figure 5. The two-dimensional embeddings of the demonstrations by SVD, Isomap and "
+                   "ST-Isomap, a colour per session (the same in every figure); circles mark starts, squares "
+                   "ends, and each title gives the embedding's residual variance R(2). Look whether the "
+                   "sessions follow similar courses without different parts of the task overlapping, and "
+                   "whether the starts and the ends group together: that is the space to plan in.",
+                   [&c](std::string&) {
+                     std::vector<EmbeddingPanel> panels;
+                     for (const auto& m : kMethods) {
+                       if (!c.HasMethod(m)) continue;
+                       const double r = c.R2(m);
+                       panels.push_back({MethodTitle(m) + (std::isfinite(r) ? "  (R(2) = " + Num(r) + ")" : ""), c.Paths(m)});
+                     }
+                     return EmbeddingsFigure(panels, SessionLabels(*c.in.trajectories));
+                   }};
+}
+
+std::optional<FigureJob> Fig6Triangulation(const ReportContext& c) {
+  if (c.in.lift == nullptr) return std::nullopt;
+  const LiftMapData& lift = *c.in.lift;
+  return FigureJob{"fig6_triangulation",
+                   "Figure 6. The Delaunay triangulation of the " + WithThousands(lift.vertices()) +
+                       " planning-space vertices (" + WithThousands(lift.points()) + " demonstration points) in the " +
+                       MethodTitle(lift.embedding) +
+                       " embedding. A planned point is lifted to joint space by the barycentric weights of its "
+                       "triangle; only points inside the triangulation can be lifted. Look for long, thin "
+                       "triangles: they join samples that may lie far apart in joint space.",
+                   [&c](std::string&) {
+                     const LiftMapData& l = *c.in.lift;
+                     SessionPaths sessions;
+                     if (c.HasMethod(l.embedding)) sessions = c.Paths(l.embedding);
+                     return TriangulationFigure(l, sessions, "Delaunay triangulation of the " + MethodTitle(l.embedding) +
+                                                                 " planning space");
+                   }};
+}
+
+std::optional<FigureJob> Fig7RegionsAndPlans(const ReportContext& c) {
+  if (c.in.regions == nullptr) return std::nullopt;
+  const Regions& r = *c.in.regions;
+  return FigureJob{"fig7_regions_plans",
+                   "Figure 7. The regions of figure 3 with " + PlansPhrase(c) +
+                       " (a colour and marker each), the exit boundaries dark and each exit boundary's centre "
+                       "as a white circle. Within a region a plan heads for a waypoint on the exit boundary "
+                       "chosen by the waypoint rule \u201c" + r.waypoint_policy + "\u201d: " +
+                       WaypointPolicyText(r.waypoint_policy) +
+                       ". Look whether each path passes region by region to the goal and stays inside the "
+                       "safe area; " + std::to_string(r.invariants.value("violations", 0)) +
+                       " invariant violations.",
+                   [&c](std::string& caption) {
+                     RegionsFigureData data = RegionsData(c, true);
+                     data.title = "Regions and planned paths (" + Counted(c.in.regions->count(), "region", "regions") + ")";
+                     int left_out = 0;
+                     plot::Rendered image = RegionsFigure(data, &left_out);
+                     caption += NumbersLeftOut(left_out);
+                     return image;
+                   }};
+}
+
+std::optional<FigureJob> Fig8Residual(const ReportContext& c) {
+  if (c.in.residuals == nullptr) return std::nullopt;
+  return FigureJob{"fig8_residual_variance",
+                   "Figure 8. Residual variance R(d) = 1 \u2212 \u03c1\u00b2 against dimensionality for SVD, Isomap and "
+                   "ST-Isomap, over every demonstration and per demonstrator group. Bars are \u00b12 standard "
+                   "errors (summary.json's residual_variance_stderr); the circled point is each method's elbow. "
+                   "Look for the elbow (the intrinsic dimension) and for the method that reaches a low R(d) "
+                   "first; a group that keeps more variance demonstrated less consistently.",
+                   [&c](std::string&) { return ResidualFigure(*c.in.residuals); }};
+}
+
+std::optional<FigureJob> LiftedPlanFig(const ReportContext& c) {
+  const Trajectories* traj = c.in.trajectories;
+  if (traj == nullptr || c.shown.empty()) return std::nullopt;
+  return FigureJob{"lifted_plan",
+                   "The " + PlansPhrase(c) +
+                       " lifted to joint space, per joint over time, each in its own colour (as in figures 4 "
+                       "and 7) against the demonstration it starts from (in that session's colour; the other "
+                       "demonstrations grey). Shaded bands lie beyond the joint limits. Look whether a plan "
+                       "follows its demonstration's shape and stays clear of the limits.",
+                   [&c](std::string&) {
+                     const Trajectories& t = *c.in.trajectories;
+                     LiftedPlanFigureData data;
+                     data.channel_names = t.channel_names;
+                     data.channel_units = t.channel_units;
+                     data.lower = t.lower;
+                     data.upper = t.upper;
+                     for (const auto& s : t.sessions) {
+                       const double t0 = s.time_s.size() > 0 ? s.time_s(0) : 0.0;
+                       data.demonstrations.push_back({s.id, s.time_s.array() - t0, s.q});
+                     }
+                     for (const Plan* p : c.shown) {
+                       data.plans.push_back({PlanLabel(*p), p->time_s, p->q});
+                       int own = -1;
+                       for (std::size_t s = 0; s < t.sessions.size(); ++s) {
+                         if (p->start_kind == "demonstration" && t.sessions[s].id == p->start_label) own = static_cast<int>(s);
+                       }
+                       data.own_demonstration.push_back(own);
+                     }
+                     return LiftedPlanFigure(data);
+                   }};
+}
+
+std::optional<FigureJob> AssessmentFig(const ReportContext& c) {
+  if (c.in.assessment == nullptr || c.in.assessment->demonstrators.empty()) return std::nullopt;
+  return FigureJob{"assessment",
+                   "Skill assessment: each demonstrator's own residual-variance curve (their sessions embedded "
+                   "alone with ST-Isomap) and the skill score. Look whether the curves of the more skilled "
+                   "fall lower, as the paper's figure 8 suggests.",
+                   [&c](std::string&) {
+                     std::vector<DemonstratorCurve> curves;
+                     for (const auto& d : c.in.assessment->demonstrators) curves.push_back({d.demonstrator, d.label, d.residual, d.score});
+                     return AssessmentFigure(curves);
+                   }};
+}
+
+std::optional<FigureJob> AssessmentFeaturesFig(const ReportContext& c) {
+  if (c.in.assessment == nullptr || c.in.assessment->demonstrators.empty()) return std::nullopt;
+  return FigureJob{"assessment_features",
+                   "Each demonstrator's skill features against their level (the score's features, the combined "
+                   "score and, with ordered labels, the supervised model's held-out score). Look for features "
+                   "whose values separate the levels.",
+                   [&c](std::string&) { return AssessmentFeaturesFigure(AssessmentFeaturesOf(*c.in.assessment)); }};
+}
+
+// The figures in the paper's order (3 to 8), then the report's own; what
+// the page says when a run cannot draw one ("": nothing).
+struct FigureDef {
+  std::optional<FigureJob> (*make)(const ReportContext&);
+  const char* missing;
+};
+const FigureDef kFigures[] = {
+    {Fig3Regions, "the regions (safeset, regions)"},
+    {Fig4Projection, ""},
+    {Fig5Embeddings, "the embeddings (denoise, embed.svd, embed.isomap, embed.stisomap)"},
+    {Fig6Triangulation, "the triangulation (lift)"},
+    {Fig7RegionsAndPlans, ""},
+    {Fig8Residual, "the residual variance (residual)"},
+    {LiftedPlanFig, ""},
+    {AssessmentFig, ""},
+    {AssessmentFeaturesFig, ""},
+};
+
+// --- the page's sections ----------------------------------------------------
+
+class ReportPage {
+ public:
+  ReportPage(const ReportContext& c, std::map<std::string, RenderedFigure> figures, std::vector<std::string> missing)
+      : c_(c), figures_(std::move(figures)), missing_(std::move(missing)),
+        page_("demoplan report" + (Dataset().empty() ? "" : ": " + Dataset())) {}
+
+  std::string Write() {
+    Header();
+    Heading("Regions (figure 3)", "regions");
+    Put("fig3_regions");
+    Heading("Embeddings (figures 4 and 5)", "embeddings");
+    Put("fig4_projection");
+    Put("fig5_embeddings");
+    Heading("Lifting (figure 6)", "lifting");
+    Put("fig6_triangulation");
+    Heading("Planning space (figure 7)", "planning");
+    RegionsTable();
+    Put("fig7_regions_plans");
+    Heading("Residual variance (figure 8)", "residual");
+    ResidualTable();
+    Put("fig8_residual_variance");
+    Heading("Plans", "plans");
+    PlanTables();
+    Put("lifted_plan");
+    EveryPlanTable();
+    Heading("Skill assessment", "assessment");
+    if (c_.in.assessment != nullptr) {
+      WriteAssessmentSection(*c_.in.assessment, page_);
+    } else {
+      page_.Note("The run has no skill assessment.");
+    }
+    Put("assessment_features");
+    Put("assessment");
+    Heading("Parameters and provenance", "provenance");
+    Provenance();
+    return page_.Str();
+  }
+
+ private:
+  std::string Dataset() const { return c_.in.trajectories != nullptr ? c_.in.trajectories->dataset_name : ""; }
+  void Heading(const std::string& text, const std::string& id) { page_.Heading(2, text, id); }
+  void Put(const std::string& stem) {
+    auto it = figures_.find(stem);
+    if (it == figures_.end()) return;
+    page_.Figure(stem + ".png", it->second.image.width, it->second.image.height, it->second.caption, stem + ".svg");
+  }
+  void Header();
+  void RegionsTable();
+  void ResidualTable();
+  void PlanTables();
+  void EveryPlanTable();
+  void Provenance();
+  void ParameterTable();
+
+  const ReportContext& c_;
+  std::map<std::string, RenderedFigure> figures_;
+  std::vector<std::string> missing_;
+  HtmlPage page_;
+};
+
+void ReportPage::Header() {
+  page_.Raw("<nav><a href=\"#regions\">regions</a><a href=\"#embeddings\">embeddings</a><a href=\"#lifting\">"
+            "lifting</a><a href=\"#planning\">planning space</a><a href=\"#residual\">residual variance</a>"
+            "<a href=\"#plans\">plans</a><a href=\"#assessment\">skill assessment</a><a href=\"#provenance\">"
+            "parameters and provenance</a><a href=\"summary.json\">summary.json</a></nav>\n");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& p : c_.in.provenance) rows.push_back({p.stage, p.summary});
+  page_.Table({"stage", "what it did"}, rows, {}, "The run");
+  if (!missing_.empty()) {
+    std::string text = "Not shown, because the run has no ";
+    for (std::size_t i = 0; i < missing_.size(); ++i) text += (i ? "; " : "") + missing_[i];
+    page_.Note(text + ".");
+  }
+  if (!c_.planning.empty()) page_.Paragraph("Planning space: the " + MethodTitle(c_.planning) + " embedding.");
+}
+
+void ReportPage::RegionsTable() {
+  if (c_.in.regions == nullptr) return;
+  const Regions& r = *c_.in.regions;
+  const nlohmann::json& inv = r.invariants;
+  page_.Table({"regions", "safe cells", "coverage", "unreachable cells", "invariant violations", "waypoint policy",
+               "safe-set model"},
+              {{WithThousands(r.count()), Count(inv.value("safe_cells", nlohmann::json())),
+                Percent(inv.value("coverage", kNaN)), Count(inv.value("unreachable_cells", nlohmann::json())),
+                Count(inv.value("violations", nlohmann::json())), r.waypoint_policy, r.model}},
+              {true, true, true, true, true, false, false}, "Regions");
+  if (c_.in.safeset != nullptr && !c_.in.safeset->model_note.empty()) page_.Note(c_.in.safeset->model_note);
+}
+
+void ReportPage::ResidualTable() {
+  if (c_.in.residuals == nullptr) return;
+  const Residuals& res = *c_.in.residuals;
+  std::vector<std::string> header{"method", "R(2), all", "\u00b1 standard error"};
+  for (const auto& g : res.groups) header.push_back("R(2), " + g);
+  header.push_back("elbow d");
+  header.push_back("pairs");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& m : kMethods) {
+    auto it = res.methods.find(m);
+    if (it == res.methods.end()) continue;
+    const ResidualCurve& overall = it->second.overall;
+    const double se = overall.standard_error.size() >= 2 ? overall.standard_error[1] : kNaN;
+    std::vector<std::string> row{MethodTitle(m), Num(c_.R2(m), 4), se > 0 ? Num(se, 4) : "exact"};
+    for (const auto& g : res.groups) row.push_back(Num(c_.R2(m, g), 4));
+    row.push_back(std::to_string(overall.elbow));
+    row.push_back(WithThousands(overall.pairs) + (overall.sampled ? " (sampled)" : ""));
+    rows.push_back(row);
+  }
+  std::vector<bool> numeric(header.size(), true);
+  numeric[0] = false;
+  page_.Table(header, rows, numeric, "Residual variance at two dimensions, and the elbow");
+}
+
+void ReportPage::PlanTables() {
+  if (c_.in.plans == nullptr) return;
+  const nlohmann::json& m = c_.in.plans->metrics;
+  auto metric = [&](const char* group, const char* key, int decimals = 3) {
+    return JsonNum(m.value(group, nlohmann::json::object()).value(key, nlohmann::json()), decimals);
+  };
+  page_.Table({"attempted", "succeeded", "refused", "failed", "success rate", "policy"},
+              {{Count(m.value("attempted", nlohmann::json())), Count(m.value("succeeded", nlohmann::json())),
+                Count(m.value("refused", nlohmann::json())), Count(m.value("failed", nlohmann::json())),
+                Percent(m.value("success_rate", kNaN)), m.value("policy", "")}},
+              {true, true, true, true, true, false}, "Plan outcomes");
+  const auto starts = [&](const char* kind) {
+    const nlohmann::json k = m.value(kind, nlohmann::json::object());
+    return Count(k.value("succeeded", nlohmann::json())) + " of " + Count(k.value("attempted", nlohmann::json()));
+  };
+  page_.Table({"demonstration starts planned", "random starts planned", "length against the own demonstration, median",
+               "max", "largest joint step, plans", "demonstrations"},
+              {{starts("demonstration_starts"), starts("random_starts"),
+                metric("length_ratio_to_own_demonstration", "median"), metric("length_ratio_to_own_demonstration", "max"),
+                metric("max_joint_step", "plans"), metric("max_joint_step", "demonstrations")}},
+              {true, true, true, true, true, true},
+              "Plans from demonstration starts against their own demonstration (joint space, after denoising); "
+              "steps at the same planning-space spacing");
+  page_.Table({"", "joint-limit margin, mean", "margin, smallest", "margin (fraction of range), mean", "path length, mean"},
+              {{"plans", metric("margin", "plans_mean"), metric("margin", "plans_min"), metric("margin_fraction", "plans_mean"),
+                metric("path_length", "plans_mean")},
+               {"demonstrations", metric("margin", "demonstrations_mean"), metric("margin", "demonstrations_min"),
+                metric("margin_fraction", "demonstrations_mean"), metric("path_length", "demonstrations_mean")}},
+              {false, true, true, true, true},
+              m.value("joint_limits", "") == "no joint limits"
+                  ? "Plans against the demonstrations (joint-space units; no joint limits)"
+                  : "Plans against the demonstrations (joint-space units)");
+}
+
+void ReportPage::EveryPlanTable() {
+  if (c_.in.plans == nullptr || c_.in.plans->plans.empty()) return;
+  std::vector<std::vector<std::string>> rows;
+  for (const Plan& p : c_.in.plans->plans) {
+    rows.push_back({p.start_kind, p.start_label, p.outcome, p.reason, WithThousands(p.samples()), Num(p.margin),
+                    Num(p.path_length), Num(p.duration_s, 2)});
+  }
+  page_.Table({"start", "from", "outcome", "reason", "samples", "margin", "length", "duration (s)"}, rows,
+              {false, false, false, false, true, true, true, true}, "Every plan");
+}
+
+void ReportPage::Provenance() {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& p : c_.in.provenance) {
+    rows.push_back({p.stage, p.type + " v" + std::to_string(p.schema_version), p.key, Short(p.header.content_hash),
+                    std::to_string(p.header.stage_version), p.header.demoplan_version});
+  }
+  // No creation times, run id or --set origin here: the artifact depends on
+  // its inputs' content alone (the export adds the run's own facts).
+  page_.Table({"stage", "artifact", "cache key", "content hash", "stage version", "demoplan"}, rows,
+              {false, false, false, false, true, false}, "Input artifacts");
+  ParameterTable();
+}
+
+// Every parameter with its value and whether it differs from the default.
+// The origin cell names its parameter, so that the export can mark the
+// ones given with --set.
+void ReportPage::ParameterTable() {
+  std::vector<std::array<std::string, 3>> params;  // name, value json, stage
+  std::map<std::string, nlohmann::json> values;
+  for (const auto& p : c_.in.provenance) {
+    for (const auto& [name, value] : p.header.params.items()) {
+      if (values.emplace(name, value).second) params.push_back({name, "", p.stage});
+    }
+  }
+  const nlohmann::json own = ReportParams().ToJson(c_.options);
+  for (const auto& [name, value] : own.items()) {
+    if (values.emplace(name, value).second) params.push_back({name, "", "report"});
+  }
+  int changed = 0;
+  std::string html = "<table class=\"params\">\n<caption>Parameters of this run</caption>\n"
+                     "<tr><th>parameter</th><th>value</th><th>stage</th><th>default</th><th>origin</th></tr>\n";
+  for (const auto& [name, unused, stage] : params) {
+    const nlohmann::json& value = values.at(name);
+    const nlohmann::json def = c_.in.param_defaults.value(name, nlohmann::json());
+    const bool differs = !def.is_null() && def != value;
+    changed += differs;
+    html += std::string("<tr") + (differs ? " class=\"changed\"" : "") + "><td>" + HtmlEscape(name) + "</td><td>" +
+            HtmlEscape(ParamText(value)) + "</td><td>" + HtmlEscape(stage) + "</td><td>" +
+            (def.is_null() ? "-" : HtmlEscape(ParamText(def))) + "</td><td data-param=\"" + HtmlEscape(name) + "\">" +
+            (differs ? "<strong>changed</strong>" : def.is_null() ? "" : "default") + "</td></tr>\n";
+  }
+  html += "</table>\n";
+  page_.Raw(html);
+  page_.Note(Counted(changed, "parameter differs", "parameters differ") + " from the default (bold rows).");
+}
+
+}  // namespace
+
+Report RunReport(const ReportInputs& in, const ReportOptions& options, Reporter& reporter) {
+  reporter.Progress(0.0, "preparing figures");
+  ReportContext context{in, options, ShownPlans(in.plans, options.plans_shown),
+                        in.lift != nullptr ? in.lift->embedding : in.regions != nullptr ? in.regions->embedding : ""};
   std::vector<FigureJob> jobs;
   std::vector<std::string> missing;
-  const bool have_embeddings = traj != nullptr && emb != nullptr;
-
-  // Fig. 5: the embeddings side by side.
-  if (have_embeddings) {
-    jobs.push_back({"fig5_embeddings.png",
-                    "Figure 5. The two-dimensional embeddings of the demonstrations by SVD, Isomap and "
-                    "ST-Isomap, a colour per session (the same in every figure); circles mark starts, "
-                    "squares ends.",
-                    [&] {
-                      std::vector<EmbeddingPanel> panels;
-                      for (const auto& m : kMethods) {
-                        auto it = emb->methods.find(m);
-                        if (it == emb->methods.end()) continue;
-                        const double r = r2(m);
-                        panels.push_back({MethodTitle(m) + (std::isfinite(r) ? "  (R(2) = " + Num(r) + ")" : ""),
-                                          PathsIn(it->second, *traj)});
-                      }
-                      return EmbeddingsFigure(panels, SessionLabels(*traj));
-                    }});
-  } else {
-    missing.push_back("the embeddings (denoise, embed.svd, embed.isomap, embed.stisomap)");
+  for (const FigureDef& def : kFigures) {
+    if (auto job = def.make(context)) {
+      jobs.push_back(std::move(*job));
+    } else if (*def.missing != '\0') {
+      missing.push_back(def.missing);
+    }
   }
+  if (in.trajectories != nullptr && context.shown.empty()) missing.push_back("a lifted plan (no plan succeeded)");
 
-  // Fig. 4: SVD projection, ST-Isomap correspondences, planned paths.
-  if (have_embeddings && emb->methods.count("svd")) {
-    jobs.push_back({"fig4_projection.png",
-                    "Figure 4. The 2-D SVD projection of the demonstrations (a colour per session) with "
-                    "the ST-Isomap correspondences as thin red links and planned paths (lifted to joint "
-                    "space, then projected) as green squares.",
-                    [&] {
-                      const MethodEmbedding& svd = emb->methods.at("svd");
-                      ProjectionFigureData data;
-                      data.title = "SVD projection with ST-Isomap correspondences and planned paths";
-                      data.sessions = PathsIn(svd, *traj);
-                      if (in.graphs != nullptr && in.graphs->methods.count("stisomap")) {
-                        const NeighbourGraph& g = in.graphs->methods.at("stisomap");
-                        std::map<std::int64_t, Eigen::Index> svd_row;
-                        for (Eigen::Index p = 0; p < static_cast<Eigen::Index>(svd.point_index.size()); ++p) {
-                          svd_row[svd.point_index[p]] = p;
-                        }
-                        const std::size_t total = g.correspondences.size();
-                        const std::size_t limit = static_cast<std::size_t>(options.links_shown);
-                        const double stride = total > limit && limit > 0 ? static_cast<double>(total) / limit : 1.0;
-                        for (double k = 0; limit > 0 && k < static_cast<double>(total); k += stride) {
-                          const auto& pair = g.correspondences[static_cast<std::size_t>(k)];
-                          auto row = [&](std::int64_t v) -> std::int64_t {
-                            return v >= 0 && v < static_cast<std::int64_t>(g.point_index.size())
-                                       ? g.point_index[v] : -1;
-                          };
-                          auto a = svd_row.find(row(pair[0])), b = svd_row.find(row(pair[1]));
-                          if (a == svd_row.end() || b == svd_row.end()) continue;
-                          data.links.push_back({svd.coords(a->second, 0), svd.coords(a->second, 1),
-                                                svd.coords(b->second, 0), svd.coords(b->second, 1)});
-                        }
-                      }
-                      for (const Plan* p : shown) data.plans.push_back({PlanLabel(*p), ProjectSvd(svd, p->q)});
-                      return ProjectionFigure(data);
-                    }});
-  }
-
-  // Fig. 6: the Delaunay triangulation of the planning space.
-  if (in.lift != nullptr) {
-    jobs.push_back({"fig6_triangulation.png",
-                    "Figure 6. The Delaunay triangulation of the " + std::to_string(in.lift->vertices()) +
-                        " planning-space vertices (" + std::to_string(in.lift->points()) +
-                        " demonstration points) in the " + MethodTitle(in.lift->embedding) +
-                        " embedding; a planned point is lifted by the barycentric weights of its triangle.",
-                    [&] {
-                      SessionPaths sessions;
-                      if (have_embeddings && emb->methods.count(in.lift->embedding)) {
-                        sessions = PathsIn(emb->methods.at(in.lift->embedding), *traj);
-                      }
-                      return TriangulationFigure(*in.lift, sessions,
-                                                 "Delaunay triangulation of the " +
-                                                     MethodTitle(in.lift->embedding) + " planning space");
-                    }});
-  } else {
-    missing.push_back("the triangulation (lift)");
-  }
-
-  // Figs. 3 and 7: the regions.
-  if (in.regions != nullptr) {
-    const nlohmann::json& inv = in.regions->invariants;
-    jobs.push_back({"fig7_regions.png",
-                    "Figures 3 and 7. The regions of the safe area (" + in.regions->model +
-                        " model) for sequential composition in the " + MethodTitle(in.regions->embedding) +
-                        " planning space: a colour per region, the goal region in red, exit boundaries "
-                        "dark, each region's waypoint (the centre of its exit boundary) as a white "
-                        "circle; coverage " + Percent(inv.value("coverage", kNaN)) + ", " +
-                        std::to_string(inv.value("violations", 0)) + " invariant violations.",
-                    [&] {
-                      RegionsFigureData data;
-                      data.title = "Regions in the " + MethodTitle(in.regions->embedding) + " planning space (" +
-                                   std::to_string(in.regions->count()) + " regions)";
-                      data.regions = in.regions;
-                      data.safeset = in.safeset;
-                      if (in.safeset != nullptr) {
-                        const PlanningDemos& d = in.safeset->demos;
-                        for (int s = 0; s < d.demos(); ++s) {
-                          data.sessions.paths.push_back(
-                              d.points.middleRows(d.offsets[s], d.offsets[s + 1] - d.offsets[s]));
-                          data.sessions.labels.push_back(s < static_cast<int>(d.session_ids.size())
-                                                             ? d.session_ids[s] : "");
-                        }
-                      } else if (have_embeddings && emb->methods.count(in.regions->embedding)) {
-                        data.sessions = PathsIn(emb->methods.at(in.regions->embedding), *traj);
-                      }
-                      for (const Plan* p : shown) data.plans.push_back({PlanLabel(*p), p->planning});
-                      return RegionsFigure(data);
-                    }});
-  } else {
-    missing.push_back("the regions (safeset, regions)");
-  }
-
-  // Fig. 8: residual variance.
-  if (in.residuals != nullptr) {
-    jobs.push_back({"fig8_residual_variance.png",
-                    "Figure 8. Residual variance R(d) = 1 - rho^2 against dimensionality for SVD, "
-                    "Isomap and ST-Isomap, over every demonstration and per demonstrator group; the "
-                    "circled point is each method's elbow.",
-                    [&] { return ResidualFigure(*in.residuals); }});
-  } else {
-    missing.push_back("the residual variance (residual)");
-  }
-
-  // The lifted plan per joint.
-  if (traj != nullptr && !shown.empty()) {
-    jobs.push_back({"lifted_plan.png",
-                    "The lifted plan" + std::string(shown.size() > 1 ? "s" : "") +
-                        " (black) against the demonstrations, per joint over time: a plan from a "
-                        "demonstration's start against that demonstration (in colour; the others grey); "
-                        "the shaded bands lie beyond the joint limits.",
-                    [&] {
-                      LiftedPlanFigureData data;
-                      data.channel_names = traj->channel_names;
-                      data.channel_units = traj->channel_units;
-                      data.lower = traj->lower;
-                      data.upper = traj->upper;
-                      for (const auto& s : traj->sessions) {
-                        const double t0 = s.time_s.size() > 0 ? s.time_s(0) : 0.0;
-                        data.demonstrations.push_back({s.id, s.time_s.array() - t0, s.q});
-                      }
-                      for (const Plan* p : shown) {
-                        data.plans.push_back({PlanLabel(*p), p->time_s, p->q});
-                        int own = -1;
-                        for (std::size_t s = 0; s < traj->sessions.size(); ++s) {
-                          if (p->start_kind == "demonstration" && traj->sessions[s].id == p->start_label) {
-                            own = static_cast<int>(s);
-                          }
-                        }
-                        data.own_demonstration.push_back(own);
-                      }
-                      return LiftedPlanFigure(data);
-                    }});
-  } else if (traj != nullptr) {
-    missing.push_back("a lifted plan (no plan succeeded)");
-  }
-
-  // The assessment.
-  if (in.assessment != nullptr && !in.assessment->demonstrators.empty()) {
-    jobs.push_back({"assessment.png",
-                    "Skill assessment: each demonstrator's own residual-variance curve (their sessions "
-                    "embedded alone with ST-Isomap) and the skill score.",
-                    [&] {
-                      std::vector<DemonstratorCurve> curves;
-                      for (const auto& d : in.assessment->demonstrators) {
-                        curves.push_back({d.demonstrator, d.label, d.residual, d.score});
-                      }
-                      return AssessmentFigure(curves);
-                    }});
-    jobs.push_back({"assessment_features.png",
-                    "Each demonstrator's skill features against their level (the score's features, the "
-                    "combined score and, with ordered labels, the supervised model's held-out score).",
-                    [&] { return AssessmentFeaturesFigure(AssessmentFeaturesOf(*in.assessment)); }});
-  }
-
-  // Render and encode in parallel.
-  std::vector<std::future<RenderedFigure>> futures;
-  for (const FigureJob& job : jobs) {
-    futures.push_back(std::async(std::launch::async, [&job] {
-      const cv::Mat image = job.draw();
-      return RenderedFigure{job.file, job.caption, image.cols, image.rows, plot::EncodePng(image)};
-    }));
-  }
+  // One at a time: PLplot draws into one global stream.
   std::map<std::string, RenderedFigure> figures;
-  for (std::size_t i = 0; i < futures.size(); ++i) {
-    RenderedFigure f = futures[i].get();
-    reporter.Progress(0.1 + 0.8 * (i + 1) / futures.size(), "rendered " + f.file);
-    figures[f.file] = std::move(f);
-  }
-
-  // The page.
-  const std::string dataset = traj != nullptr ? traj->dataset_name : "";
-  HtmlPage page("demoplan report" + (dataset.empty() ? "" : ": " + dataset));
-  page.Raw("<nav><a href=\"#embeddings\">embeddings</a><a href=\"#residual\">residual variance</a>"
-           "<a href=\"#planning\">planning space</a><a href=\"#plans\">plans</a>"
-           "<a href=\"#assessment\">skill assessment</a><a href=\"#provenance\">parameters and "
-           "provenance</a><a href=\"summary.json\">summary.json</a></nav>\n");
-  {
-    std::vector<std::vector<std::string>> rows;
-    for (const auto& p : in.provenance) rows.push_back({p.stage, p.summary});
-    page.Table({"stage", "what it did"}, rows, {}, "The run");
-  }
-  if (!missing.empty()) {
-    std::string text = "Not shown, because the run has no ";
-    for (std::size_t i = 0; i < missing.size(); ++i) text += (i ? "; " : "") + missing[i];
-    page.Note(text + ".");
-  }
-  auto put = [&](const std::string& file) {
-    auto it = figures.find(file);
-    if (it != figures.end()) page.Figure(file, it->second.width, it->second.height, it->second.caption);
-  };
-
-  page.Heading(2, "Embeddings", "embeddings");
-  put("fig5_embeddings.png");
-  put("fig4_projection.png");
-
-  page.Heading(2, "Residual variance", "residual");
-  if (in.residuals != nullptr) {
-    const Residuals& res = *in.residuals;
-    std::vector<std::string> header{"method", "R(2), all"};
-    for (const auto& g : res.groups) header.push_back("R(2), " + g);
-    header.push_back("elbow d");
-    header.push_back("pairs");
-    std::vector<std::vector<std::string>> rows;
-    for (const auto& m : kMethods) {
-      auto it = res.methods.find(m);
-      if (it == res.methods.end()) continue;
-      std::vector<std::string> row{MethodTitle(m), Num(r2(m), 4)};
-      for (const auto& g : res.groups) row.push_back(Num(r2(m, g), 4));
-      row.push_back(std::to_string(it->second.overall.elbow));
-      row.push_back(std::to_string(it->second.overall.pairs) + (it->second.overall.sampled ? " (sampled)" : ""));
-      rows.push_back(row);
-    }
-    std::vector<bool> numeric(header.size(), true);
-    numeric[0] = false;
-    page.Table(header, rows, numeric, "Residual variance at two dimensions, and the elbow");
-  }
-  put("fig8_residual_variance.png");
-
-  page.Heading(2, "Planning space", "planning");
-  if (!planning.empty()) page.Paragraph("Planning space: the " + MethodTitle(planning) + " embedding.");
-  if (in.regions != nullptr) {
-    const nlohmann::json& inv = in.regions->invariants;
-    page.Table({"regions", "safe cells", "coverage", "unreachable cells", "invariant violations",
-                "waypoint policy", "safe-set model"},
-               {{std::to_string(in.regions->count()), JsonNum(inv.value("safe_cells", nlohmann::json()), 0),
-                 Percent(inv.value("coverage", kNaN)), JsonNum(inv.value("unreachable_cells", nlohmann::json()), 0),
-                 JsonNum(inv.value("violations", nlohmann::json()), 0), in.regions->waypoint_policy,
-                 in.regions->model}},
-               {true, true, true, true, true, false, false}, "Regions");
-    if (in.safeset != nullptr && !in.safeset->model_note.empty()) page.Note(in.safeset->model_note);
-  }
-  put("fig7_regions.png");
-  put("fig6_triangulation.png");
-
-  page.Heading(2, "Plans", "plans");
-  if (in.plans != nullptr) {
-    const nlohmann::json& m = in.plans->metrics;
-    auto metric = [&](const char* group, const char* key, int decimals = 3) {
-      return JsonNum(m.value(group, nlohmann::json::object()).value(key, nlohmann::json()), decimals);
-    };
-    page.Table({"attempted", "succeeded", "refused", "failed", "success rate", "policy"},
-               {{JsonNum(m.value("attempted", nlohmann::json()), 0), JsonNum(m.value("succeeded", nlohmann::json()), 0),
-                 JsonNum(m.value("refused", nlohmann::json()), 0), JsonNum(m.value("failed", nlohmann::json()), 0),
-                 Percent(m.value("success_rate", kNaN)), m.value("policy", "")}},
-               {true, true, true, true, true, false}, "Plan outcomes");
-    const auto starts = [&](const char* kind) {
-      const nlohmann::json k = m.value(kind, nlohmann::json::object());
-      return JsonNum(k.value("succeeded", nlohmann::json()), 0) + " of " +
-             JsonNum(k.value("attempted", nlohmann::json()), 0);
-    };
-    page.Table({"demonstration starts planned", "random starts planned",
-                "length against the own demonstration, median", "max", "largest joint step, plans",
-                "demonstrations"},
-               {{starts("demonstration_starts"), starts("random_starts"),
-                 metric("length_ratio_to_own_demonstration", "median"),
-                 metric("length_ratio_to_own_demonstration", "max"), metric("max_joint_step", "plans"),
-                 metric("max_joint_step", "demonstrations")}},
-               {true, true, true, true, true, true},
-               "Plans from demonstration starts against their own demonstration (joint space, after "
-               "denoising); steps at the same planning-space spacing");
-    page.Table({"", "joint-limit margin, mean", "margin, smallest", "margin (fraction of range), mean",
-                "path length, mean"},
-               {{"plans", metric("margin", "plans_mean"), metric("margin", "plans_min"),
-                 metric("margin_fraction", "plans_mean"), metric("path_length", "plans_mean")},
-                {"demonstrations", metric("margin", "demonstrations_mean"), metric("margin", "demonstrations_min"),
-                 metric("margin_fraction", "demonstrations_mean"), metric("path_length", "demonstrations_mean")}},
-               {false, true, true, true, true},
-               m.value("joint_limits", "") == "no joint limits"
-                   ? "Plans against the demonstrations (joint-space units; no joint limits)"
-                   : "Plans against the demonstrations (joint-space units)");
-  }
-  put("lifted_plan.png");
-  if (in.plans != nullptr && !in.plans->plans.empty()) {
-    std::vector<std::vector<std::string>> rows;
-    for (const Plan& p : in.plans->plans) {
-      rows.push_back({p.start_kind, p.start_label, p.outcome, p.reason, std::to_string(p.samples()),
-                      Num(p.margin), Num(p.path_length), Num(p.duration_s, 2)});
-    }
-    page.Table({"start", "from", "outcome", "reason", "samples", "margin", "length", "duration (s)"}, rows,
-               {false, false, false, false, true, true, true, true}, "Every plan");
-  }
-
-  page.Heading(2, "Skill assessment", "assessment");
-  if (in.assessment != nullptr) {
-    WriteAssessmentSection(*in.assessment, page);
-  } else {
-    page.Note("The run has no skill assessment.");
-  }
-  put("assessment_features.png");
-  put("assessment.png");
-
-  page.Heading(2, "Parameters and provenance", "provenance");
-  {
-    std::vector<std::vector<std::string>> rows;
-    for (const auto& p : in.provenance) {
-      rows.push_back({p.stage, p.type + " v" + std::to_string(p.schema_version), p.key,
-                      Short(p.header.content_hash), std::to_string(p.header.stage_version),
-                      p.header.demoplan_version});
-    }
-    // No creation times: the page depends on its inputs' content alone, so a
-    // re-run that reproduces them reproduces the page byte for byte.
-    page.Table({"stage", "artifact", "cache key", "content hash", "stage version", "demoplan"}, rows,
-               {false, false, false, false, true, false}, "Input artifacts");
-    std::vector<std::vector<std::string>> params;
-    std::set<std::string> seen;
-    for (const auto& p : in.provenance) {
-      for (const auto& [name, value] : p.header.params.items()) {
-        if (!seen.insert(name).second) continue;
-        params.push_back({name, ParamText(value), p.stage});
-      }
-    }
-    const nlohmann::json own = ReportParams().ToJson(options);
-    for (const auto& [name, value] : own.items()) {
-      if (seen.insert(name).second) params.push_back({name, ParamText(value), "report"});
-    }
-    page.Table({"parameter", "value", "stage"}, params, {}, "Parameters of this run");
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    RenderedFigure f{jobs[i].caption, {}};
+    f.image = jobs[i].draw(f.caption);
+    figures.emplace(jobs[i].stem, std::move(f));
+    reporter.Progress(0.05 + 0.85 * (i + 1) / jobs.size(), "drew " + jobs[i].stem);
   }
 
   Report report;
   report.summary_json = SummaryJson(in);
-  for (auto& [file, f] : figures) report.files[file] = std::move(f.png);
-  const std::string html = page.Str();
+  for (const auto& [stem, f] : figures) {
+    report.files[stem + ".png"] = f.image.png;
+    report.files[stem + ".svg"] = std::vector<std::uint8_t>(f.image.svg.begin(), f.image.svg.end());
+  }
+  const std::string html = ReportPage(context, std::move(figures), missing).Write();
   report.files["index.html"] = std::vector<std::uint8_t>(html.begin(), html.end());
-  report.summary = "index.html with " + std::to_string(figures.size()) + " figures";
+  report.summary = "index.html with " + Counted(static_cast<long long>(jobs.size()), "figure", "figures") + " (PNG and SVG)";
   if (!missing.empty()) report.summary += " (" + std::to_string(missing.size()) + " parts missing)";
   reporter.Progress(1.0, "report written");
   return report;

@@ -22,7 +22,7 @@
 
 namespace demoplan {
 
-constexpr int kReportStageVersion = 2;
+constexpr int kReportStageVersion = 3;
 
 struct ReportOptions {
   // Plans drawn in the figures (the first that succeeded); the tables list
@@ -30,7 +30,7 @@ struct ReportOptions {
   int plans_shown = 3;
   // ST-Isomap correspondences drawn in figure 4, evenly thinned beyond
   // this many so that the demonstrations stay visible.
-  int links_shown = 4000;
+  int links_shown = 800;
 
   bool Check(std::string* error) const;
 };
@@ -61,6 +61,8 @@ struct ReportInputs {
   const Regions* regions = nullptr;
   const Plans* plans = nullptr;
   std::vector<InputProvenance> provenance;
+  // Every parameter's default (name -> value), to mark those that differ.
+  nlohmann::json param_defaults = nlohmann::json::object();
 };
 
 // summary.json without the driver's `stages` section (DESIGN section 4):
@@ -68,7 +70,7 @@ struct ReportInputs {
 // assessment.
 nlohmann::json SummaryJson(const ReportInputs& inputs);
 
-// The report stage: the figures (PNG), index.html naming them, and
+// The report stage: the figures (PNG and SVG), index.html naming them, and
 // summary.json's content. Figures are rendered in parallel.
 Report RunReport(const ReportInputs& inputs, const ReportOptions& options, Reporter& reporter);
 

@@ -65,9 +65,12 @@ TEST(Report, EveryFigureThePageNamesIsAValidPngOfSensibleSize) {
   const auto& bytes = report.files.at("index.html");
   const std::string html(bytes.begin(), bytes.end());
   const auto images = ImagesOf(html);
-  const std::vector<std::string> expected = {"fig5_embeddings.png", "fig4_projection.png",
-                                             "fig8_residual_variance.png", "fig7_regions.png",
-                                             "fig6_triangulation.png", "lifted_plan.png", "assessment_features.png", "assessment.png"};
+  // The paper's figures in its order (3 to 8), then the report's own.
+  const std::vector<std::string> expected = {"fig3_regions.png",       "fig4_projection.png",
+                                             "fig5_embeddings.png",    "fig6_triangulation.png",
+                                             "fig7_regions_plans.png", "fig8_residual_variance.png",
+                                             "lifted_plan.png",        "assessment_features.png",
+                                             "assessment.png"};
   EXPECT_EQ(images, expected);
   for (const auto& file : images) {
     ASSERT_TRUE(report.files.count(file)) << file;
@@ -80,6 +83,14 @@ TEST(Report, EveryFigureThePageNamesIsAValidPngOfSensibleSize) {
     EXPECT_GE(image.rows, 380) << file;
     EXPECT_LE(image.cols, 2400) << file;
     EXPECT_LE(image.rows, 2000) << file;
+    // Its SVG beside it, linked from the caption, of the same size.
+    const std::string svg_file = file.substr(0, file.size() - 4) + ".svg";
+    ASSERT_TRUE(report.files.count(svg_file)) << svg_file;
+    const std::string svg(report.files.at(svg_file).begin(), report.files.at(svg_file).end());
+    EXPECT_NE(svg.find("viewBox=\"0 0 " + std::to_string(image.cols) + " " + std::to_string(image.rows) + "\""),
+              std::string::npos)
+        << svg_file;
+    EXPECT_NE(html.find("<a href=\"" + svg_file + "\">SVG</a>"), std::string::npos) << svg_file;
     // The page shows it at its own size.
     EXPECT_NE(html.find("src=\"" + file + "\" width=\"" + std::to_string(image.cols) + "\" height=\"" +
                         std::to_string(image.rows) + "\""),
@@ -178,9 +189,58 @@ TEST(Report, MissingInputsLeaveTheirPartsOutAndSaySo) {
   const auto& bytes = report.files.at("index.html");
   const std::string html(bytes.begin(), bytes.end());
   EXPECT_EQ(ImagesOf(html), std::vector<std::string>{"fig8_residual_variance.png"});
+  EXPECT_TRUE(report.files.count("fig8_residual_variance.svg"));
   EXPECT_NE(html.find("Not shown"), std::string::npos);
   EXPECT_EQ(report.summary_json["plans"]["attempted"], 0);
   EXPECT_TRUE(report.summary_json["assessment"].is_array());
+}
+
+// Each caption says what to look at, with numbers formatted for people.
+TEST(Report, CaptionsSayWhatToLookAt) {
+  const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  const Report report = RunReport(InputsOf(world), ReportOptions{}, SilentReporter());
+  const std::string html(report.files.at("index.html").begin(), report.files.at("index.html").end());
+  const std::regex caption("<figcaption>([^<]*)");
+  int captions = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), caption); it != std::sregex_iterator(); ++it) {
+    ++captions;
+    EXPECT_NE((*it)[1].str().find("Look"), std::string::npos) << (*it)[1];
+  }
+  EXPECT_EQ(captions, 9);
+  // The waypoint rule actually used, named in figure 7's caption.
+  EXPECT_NE(html.find("waypoint rule \u201c" + world.regions.waypoint_policy), std::string::npos);
+  EXPECT_EQ(html.find("e+0"), std::string::npos);  // no exponent notation for people
+}
+
+// Figure 4 draws at most report.links_shown correspondences, and says how
+// many of how many.
+TEST(Report, FewerCorrespondenceLinksAndTheCaptionCountsThem) {
+  const SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  const std::size_t total = world.graphs.methods.at("stisomap").correspondences.size();
+  ASSERT_GT(total, 20u);
+  ReportOptions options;
+  options.links_shown = 10;
+  const Report report = RunReport(InputsOf(world), options, SilentReporter());
+  const std::string html(report.files.at("index.html").begin(), report.files.at("index.html").end());
+  EXPECT_NE(html.find("10 of " + std::to_string(total) + " correspondences are drawn"), std::string::npos);
+  EXPECT_LE(ReportOptions{}.links_shown, 1000);
+}
+
+// Parameters that differ from the defaults are marked; each origin cell
+// names its parameter for the export's --set marks.
+TEST(Report, ParameterTableMarksWhatDiffersFromTheDefault) {
+  const SyntheticWorld world = MakeSyntheticWorld(4, 7);
+  ReportInputs in = InputsOf(world);
+  in.param_defaults = {{"neighbours.k", 8}, {"neighbours.connect", "largest"}};
+  const Report report = RunReport(in, ReportOptions{}, SilentReporter());
+  const std::string html(report.files.at("index.html").begin(), report.files.at("index.html").end());
+  EXPECT_NE(html.find("<tr><td>neighbours.k</td><td>8</td><td>neighbours</td><td>8</td>"
+                      "<td data-param=\"neighbours.k\">default</td></tr>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<tr class=\"changed\"><td>neighbours.connect</td><td>connect</td><td>neighbours</td>"
+                      "<td>largest</td><td data-param=\"neighbours.connect\"><strong>changed</strong></td></tr>"),
+            std::string::npos);
+  EXPECT_NE(html.find("1 parameter differs from the default"), std::string::npos);
 }
 
 TEST(Report, RendersEveryFileOfALargerWorld) {
