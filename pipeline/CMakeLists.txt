@@ -29,7 +29,7 @@ set(DEMOPLAN_STAGE_LIBRARIES
 )
 
 demoplan_library(pipeline
-  SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc run_compare.cc
+  SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc run_compare.cc run_facts.cc
           ${DEMOPLAN_STAGE_REGISTRATIONS}
   PUBLIC_LINK demoplan::schemas ${DEMOPLAN_STAGE_LIBRARIES} Threads::Threads
   PRIVATE_LINK yaml-cpp)

@@ -128,7 +128,8 @@ std::function<int()> SetupReport(CLI::App& app) {
     if (const auto before = PreviousRunWithReport(store, id)) previous = LoadRun(store, *before);
     ExportReport(*report, args->out, run.record.at("stages"),
                  ComparisonHtml(previous, run.record.value("params", nlohmann::json::object()),
-                                report->meta().value("summary_json", nlohmann::json::object())));
+                                report->meta().value("summary_json", nlohmann::json::object())),
+                 run.record);
     std::cout << "report of run " << id << ": " << (fs::path(args->out) / "index.html").string()
               << "\n";
     return 0;

@@ -20,6 +20,7 @@
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/run_compare.h"
+#include "reports/sweep_figure.h"
 #include "schemas/artifact.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
@@ -282,6 +283,7 @@ std::function<int()> SetupSweepTable(CLI::App& app) {
     for (const auto& n : grid_names) csv += "," + n;
     for (const auto& m : kMetrics) csv += "," + m;
     csv += "\n";
+    std::vector<SweepPoint> sweep;
     for (const auto& point : workflow["points"]) {
       const std::string report_file = (base / point.at("stages").at("report").get<std::string>()).string();
       ReadOptions options;
@@ -290,6 +292,7 @@ std::function<int()> SetupSweepTable(CLI::App& app) {
       const nlohmann::json summary = report.meta().value("summary_json", nlohmann::json::object());
       std::map<std::string, nlohmann::json> metrics;
       for (const auto& [name, value] : HeadlineMetrics(summary)) metrics[name] = value;
+      sweep.push_back({point.value("dataset_name", ""), point.at("grid"), summary});
       csv += point.value("dataset_name", "");
       for (const auto& n : grid_names) csv += "," + FormatParamValue(point.at("grid").at(n));
       for (const auto& m : kMetrics) {
@@ -299,7 +302,14 @@ std::function<int()> SetupSweepTable(CLI::App& app) {
       csv += "\n";
     }
     WriteOutputFile(args->out, csv);
-    std::cout << "wrote " << args->out << ": " << workflow["points"].size() << " rows\n";
+    // The sweep report's figure beside the table: R(2) against the swept
+    // parameter.
+    const plot::Rendered figure = SweepFigure(SweepFigureDataOf(sweep));
+    const fs::path stem = fs::path(args->out).replace_extension("").string() + "_residual_variance";
+    WriteOutputFile(stem.string() + ".png", std::string(figure.png.begin(), figure.png.end()));
+    WriteOutputFile(stem.string() + ".svg", figure.svg);
+    std::cout << "wrote " << args->out << ": " << workflow["points"].size() << " rows, and its figure "
+              << stem.string() << ".png (.svg)\n";
     return 0;
   };
 }

@@ -17,6 +17,7 @@
 
 #include "pipeline/lock.h"
 #include "pipeline/run_compare.h"
+#include "pipeline/run_facts.h"
 #include "pipeline/store.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
@@ -233,7 +234,8 @@ std::vector<std::string> ParamDiff(const StageGraph& graph, const std::vector<st
 }
 
 void ExportReport(const Artifact& report, const std::string& target_dir,
-                  const nlohmann::json& stage_records, const std::string& comparison_html) {
+                  const nlohmann::json& stage_records, const std::string& comparison_html,
+                  const nlohmann::json& run_record) {
   const fs::path target(target_dir);
   const fs::path temporary = TemporaryPathFor(target.string());
   const fs::path old = TemporaryPathFor(target.string());
@@ -259,6 +261,7 @@ void ExportReport(const Artifact& report, const std::string& target_dir,
           at != std::string::npos ? at + heading_end.size() : content.rfind("</body>");
       if (insert != std::string::npos) content.insert(insert, comparison_html);
     }
+    if (relative == "index.html" && !run_record.empty()) content = WithRunFacts(content, run_record);
     fs::create_directories((temporary / relative).parent_path());
     WriteOutputFile((temporary / relative).string(), content);
   }
@@ -532,6 +535,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       {"until", request.until},
       {"jobs", request.jobs},
       {"params", resolved},
+      {"set", request.params.sets},
       {"stages", stage_records}};
   if (failure) {
     record["failed_stage"] = failed_stage;
@@ -551,7 +555,8 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
     if (const auto id = PreviousRunWithReport(store, run_id)) previous = LoadRun(store, *id);
     ExportReport(report, (fs::path(request.workdir) / "report").string(), stage_records,
                  ComparisonHtml(previous, resolved,
-                                report.meta().value("summary_json", nlohmann::json::object())));
+                                report.meta().value("summary_json", nlohmann::json::object())),
+                 record);
   }
   store.WriteRunRecord(run_id, record);
   return {run_id, record};

@@ -93,10 +93,11 @@ nlohmann::json PipelineStatus(const StageGraph& graph, const RunRequest& request
 // Writes the folder `target_dir` (a run's <workdir>/report/) from a report
 // artifact (files/<path> datasets, meta summary_json), adding the run's
 // `stages` section to summary.json and `comparison_html` (the "compared
-// with the previous run" section) after index.html's title. Replaces the
-// folder as a whole.
+// with the previous run" section) after index.html's title, and the run's
+// own facts (run_facts.h) from `run_record`. Replaces the folder as a whole.
 void ExportReport(const Artifact& report, const std::string& target_dir,
-                  const nlohmann::json& stage_records, const std::string& comparison_html);
+                  const nlohmann::json& stage_records, const std::string& comparison_html,
+                  const nlohmann::json& run_record = nlohmann::json::object());
 
 }  // namespace demoplan
 

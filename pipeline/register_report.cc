@@ -43,7 +43,8 @@ StageDef ReportStage() {
         inputs.regions = &regions;
         inputs.plans = &plans;
         // The report marks the parameters that differ from their defaults.
-        for (const auto& [name, decl] : DefaultStageGraph().params()) inputs.param_defaults[name] = decl.default_value;
+        const StageGraph graph = DefaultStageGraph();
+        for (const auto& [name, decl] : graph.params()) inputs.param_defaults[name] = decl.default_value;
         for (std::size_t i = 0; i < kInputs.size(); ++i) {
           inputs.provenance.push_back(ProvenanceOf(kInputs[i], in.at(i)));
         }

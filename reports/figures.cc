@@ -295,7 +295,7 @@ bool PaintRegionCells(Axes& ax, const Regions& regions, const SafeSet* safeset) 
   ax.Cells(index, grid.nx, grid.ny, palette, lo.x(), hi.x(), lo.y(), hi.y(), 1.0);
   std::vector<int> exits(static_cast<std::size_t>(grid.cells()), -1);
   for (std::int64_t c : regions.exit_cells) exits[static_cast<std::size_t>(c)] = 0;
-  if (!regions.exit_cells.empty()) ax.Cells(exits, grid.nx, grid.ny, {{40, 40, 40}}, lo.x(), hi.x(), lo.y(), hi.y(), 0.75);
+  if (!regions.exit_cells.empty()) ax.Cells(exits, grid.nx, grid.ny, {{40, 40, 40}}, lo.x(), hi.x(), lo.y(), hi.y(), 0.6);
   return any_unconnected;
 }
 

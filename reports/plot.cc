@@ -441,7 +441,7 @@ void PanelPainter::Frame(bool grid) {
     if (!axes_.grid_) return;
     UseColour({225, 225, 225});
     plwidth(0.7);
-    plbox("g", steps_.x, 0, categorical ? "" : "g", steps_.y, 0);
+    plbox(axes_.x_tick_positions_.empty() ? "g" : "", steps_.x, 0, categorical ? "" : "g", steps_.y, 0);
     return;
   }
   plcol0(kBlackSlot);
@@ -449,8 +449,13 @@ void PanelPainter::Frame(bool grid) {
   TextHeight(kTickText);
   plslabelfunc(FormatTick, &steps_);
   const int x_minor = axes_.integer_x_ticks_ ? 1 : 0;
-  plbox("bcnsto", steps_.x, x_minor, categorical ? "bc" : "bcnstvo", steps_.y, 0);
+  const bool x_categorical = !axes_.x_tick_positions_.empty();
+  plbox(x_categorical ? "bc" : "bcnsto", steps_.x, x_minor, categorical ? "bc" : "bcnstvo", steps_.y, 0);
   plslabelfunc(nullptr, nullptr);
+  for (std::size_t i = 0; i < axes_.x_tick_positions_.size() && i < axes_.x_tick_labels_.size(); ++i) {
+    const double at = (axes_.x_tick_positions_[i] - xlo_) / (xhi_ - xlo_);
+    if (at >= 0 && at <= 1) plmtex("b", 1.4, at, 0.5, Escape(axes_.x_tick_labels_[i]).c_str());
+  }
   for (std::size_t i = 0; i < axes_.y_tick_positions_.size() && i < axes_.y_tick_labels_.size(); ++i) {
     const double at = (axes_.y_tick_positions_[i] - ylo_) / (yhi_ - ylo_);
     if (at < 0 || at > 1) continue;
@@ -643,7 +648,8 @@ void PanelPainter::DrawLegend(const std::vector<LegendEntry>& given, int positio
     const LegendEntry& e = given[i];
     const int slot = kFirstLegendSlot + static_cast<int>(i);
     colour[i] = slot;
-    plscol0a(slot, e.style.color.r, e.style.color.g, e.style.color.b, std::clamp(e.style.alpha, 0.15, 1.0));
+    // Faint series (thin translucent links) get a legend sample one can see.
+    plscol0a(slot, e.style.color.r, e.style.color.g, e.style.color.b, std::clamp(e.style.alpha, e.patch ? 0.15 : 0.7, 1.0));
     texts[i] = Escape(e.label);
     if (e.patch) {
       opt[i] = PL_LEGEND_COLOR_BOX;
@@ -652,7 +658,7 @@ void PanelPainter::DrawLegend(const std::vector<LegendEntry>& given, int positio
     opt[i] = 0;
     if (e.style.line_width > 0) {
       opt[i] |= PL_LEGEND_LINE;
-      widths[i] = e.style.line_width;
+      widths[i] = std::max(e.style.line_width, 1.0);
       styles[i] = LineStyleCode(e.style.dash);
     }
     if (e.style.marker != Marker::kNone) {
@@ -734,8 +740,13 @@ namespace {
 constexpr double kTitleBand = 34, kLegendRow = 19, kLegendColumn = 250;
 constexpr double kPanelLeft = 72, kPanelRight = 16, kPanelTop = 30, kPanelBottom = 48;
 
-int LegendColumns(int width, std::size_t entries) {
-  return std::clamp(static_cast<int>((width - 40) / kLegendColumn), 1, std::max<int>(1, static_cast<int>(entries)));
+// As many columns as the longest entry leaves room for (about 6.3 px a
+// character of legend text, and the sample beside it).
+int LegendColumns(int width, const std::vector<LegendEntry>& entries) {
+  std::size_t longest = 0;
+  for (const auto& e : entries) longest = std::max(longest, e.label.size());
+  const double column = std::max(kLegendColumn / 2, 6.3 * static_cast<double>(longest) + 70);
+  return std::clamp(static_cast<int>((width - 30) / column), 1, std::max<int>(1, static_cast<int>(entries.size())));
 }
 
 }  // namespace
@@ -748,7 +759,7 @@ void Figure::Draw() const {
     if (ax.hidden_ || ax.legend_hidden_ || ax.legend_place_ != LegendPlace::kBelow) continue;
     for (const LegendEntry& e : PanelPainter::LegendEntries(ax)) below.push_back(e);
   }
-  const int legend_cols = LegendColumns(width_, below.size());
+  const int legend_cols = LegendColumns(width_, below);
   const int legend_rows = below.empty() ? 0 : (static_cast<int>(below.size()) + legend_cols - 1) / legend_cols;
   const double legend_band = legend_rows > 0 ? legend_rows * kLegendRow + 16 : 0;
   const double cell_w = static_cast<double>(width_) / cols_;

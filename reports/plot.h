@@ -83,6 +83,11 @@ class Axes {
     y_tick_positions_ = std::move(positions);
     y_tick_labels_ = std::move(labels);
   }
+  // Categorical columns: x ticks only at `positions`, labelled by `labels`.
+  void SetXTickLabels(std::vector<double> positions, std::vector<std::string> labels) {
+    x_tick_positions_ = std::move(positions);
+    x_tick_labels_ = std::move(labels);
+  }
   // A panel of the grid left empty.
   void Hide() { hidden_ = true; }
   void SetLegend(LegendPlace place) { legend_place_ = place; }
@@ -131,7 +136,8 @@ class Axes {
   bool integer_x_ticks_ = false;
   bool grid_ = true;
   bool hidden_ = false;
-  std::vector<double> y_tick_positions_;
+  std::vector<double> x_tick_positions_, y_tick_positions_;
+  std::vector<std::string> x_tick_labels_;
   std::vector<std::string> y_tick_labels_;
   bool legend_hidden_ = false;
   int legend_columns_ = 1;
