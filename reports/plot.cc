@@ -431,7 +431,8 @@ void PanelPainter::FindLimits() {
     const auto ticks = NiceTicks(lo, hi, std::max(2, static_cast<int>(pixels / spacing)), integer);
     return ticks.size() >= 2 ? ticks[1] - ticks[0] : hi - lo;
   };
-  steps_.x = step(xlo_, xhi_, area_.width, 95, axes_.integer_x_ticks_);
+  // Dimensions (integer ticks) are few and short: tick every one that fits.
+  steps_.x = step(xlo_, xhi_, area_.width, axes_.integer_x_ticks_ ? 30 : 95, axes_.integer_x_ticks_);
   steps_.y = step(ylo_, yhi_, area_.height, 55, false);
 }
 

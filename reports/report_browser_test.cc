@@ -50,7 +50,7 @@ struct BrowserResult {
 BrowserResult Chromium(const fs::path& page, const std::string& mode, const fs::path& work) {
   const fs::path out = work / "stdout.txt", err = work / "stderr.txt";
   const std::string command =
-      "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir='" +
+      "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --run-all-compositor-stages-before-draw --user-data-dir='" +
       (work / "profile").string() +
       "' --enable-logging=stderr --log-level=0 --virtual-time-budget=10000 --window-size=1400,2400 " + mode +
       " 'file://" + fs::absolute(page).string() + "' > '" + out.string() + "' 2> '" + err.string() + "'";

@@ -105,6 +105,12 @@ TEST(Snakemake, ExportedSweepMatchesDemoplanRunStageByStage) {
     EXPECT_EQ(std::stod(cells[3]), run_r2.at(id)) << "isomap R(2) of " << id;
   }
   EXPECT_EQ(rows, 4);
+  // And its figure beside it: R(2) against neighbours.k, PNG and SVG.
+  for (const char* ext : {".png", ".svg"}) {
+    const fs::path figure = wf / (std::string("sweep_residual_variance") + ext);
+    ASSERT_TRUE(fs::exists(figure)) << figure;
+    EXPECT_GT(fs::file_size(figure), 10'000u) << figure;
+  }
   fs::remove_all(root);
 }
 
