@@ -537,6 +537,40 @@ plot::Rendered ResidualFigure(const Residuals& residuals) {
   return figure.Render();
 }
 
+namespace {
+
+// A plan's line over time: its colour and dash, no markers.
+Style PlanLine(int i) {
+  Style line = PlanStyle(i);
+  line.marker = Marker::kNone;
+  line.line_width = 2.2;
+  return line;
+}
+
+// The lifted-plan figure's shared legend: each plan, the demonstrations
+// they start from (or all, in colour), and the joint-limit band.
+void AddLiftedPlanLegend(Figure& figure, const LiftedPlanFigureData& data, bool any_own) {
+  for (std::size_t i = 0; i < data.plans.size(); ++i) {
+    figure.AddSharedLegendEntry({data.plans[i].label, PlanLine(static_cast<int>(i))});
+  }
+  if (any_own) {
+    for (std::size_t i = 0; i < data.plans.size() && i < data.own_demonstration.size(); ++i) {
+      const int s = data.own_demonstration[i];
+      if (s < 0 || s >= static_cast<int>(data.demonstrations.size())) continue;
+      figure.AddSharedLegendEntry({"demonstration " + data.demonstrations[s].label,
+                                   plot::LineStyle(plot::Palette(s), 2.0)});
+    }
+    figure.AddSharedLegendEntry({"other demonstrations", plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0)});
+  } else {
+    figure.AddSharedLegendEntry({"demonstrations (colour per session)", plot::LineStyle(plot::Palette(0), 1.0)});
+  }
+  Style band = plot::LineStyle({220, 50, 50});
+  band.alpha = 0.18;
+  figure.AddSharedLegendEntry({"beyond the joint limit", band, true});
+}
+
+}  // namespace
+
 plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data) {
   const int channels = static_cast<int>(data.channel_names.size());
   const auto is_own = [&](std::size_t s) {
@@ -600,9 +634,7 @@ plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data) {
     for (std::size_t i = 0; i < data.plans.size(); ++i) {
       const TimedPath& p = data.plans[i];
       if (p.q.cols() <= c) continue;
-      Style line = PlanStyle(static_cast<int>(i));
-      line.marker = Marker::kNone;
-      line.line_width = 2.2;
+      const Style line = PlanLine(static_cast<int>(i));
       ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
               std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
     }
@@ -620,26 +652,7 @@ plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data) {
     ax.HideLegend();
   }
   for (int c = channels; c < rows * cols; ++c) figure.At(c / cols, c % cols).Hide();
-  for (std::size_t i = 0; i < data.plans.size(); ++i) {
-    Style line = PlanStyle(static_cast<int>(i));
-    line.marker = Marker::kNone;
-    line.line_width = 2.2;
-    figure.AddSharedLegendEntry({data.plans[i].label, line});
-  }
-  if (any_own) {
-    for (std::size_t i = 0; i < data.plans.size() && i < data.own_demonstration.size(); ++i) {
-      const int s = data.own_demonstration[i];
-      if (s < 0 || s >= static_cast<int>(data.demonstrations.size())) continue;
-      figure.AddSharedLegendEntry({"demonstration " + data.demonstrations[s].label,
-                                   plot::LineStyle(plot::Palette(s), 2.0)});
-    }
-    figure.AddSharedLegendEntry({"other demonstrations", plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0)});
-  } else {
-    figure.AddSharedLegendEntry({"demonstrations (colour per session)", plot::LineStyle(plot::Palette(0), 1.0)});
-  }
-  Style band = plot::LineStyle({220, 50, 50});
-  band.alpha = 0.18;
-  figure.AddSharedLegendEntry({"beyond the joint limit", band, true});
+  AddLiftedPlanLegend(figure, data, any_own);
   return figure.Render();
 }
 

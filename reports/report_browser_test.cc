@@ -71,17 +71,7 @@ std::string Attribute(const std::string& dom, const std::string& name) {
 
 fs::path WriteReport(const fs::path& dir) {
   const SyntheticWorld world = MakeSyntheticWorld(6, 7);
-  ReportInputs in;
-  in.trajectories = &world.trajectories;
-  in.graphs = &world.graphs;
-  in.embeddings = &world.embeddings;
-  in.residuals = &world.residuals;
-  in.assessment = &world.assessment;
-  in.lift = &world.lift;
-  in.safeset = &world.safeset;
-  in.regions = &world.regions;
-  in.plans = &world.plans;
-  const Report report = RunReport(in, ReportOptions{}, SilentReporter());
+  const Report report = RunReport(ReportInputsOf(world), ReportOptions{}, SilentReporter());
   fs::create_directories(dir);
   for (const auto& [file, bytes] : report.files) {
     std::ofstream(dir / file, std::ios::binary)

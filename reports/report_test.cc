@@ -15,16 +15,7 @@ namespace demoplan {
 namespace {
 
 ReportInputs InputsOf(const SyntheticWorld& w) {
-  ReportInputs in;
-  in.trajectories = &w.trajectories;
-  in.graphs = &w.graphs;
-  in.embeddings = &w.embeddings;
-  in.residuals = &w.residuals;
-  in.assessment = &w.assessment;
-  in.lift = &w.lift;
-  in.safeset = &w.safeset;
-  in.regions = &w.regions;
-  in.plans = &w.plans;
+  ReportInputs in = ReportInputsOf(w);
   InputProvenance p;
   p.stage = "neighbours";
   p.type = "graph";

@@ -382,4 +382,18 @@ SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed) {
   return w;
 }
 
+ReportInputs ReportInputsOf(const SyntheticWorld& w) {
+  ReportInputs in;
+  in.trajectories = &w.trajectories;
+  in.graphs = &w.graphs;
+  in.embeddings = &w.embeddings;
+  in.residuals = &w.residuals;
+  in.assessment = &w.assessment;
+  in.lift = &w.lift;
+  in.safeset = &w.safeset;
+  in.regions = &w.regions;
+  in.plans = &w.plans;
+  return in;
+}
+
 }  // namespace demoplan

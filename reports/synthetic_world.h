@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "reports/figures.h"
+#include "reports/report.h"
 #include "schemas/assessment.h"
 #include "schemas/embedding.h"
 #include "schemas/graph.h"
@@ -38,6 +39,9 @@ struct SyntheticWorld {
 };
 
 SyntheticWorld MakeSyntheticWorld(int sessions, int channels, unsigned seed = 1);
+
+// The report stage's inputs pointing into `world` (no provenance).
+ReportInputs ReportInputsOf(const SyntheticWorld& world);
 
 }  // namespace demoplan
 
