@@ -49,6 +49,7 @@ set_target_properties(demoplan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 
 demoplan_test(pipeline driver_test SOURCES driver_test.cc LINK demoplan::pipeline)
 demoplan_test(pipeline run_compare_test SOURCES run_compare_test.cc LINK demoplan::pipeline)
+demoplan_test(pipeline run_facts_test SOURCES run_facts_test.cc LINK demoplan::pipeline)
 
 demoplan_test(pipeline cli_plan_test SOURCES cli_plan_test.cc LINK demoplan::pipeline demoplan::plan)
 target_compile_definitions(pipeline_cli_plan_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")

@@ -243,5 +243,30 @@ TEST(Figures, RegionsLegendNamesTheWaypointPolicy) {
   EXPECT_EQ(compromise - centre, 4);  // "compromise" has 4 letters more than "centre"
 }
 
+// Figure 8's error bars: +-2 standard errors drawn as vertical bars in the
+// method's colour, as long as the errors say.
+TEST(Figures, ResidualErrorBarsFollowTheStandardErrors) {
+  SyntheticWorld world = MakeSyntheticWorld(6, 7);
+  Residuals exact = world.residuals, sampled = world.residuals;
+  for (auto& [m, res] : exact.methods) res.overall.standard_error.assign(res.overall.r.size(), 0.0);
+  for (auto& [m, res] : sampled.methods) {
+    res.overall.standard_error.assign(res.overall.r.size(), m == "stisomap" ? 0.02 : 0.0);
+    res.overall.sampled = m == "stisomap";
+  }
+  const plot::Rendered without = ResidualFigure(exact), with = ResidualFigure(sampled);
+  Save("fig8_error_bars.png", with);
+  const plot::Color green = MethodStyle("stisomap").color;
+  // In the first panel (all demonstrations): bars of 8 points x 0.08 in R
+  // add visible ink of the method's colour.
+  const cv::Rect first(0, 0, with.width / 3, with.height);
+  const int before = PixelsOf(Decode(without)(first), green, 10), after = PixelsOf(Decode(with)(first), green, 10);
+  EXPECT_GT(after, before + 150) << before << " -> " << after;
+  // Only the panel whose curve has errors changes.
+  const cv::Rect last(2 * with.width / 3, 0, with.width / 3, with.height - 60);
+  EXPECT_NEAR(PixelsOf(Decode(with)(last), green, 10), PixelsOf(Decode(without)(last), green, 10), 10);
+  // And the legend says what the bars are: one entry more.
+  EXPECT_GT(GlyphUses(with.svg), GlyphUses(without.svg) + 20);
+}
+
 }  // namespace
 }  // namespace demoplan
