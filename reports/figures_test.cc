@@ -260,10 +260,12 @@ TEST(Figures, ResidualErrorBarsFollowTheStandardErrors) {
   // add visible ink of the method's colour.
   const cv::Rect first(0, 0, with.width / 3, with.height);
   const int before = PixelsOf(Decode(without)(first), green, 10), after = PixelsOf(Decode(with)(first), green, 10);
-  EXPECT_GT(after, before + 150) << before << " -> " << after;
-  // Only the panel whose curve has errors changes.
+  EXPECT_GT(after, before + 60) << before << " -> " << after;
+  // The panel whose curve has no errors changes only as much as the legend
+  // below, one entry longer, shrinks it.
   const cv::Rect last(2 * with.width / 3, 0, with.width / 3, with.height - 60);
-  EXPECT_NEAR(PixelsOf(Decode(with)(last), green, 10), PixelsOf(Decode(without)(last), green, 10), 10);
+  const int unchanged = PixelsOf(Decode(without)(last), green, 10);
+  EXPECT_NEAR(PixelsOf(Decode(with)(last), green, 10), unchanged, 0.05 * unchanged);
   // And the legend says what the bars are: one entry more.
   EXPECT_GT(GlyphUses(with.svg), GlyphUses(without.svg) + 20);
 }

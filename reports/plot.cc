@@ -741,12 +741,12 @@ namespace {
 constexpr double kTitleBand = 34, kLegendRow = 19, kLegendColumn = 250;
 constexpr double kPanelLeft = 72, kPanelRight = 16, kPanelTop = 30, kPanelBottom = 48;
 
-// As many columns as the longest entry leaves room for (about 6.3 px a
+// As many columns as the longest entry leaves room for (about 7 px a
 // character of legend text, and the sample beside it).
 int LegendColumns(int width, const std::vector<LegendEntry>& entries) {
   std::size_t longest = 0;
   for (const auto& e : entries) longest = std::max(longest, e.label.size());
-  const double column = std::max(kLegendColumn / 2, 6.3 * static_cast<double>(longest) + 70);
+  const double column = std::max(kLegendColumn / 2, 7.2 * static_cast<double>(longest) + 100);
   return std::clamp(static_cast<int>((width - 30) / column), 1, std::max<int>(1, static_cast<int>(entries.size())));
 }
 
