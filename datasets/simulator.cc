@@ -489,19 +489,11 @@ SimulateResult SimulatePlanar(const SimulateOptions& o, const fs::path& out, boo
 }  // namespace
 
 bool SimulateOptions::Check(std::string* error) const {
-  if (scenario != "wam-touch3" && scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
-      scenario != "wam-traits" && scenario != "bimanual-transfer" && scenario != "strokes") {
-    *error = "simulate.scenario = " + scenario +
-             ": must be wam-touch3, planar-slot, planar-slot-obstacle, wam-traits, bimanual-transfer "
-             "or strokes";
-    return false;
-  }
-  if (scenario != "planar-slot" && scenario != "planar-slot-obstacle" &&
-      experienced + inexperienced + (scenario == "wam-touch3" ? 0 : intermediate) == 0) {
-    *error = "simulate.experienced + simulate.inexperienced = 0: at least one demonstrator";
-    return false;
-  }
-  return true;
+  const bool planar = scenario == "planar-slot" || scenario == "planar-slot-obstacle";
+  const int demonstrators = experienced + inexperienced + (scenario == "wam-touch3" ? 0 : intermediate);
+  return SimulateParams().Check(*this, error) &&
+         OptionRule(planar || demonstrators > 0, error,
+                    "simulate.experienced + simulate.inexperienced = 0: at least one demonstrator");
 }
 
 const ParamTable<SimulateOptions>& SimulateParams() {

@@ -116,17 +116,7 @@ std::string ParamText(const nlohmann::json& v) {
 
 }  // namespace
 
-bool ReportOptions::Check(std::string* error) const {
-  if (plans_shown < 0) {
-    *error = "report.plans_shown = " + std::to_string(plans_shown) + ": must be >= 0";
-    return false;
-  }
-  if (links_shown < 0) {
-    *error = "report.links_shown = " + std::to_string(links_shown) + ": must be >= 0";
-    return false;
-  }
-  return true;
-}
+bool ReportOptions::Check(std::string* error) const { return ReportParams().Check(*this, error); }
 
 const ParamTable<ReportOptions>& ReportParams() {
   static const ParamTable<ReportOptions> table =

@@ -186,6 +186,42 @@ std::string DidYouMean(const std::string& name, const std::vector<std::string>& 
   return best;
 }
 
+bool CheckParamValue(const ParamDecl& decl, const nlohmann::json& value, std::string* error) {
+  try {
+    CoerceParam(decl, value, "");
+    return true;
+  } catch (const InputError& e) {
+    if (error) *error = e.problem();
+    return false;
+  }
+}
+
+bool OptionRule(bool holds, std::string* error, const std::string& message) {
+  if (!holds && error) *error = message;
+  return holds;
+}
+
+bool OptionBelow(std::string* error, const std::string& a, double a_value, const std::string& b,
+                 double b_value, const std::string& why) {
+  return OptionRule(a_value < b_value, error,
+                    a + " = " + Significant(a_value) + " must be below " + b + " = " + Significant(b_value) +
+                        (why.empty() ? "" : " (" + why + ")"));
+}
+
+bool OptionAbove(std::string* error, const std::string& a, double a_value, const std::string& b,
+                 double b_value, const std::string& why) {
+  return OptionRule(a_value > b_value, error,
+                    a + " = " + Significant(a_value) + " must be above " + b + " = " + Significant(b_value) +
+                        (why.empty() ? "" : " (" + why + ")"));
+}
+
+bool OptionAtMost(std::string* error, const std::string& a, double a_value, const std::string& b,
+                  double b_value, const std::string& why) {
+  return OptionRule(a_value <= b_value, error,
+                    a + " = " + Significant(a_value) + " exceeds " + b + " = " + Significant(b_value) +
+                        (why.empty() ? "" : " (" + why + ")"));
+}
+
 const ParamDecl& FindParamDecl(const std::map<std::string, ParamDecl>& decls,
                                const std::string& name, const std::string& where) {
   auto it = decls.find(name);

@@ -50,6 +50,24 @@ std::string FormatParamValue(const nlohmann::json& value);
 
 // The declaration of `name` among `decls`; throws InputError naming `where`
 // for an unknown name, with the nearest one ("did you mean").
+// True when `value` (as a table's getter gives it) is one `decl` allows;
+// otherwise false with "neighbours.k = 0: expected an integer in [1, 1000]"
+// in *error (when error is not null).
+bool CheckParamValue(const ParamDecl& decl, const nlohmann::json& value, std::string* error);
+
+// The rules of an Options::Check that tie fields together, one line each
+// (as Ceres' OPTION_LT_OPTION): `holds`, or false with `message` in *error.
+bool OptionRule(bool holds, std::string* error, const std::string& message);
+// "a = 9 must be below b = 9": a < b.
+bool OptionBelow(std::string* error, const std::string& a, double a_value, const std::string& b,
+                 double b_value, const std::string& why = "");
+// "a = 5 must be above b = 10": a > b.
+bool OptionAbove(std::string* error, const std::string& a, double a_value, const std::string& b,
+                 double b_value, const std::string& why = "");
+// "a = 0.6 exceeds b = 0.5": a <= b.
+bool OptionAtMost(std::string* error, const std::string& a, double a_value, const std::string& b,
+                  double b_value, const std::string& why = "");
+
 const ParamDecl& FindParamDecl(const std::map<std::string, ParamDecl>& decls,
                                const std::string& name, const std::string& where);
 
@@ -143,6 +161,15 @@ class ParamTable {
       }
     }
     return options;
+  }
+  // True when every field holds a value its declaration allows (range,
+  // choices, keywords): the one place ranges are checked, so that an
+  // Options built in code is held to what `--set` is held to.
+  bool Check(const Options& options, std::string* error) const {
+    for (std::size_t i = 0; i < decls_.size(); ++i) {
+      if (!CheckParamValue(decls_[i], getters_[i](options), error)) return false;
+    }
+    return true;
   }
   nlohmann::json ToJson(const Options& options) const {
     nlohmann::json values = nlohmann::json::object();

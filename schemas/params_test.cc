@@ -1,5 +1,8 @@
 #include "schemas/params.h"
 
+#include <cmath>
+
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 namespace demoplan {
@@ -58,12 +61,40 @@ TEST(Params, BadValuesNameTheParameterAndWhatIsAllowed) {
   EXPECT_THROW(ParseParamText(d[0], "8.5", "--set"), InputError);
   EXPECT_THROW(ParseParamText(d[0], "abc", "--set"), InputError);
   EXPECT_THROW(ParseParamText(d[2], "nan", "--set"), InputError);
-  try {
-    ParseParamText(d[4], "savgo", "params.yaml");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("did you mean 'savgol'"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { ParseParamText(d[4], "savgo", "params.yaml"); },
+              ThrowsMessage<InputError>(HasSubstr("did you mean 'savgol'")));
+}
+
+TEST(Params, TheTableChecksFieldsSetInCode) {
+  ToyOptions o;
+  std::string error;
+  EXPECT_TRUE(Table().Check(o, &error)) << error;
+  o.landmarks = -1;  // the "auto" keyword's sentinel
+  EXPECT_TRUE(Table().Check(o, &error)) << error;
+  o.k = 0;
+  EXPECT_FALSE(Table().Check(o, &error));
+  EXPECT_EQ(error, "toy.k = 0: expected an integer in [1, 1000]");
+  o = ToyOptions{};
+  o.lambda = std::nan("");
+  EXPECT_FALSE(Table().Check(o, &error));
+  EXPECT_NE(error.find("toy.lambda"), std::string::npos) << error;
+  o = ToyOptions{};
+  o.smoother = "kalman";
+  EXPECT_FALSE(Table().Check(o, &error));
+  EXPECT_EQ(error, "toy.smoother = kalman: expected one of none, whittaker, savgol");
+  EXPECT_FALSE(Table().Check(o, nullptr));
+}
+
+TEST(Params, CrossFieldRulesNameBothFields) {
+  std::string error;
+  EXPECT_TRUE(OptionBelow(&error, "a", 2, "b", 3));
+  EXPECT_FALSE(OptionBelow(&error, "a", 3, "b", 3));
+  EXPECT_EQ(error, "a = 3 must be below b = 3");
+  EXPECT_FALSE(OptionAbove(&error, "a", 3, "b", 3, "why"));
+  EXPECT_EQ(error, "a = 3 must be above b = 3 (why)");
+  EXPECT_TRUE(OptionAtMost(&error, "a", 3, "b", 3));
+  EXPECT_FALSE(OptionAtMost(&error, "a", 0.6, "b", 0.5));
+  EXPECT_EQ(error, "a = 0.6 exceeds b = 0.5");
 }
 
 TEST(Params, DidYouMeanFindsNearNames) {

@@ -176,32 +176,29 @@ std::string CompareWithBest(const std::string& measure, double combined, double 
 
 }  // namespace
 
-bool AssessOptions::Check(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    *error = message;
-    return false;
-  };
-  if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
-    return fail("assess.embedding = " + embedding + ": must be svd, isomap or stisomap");
+namespace {
+
+// assess.score_features names at least one feature, each known.
+bool CheckScoreFeatures(const std::vector<std::string>& features, std::string* error) {
+  if (features.empty()) {
+    return OptionRule(false, error, "assess.score_features is empty: name at least one feature");
   }
-  const auto features = ScoreFeatures();
-  if (features.empty()) return fail("assess.score_features is empty: name at least one feature");
   for (const auto& name : features) {
-    if (!KnownFeature(name)) {
-      std::string known;
-      for (const auto& f : FixedFeatures()) known += (known.empty() ? "" : ", ") + f.name;
-      return fail("assess.score_features: unknown feature '" + name + "' (known: " + known +
-                  ", path_length:<group>)");
-    }
-  }
-  if (!(prior_reliability > 0 && prior_reliability < 1)) {
-    return fail("assess.prior_reliability = " + Fixed(prior_reliability, 3) + ": must be in (0, 1)");
-  }
-  if (prior_reliability > max_reliability) {
-    return fail("assess.prior_reliability = " + Fixed(prior_reliability, 3) +
-                " exceeds assess.max_reliability = " + Fixed(max_reliability, 3));
+    if (KnownFeature(name)) continue;
+    std::string known;
+    for (const auto& f : FixedFeatures()) known += (known.empty() ? "" : ", ") + f.name;
+    return OptionRule(false, error, "assess.score_features: unknown feature '" + name +
+                                        "' (known: " + known + ", path_length:<group>)");
   }
   return true;
+}
+
+}  // namespace
+
+bool AssessOptions::Check(std::string* error) const {
+  return AssessParams().Check(*this, error) && CheckScoreFeatures(ScoreFeatures(), error) &&
+         OptionAtMost(error, "assess.prior_reliability", prior_reliability,
+                      "assess.max_reliability", max_reliability);
 }
 
 KinematicsOptions AssessOptions::Kinematics() const {
@@ -220,14 +217,14 @@ const ParamTable<AssessOptions>& AssessParams() {
   using O = AssessOptions;
   static const ParamTable<O> table =
       ParamTable<O>("assess")
-          .Choice("embedding", &O::embedding, {"svd", "isomap", "stisomap"},
+          .Choice("embedding", &O::embedding, PlanningEmbeddingChoices(),
                   "shared embedding in which the spread about the group's median path is measured")
           .Int("dims", &O::dims, 1, 100, "coordinates of the shared embedding used for the spread")
           .Int("samples", &O::samples, 2, 10000,
                "points each session is resampled to for the median paths (equal fractions of its duration)")
           .String("score_features", &O::score_features,
                   "features combined into the skill score, comma-separated (see the features below)")
-          .Double("prior_reliability", &O::prior_reliability, 0, 1,
+          .Double("prior_reliability", &O::prior_reliability, 1e-6, 0.999,
                   "reliability assumed where it cannot be estimated (residual; one session per demonstrator)")
           .Double("max_reliability", &O::max_reliability, 0, 0.999,
                   "reliabilities above this count as this in the score's weights")
@@ -507,7 +504,7 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
   }
   if (prior_used) {
     note("reliability not estimable for some score features (a demonstrator's set of sessions, or one "
-         "session each): assess.prior_reliability = " + Fixed(options.prior_reliability, 2) + " used");
+         "session each): assess.prior_reliability = " + FixedOrDash(options.prior_reliability, 2) + " used");
   }
 
   // Demonstrators: labels, ratings, features, score.

@@ -73,41 +73,11 @@ std::vector<double> DifferenceCoefficients(int order) {
 }  // namespace
 
 bool DenoiseOptions::Check(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error) *error = message;
-    return false;
-  };
-  if (hampel_window < 1) return fail("denoise.hampel_window = " + std::to_string(hampel_window) + ": must be >= 1");
-  if (!(hampel_sigmas > 0)) return fail("denoise.hampel_sigmas = " + FormatNumber(hampel_sigmas) + ": must be > 0");
-  if (!(hampel_min_deviation >= 0)) {
-    return fail("denoise.hampel_min_deviation = " + FormatNumber(hampel_min_deviation) + ": must be >= 0");
-  }
-  if (!(idle_speed >= 0)) return fail("denoise.idle_speed = " + FormatNumber(idle_speed) + ": must be >= 0");
-  if (!(idle_duration_s >= 0)) {
-    return fail("denoise.idle_duration_s = " + FormatNumber(idle_duration_s) + ": must be >= 0");
-  }
-  if (!(idle_speed_span_s > 0)) {
-    return fail("denoise.idle_speed_span_s = " + FormatNumber(idle_speed_span_s) + ": must be > 0");
-  }
-  if (!(resample_hz >= 0)) return fail("denoise.resample_hz = " + FormatNumber(resample_hz) + ": must be >= 0");
-  if (smoother != "none" && smoother != "whittaker" && smoother != "savgol") {
-    return fail("denoise.smoother = '" + smoother + "': must be none, whittaker or savgol");
-  }
-  if (!(whittaker_lambda > 0)) {
-    return fail("denoise.whittaker_lambda = " + FormatNumber(whittaker_lambda) + ": must be > 0");
-  }
-  if (whittaker_order < 1 || whittaker_order > 4) {
-    return fail("denoise.whittaker_order = " + std::to_string(whittaker_order) + ": must be 1 to 4");
-  }
-  if (savgol_window < 3 || savgol_window % 2 == 0) {
-    return fail("denoise.savgol_window = " + std::to_string(savgol_window) + ": must be odd and >= 3");
-  }
-  if (savgol_order < 0 || savgol_order >= savgol_window) {
-    return fail("denoise.savgol_order = " + std::to_string(savgol_order) +
-                ": must be >= 0 and below denoise.savgol_window (" + std::to_string(savgol_window) + ")");
-  }
-  if (!(duplicate_tol >= 0)) return fail("denoise.duplicate_tol = " + FormatNumber(duplicate_tol) + ": must be >= 0");
-  return true;
+  return DenoiseParams().Check(*this, error) &&
+         OptionRule(savgol_window % 2 == 1, error,
+                    "denoise.savgol_window = " + std::to_string(savgol_window) + ": must be odd") &&
+         OptionBelow(error, "denoise.savgol_order", savgol_order, "denoise.savgol_window",
+                     savgol_window);
 }
 
 const ParamTable<DenoiseOptions>& DenoiseParams() {

@@ -333,31 +333,11 @@ std::int32_t CheckedVertex(std::int32_t v, int n) {
 }  // namespace
 
 bool EmbedOptions::Check(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error) *error = message;
-    return false;
-  };
-  if (dims < 1) return fail("embed.dims = " + std::to_string(dims) + ": must be >= 1");
-  if (landmarks != kAutoLandmarks && landmarks < 0) {
-    return fail("embed.landmarks = " + std::to_string(landmarks) + ": must be 0, auto or a count");
-  }
-  if (landmarks > 0 && landmarks <= dims) {
-    return fail("embed.landmarks = " + std::to_string(landmarks) +
-                ": landmark MDS in embed.dims = " + std::to_string(dims) +
-                " dimensions needs more landmarks than dimensions");
-  }
-  if (auto_landmarks <= dims) {
-    return fail("embed.auto_landmarks = " + std::to_string(auto_landmarks) +
-                ": must be more than embed.dims = " + std::to_string(dims));
-  }
-  if (exact_limit < 1) return fail("embed.exact_limit = " + std::to_string(exact_limit) + ": must be >= 1");
-  if (landmark_rule != "random" && landmark_rule != "farthest") {
-    return fail("embed.landmark_rule = '" + landmark_rule + "': must be random or farthest");
-  }
-  if (landmark_partners < 0) {
-    return fail("embed.landmark_partners = " + std::to_string(landmark_partners) + ": must be >= 0");
-  }
-  return true;
+  const bool landmark_mds = landmarks > 0 && landmarks != kAutoLandmarks;
+  return EmbedParams().Check(*this, error) &&
+         (!landmark_mds || OptionAbove(error, "embed.landmarks", landmarks, "embed.dims", dims,
+                                       "landmark MDS needs more landmarks than dimensions")) &&
+         OptionAbove(error, "embed.auto_landmarks", auto_landmarks, "embed.dims", dims);
 }
 
 const ParamTable<EmbedOptions>& EmbedParams() {

@@ -158,25 +158,27 @@ long CheckJointLimits(const Trajectories& out, const std::vector<ReadSession>& r
 
 }  // namespace
 
+namespace {
+
+// ingest.demonstrator_pattern is empty or a regular expression.
+bool CheckRegex(const std::string& pattern, std::string* error) {
+  if (pattern.empty()) return true;
+  try {
+    const std::regex compiled(pattern);
+    return true;
+  } catch (const std::regex_error& e) {
+    return OptionRule(false, error, "ingest.demonstrator_pattern = " + pattern +
+                                        " is not a regular expression: " + e.what());
+  }
+}
+
+}  // namespace
+
 bool IngestOptions::Check(std::string* error) const {
-  if (hdf5_key.empty()) {
-    *error = "ingest.hdf5_key is empty: name the observation that holds the channels";
-    return false;
-  }
-  if (!demonstrator_pattern.empty()) {
-    try {
-      const std::regex compiled(demonstrator_pattern);
-    } catch (const std::regex_error& e) {
-      *error = "ingest.demonstrator_pattern = " + demonstrator_pattern +
-               " is not a regular expression: " + e.what();
-      return false;
-    }
-  }
-  if (limit_violation != "error" && limit_violation != "warn") {
-    *error = "ingest.limit_violation = " + limit_violation + ": must be error or warn";
-    return false;
-  }
-  return true;
+  return IngestParams().Check(*this, error) &&
+         OptionRule(!hdf5_key.empty(), error,
+                    "ingest.hdf5_key is empty: name the observation that holds the channels") &&
+         CheckRegex(demonstrator_pattern, error);
 }
 
 const ParamTable<IngestOptions>& IngestParams() {

@@ -21,36 +21,7 @@
 
 namespace demoplan {
 
-bool LiftOptions::Check(std::string* error) const {
-  if (planning_embedding != "svd" && planning_embedding != "isomap" &&
-      planning_embedding != "stisomap") {
-    *error = "planning.embedding = '" + planning_embedding + "': must be svd, isomap or stisomap";
-    return false;
-  }
-  if (!(merge_tolerance >= 0.0 && merge_tolerance <= 1e-3)) {
-    *error = "lift.merge_tolerance = " + std::to_string(merge_tolerance) +
-             ": must be in [0, 0.001]";
-    return false;
-  }
-  if (project_k < 1) {
-    *error = "lift.project_k = " + std::to_string(project_k) + ": must be >= 1";
-    return false;
-  }
-  if (kernel_k < 1) {
-    *error = "lift.kernel_k = " + std::to_string(kernel_k) + ": must be >= 1";
-    return false;
-  }
-  if (!(branch_width >= 0.0)) {
-    *error = "lift.branch_width = " + std::to_string(branch_width) + ": must be >= 0";
-    return false;
-  }
-  if (!(start_tolerance_factor >= 1.0)) {
-    *error = "lift.start_tolerance_factor = " + std::to_string(start_tolerance_factor) +
-             ": must be >= 1 (below 1 some logged samples would not count as demonstrated)";
-    return false;
-  }
-  return true;
-}
+bool LiftOptions::Check(std::string* error) const { return LiftParams().Check(*this, error); }
 
 const ParamTable<LiftOptions>& LiftParams() {
   static const ParamTable<LiftOptions> table =

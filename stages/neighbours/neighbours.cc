@@ -258,26 +258,7 @@ std::int64_t StCandidateBudget(const NeighboursOptions& o) {
 }  // namespace
 
 bool NeighboursOptions::Check(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error) *error = message;
-    return false;
-  };
-  if (k < 1) return fail("neighbours.k = " + std::to_string(k) + ": must be >= 1");
-  if (!(epsilon >= 0)) return fail("neighbours.epsilon = " + std::to_string(epsilon) + ": must be >= 0");
-  if (connect != "connect" && connect != "largest" && connect != "error") {
-    return fail("neighbours.connect = '" + connect + "': must be connect, largest or error");
-  }
-  if (st_K < 1) return fail("neighbours.st_K = " + std::to_string(st_K) + ": must be >= 1");
-  if (st_window < 1) return fail("neighbours.st_window = " + std::to_string(st_window) + ": must be >= 1");
-  if (st_trivial_window < 0) {
-    return fail("neighbours.st_trivial_window = " + std::to_string(st_trivial_window) + ": must be >= 0");
-  }
-  if (!(st_c_ctn > 0)) return fail("neighbours.st_c_ctn = " + std::to_string(st_c_ctn) + ": must be > 0");
-  if (!(st_c_atn > 0)) return fail("neighbours.st_c_atn = " + std::to_string(st_c_atn) + ": must be > 0");
-  if (st_candidates < 0) {
-    return fail("neighbours.st_candidates = " + std::to_string(st_candidates) + ": must be >= 0");
-  }
-  return true;
+  return NeighboursParams().Check(*this, error);
 }
 
 const ParamTable<NeighboursOptions>& NeighboursParams() {

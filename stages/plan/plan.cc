@@ -168,46 +168,7 @@ nlohmann::json Number(double x) { return std::isfinite(x) ? nlohmann::json(x) : 
 
 }  // namespace
 
-bool PlanOptions::Check(std::string* error) const {
-  if (planning_embedding != "svd" && planning_embedding != "isomap" &&
-      planning_embedding != "stisomap") {
-    *error = "planning.embedding = '" + planning_embedding + "': must be svd, isomap or stisomap";
-    return false;
-  }
-  if (policy != "refuse" && policy != "nearest-region" && policy != "nearest-safe") {
-    *error = "plan.policy = '" + policy + "': must be refuse, nearest-region or nearest-safe";
-    return false;
-  }
-  if (!(spacing >= 0.0)) {
-    *error = "plan.spacing = " + Num(spacing) + ": must be >= 0";
-    return false;
-  }
-  if (!(velocity_limit > 0.0)) {
-    *error = "plan.velocity_limit = " + Num(velocity_limit) + ": must be > 0";
-    return false;
-  }
-  if (!(velocity_scale > 0.0 && velocity_scale <= 1.0)) {
-    *error = "plan.velocity_scale = " + Num(velocity_scale) + ": must be in (0, 1]";
-    return false;
-  }
-  if (!(acceleration_limit > 0.0)) {
-    *error = "plan.acceleration_limit = " + Num(acceleration_limit) + ": must be > 0";
-    return false;
-  }
-  if (!(start_tolerance >= 0.0)) {
-    *error = "plan.start_tolerance = " + Num(start_tolerance) + ": must be >= 0";
-    return false;
-  }
-  if (!(blend_cells >= 0.0)) {
-    *error = "plan.blend_cells = " + Num(blend_cells) + ": must be >= 0";
-    return false;
-  }
-  if (random_starts < 0) {
-    *error = "plan.random_starts = " + std::to_string(random_starts) + ": must be >= 0";
-    return false;
-  }
-  return true;
-}
+bool PlanOptions::Check(std::string* error) const { return PlanParams().Check(*this, error); }
 
 const ParamTable<PlanOptions>& PlanParams() {
   static const ParamTable<PlanOptions> table =

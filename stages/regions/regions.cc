@@ -22,41 +22,13 @@
 
 namespace demoplan {
 
+const std::vector<std::string>& WaypointPolicyNames() {
+  static const std::vector<std::string> names{"centre", "nearest", "compromise"};
+  return names;
+}
+
 bool RegionsOptions::Check(std::string* error) const {
-  if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
-    *error = "planning.embedding = '" + embedding + "': must be svd, isomap or stisomap";
-    return false;
-  }
-  if (waypoint != "centre" && waypoint != "nearest" && waypoint != "compromise") {
-    *error = "regions.waypoint = '" + waypoint + "': must be centre, nearest or compromise";
-    return false;
-  }
-  if (!(compromise_width >= 0.0)) {
-    *error = "regions.compromise_width = " + std::to_string(compromise_width) + ": must be >= 0";
-    return false;
-  }
-  if (!(goal_margin >= 0.0)) {
-    *error = "regions.goal_margin = " + std::to_string(goal_margin) + ": must be >= 0";
-    return false;
-  }
-  if (!(band_cells >= 1.5)) {
-    *error = "regions.band_cells = " + std::to_string(band_cells) +
-             ": must be >= 1.5 (narrower level sets break apart between grid cells)";
-    return false;
-  }
-  if (!(merge_fraction >= 0.0 && merge_fraction <= 1.0)) {
-    *error = "regions.merge_fraction = " + std::to_string(merge_fraction) + ": must be in [0, 1]";
-    return false;
-  }
-  if (min_hole_cells < 0) {
-    *error = "regions.min_hole_cells = " + std::to_string(min_hole_cells) + ": must be >= 0";
-    return false;
-  }
-  if (min_branch_cells < 1) {
-    *error = "regions.min_branch_cells = " + std::to_string(min_branch_cells) + ": must be >= 1";
-    return false;
-  }
-  return true;
+  return RegionsParams().Check(*this, error);
 }
 
 const ParamTable<RegionsOptions>& RegionsParams() {
@@ -64,7 +36,7 @@ const ParamTable<RegionsOptions>& RegionsParams() {
       ParamTable<RegionsOptions>("regions")
           .Choice("planning.embedding", &RegionsOptions::embedding, PlanningEmbeddingChoices(),
                   kPlanningEmbeddingMeaning)
-          .Choice("waypoint", &RegionsOptions::waypoint, {"centre", "nearest", "compromise"},
+          .Choice("waypoint", &RegionsOptions::waypoint, WaypointPolicyNames(),
                   "the point of a region's exit boundary its control law aims at: the centre "
                   "(safest), the nearest visible point (shortest), or a compromise that "
                   "favours the centre at narrow boundaries")
@@ -89,11 +61,12 @@ const ParamTable<RegionsOptions>& RegionsParams() {
 }
 
 WaypointPolicy ParseWaypointPolicy(const std::string& name) {
-  if (name == "centre") return WaypointPolicy::kCentre;
-  if (name == "nearest") return WaypointPolicy::kNearest;
-  if (name == "compromise") return WaypointPolicy::kCompromise;
-  throw InputError("regions.waypoint",
-                   "'" + name + "' is not a waypoint policy (centre, nearest or compromise)");
+  const auto& names = WaypointPolicyNames();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it != names.end()) return static_cast<WaypointPolicy>(it - names.begin());
+  std::string allowed;
+  for (const auto& n : names) allowed += (allowed.empty() ? "" : ", ") + n;
+  throw InputError("regions.waypoint", "'" + name + "' is not a waypoint policy (" + allowed + ")");
 }
 
 namespace {

@@ -72,6 +72,8 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
 nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe_set = nullptr);
 
 enum class WaypointPolicy { kCentre, kNearest, kCompromise };
+// The policies' parameter names (regions.waypoint), in WaypointPolicy order.
+const std::vector<std::string>& WaypointPolicyNames();
 WaypointPolicy ParseWaypointPolicy(const std::string& name);  // throws InputError
 
 // Queries on a decomposition, for the plan stage and the tests. Points are

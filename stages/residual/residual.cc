@@ -95,21 +95,7 @@ std::string Fixed(double x, int digits) {
 }  // namespace
 
 bool ResidualOptions::Check(std::string* error) const {
-  auto fail = [error](const std::string& message) {
-    if (error) *error = message;
-    return false;
-  };
-  if (pair_limit < 1) return fail("residual.pair_limit = " + std::to_string(pair_limit) + ": must be >= 1");
-  if (sources < 2 * kJackknifeGroups) {
-    return fail("residual.sources = " + std::to_string(sources) + ": must be >= " +
-                std::to_string(2 * kJackknifeGroups) + " (the standard error uses " +
-                std::to_string(kJackknifeGroups) + " groups of sources)");
-  }
-  if (partners < 0) return fail("residual.partners = " + std::to_string(partners) + ": must be >= 0");
-  if (!(elbow_drop > 0 && elbow_drop < 1)) {
-    return fail("residual.elbow_drop = " + std::to_string(elbow_drop) + ": must be in (0, 1)");
-  }
-  return true;
+  return ResidualParams().Check(*this, error);
 }
 
 const ParamTable<ResidualOptions>& ResidualParams() {

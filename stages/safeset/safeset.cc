@@ -15,36 +15,7 @@
 
 namespace demoplan {
 
-bool SafeSetOptions::Check(std::string* error) const {
-  const auto fail = [error](const std::string& message) {
-    *error = message;
-    return false;
-  };
-  if (embedding != "svd" && embedding != "isomap" && embedding != "stisomap") {
-    return fail("planning.embedding = '" + embedding + "': must be svd, isomap or stisomap");
-  }
-  if (model != "ball" && model != "robot") {
-    return fail("safeset.model = '" + model + "': must be ball or robot");
-  }
-  if (!(radius >= 0.0)) return fail("safeset.radius = " + std::to_string(radius) + ": must be >= 0");
-  if (!(resolution >= 0.0)) {
-    return fail("safeset.resolution = " + std::to_string(resolution) + ": must be >= 0");
-  }
-  if (!(margin >= 0.0)) return fail("safeset.margin = " + std::to_string(margin) + ": must be >= 0");
-  if (max_cells < 1) return fail("safeset.max_cells = " + std::to_string(max_cells) + ": must be >= 1");
-  if (!(octree_resolution_m > 0.0)) {
-    return fail("safeset.octree_resolution_m = " + std::to_string(octree_resolution_m) +
-                ": must be > 0");
-  }
-  if (!(buffer_m >= 0.0)) {
-    return fail("safeset.buffer_m = " + std::to_string(buffer_m) + ": must be >= 0");
-  }
-  if (!(joint_limit_tolerance >= 0.0)) {
-    return fail("safeset.joint_limit_tolerance = " + std::to_string(joint_limit_tolerance) +
-                ": must be >= 0");
-  }
-  return true;
-}
+bool SafeSetOptions::Check(std::string* error) const { return SafeSetParams().Check(*this, error); }
 
 const ParamTable<SafeSetOptions>& SafeSetParams() {
   static const ParamTable<SafeSetOptions> table =
