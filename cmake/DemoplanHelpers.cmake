@@ -21,7 +21,7 @@ function(demoplan_test module name)
   set(target ${module}_${name})
   add_executable(${target} ${ARG_SOURCES})
   target_compile_options(${target} PRIVATE -Wall -Wextra)
-  target_link_libraries(${target} PRIVATE ${ARG_LINK} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${target} PRIVATE ${ARG_LINK} GTest::gmock GTest::gtest GTest::gtest_main)
   target_compile_definitions(${target} PRIVATE
     DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEMOPLAN_PYTHON3="${DEMOPLAN_PYTHON3}")

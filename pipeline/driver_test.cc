@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "pipeline/lock.h"
@@ -17,6 +18,10 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 namespace fs = std::filesystem;
 
@@ -207,33 +212,19 @@ TEST_F(DriverTest, ParameterOrderInTheFileDoesNotChangeKeys) {
 }
 
 TEST_F(DriverTest, BadParametersAreInputErrorsThatNameThem) {
-  try {
-    ResolveParams(graph_, {"", {"scale.factr=2"}});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("did you mean 'scale.factor'"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_THAT([&] { ResolveParams(graph_, {"", {"scale.factr=2"}}); },
+              ThrowsMessage<InputError>(HasSubstr("did you mean 'scale.factor'")));
   EXPECT_THROW(ResolveParams(graph_, {"", {"scale.factor=abc"}}), InputError);
   EXPECT_THROW(ResolveParams(graph_, {"", {"source.samples=1"}}), InputError);
   EXPECT_THROW(ResolveParams(graph_, {"", {"scale.factor"}}), InputError);
   const fs::path bad = root_ / "bad.yaml";
   std::ofstream(bad) << "scale:\n  factor: [1, 2\n";
-  try {
-    ResolveParams(graph_, {bad.string(), {}});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(bad.string() + ":"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { ResolveParams(graph_, {bad.string(), {}}); },
+              ThrowsMessage<InputError>(HasSubstr(bad.string() + ":")));
   const fs::path typo = root_ / "typo.yaml";
   std::ofstream(typo) << "scale:\n  factor: 2\n  nots: x\n";
-  try {
-    ResolveParams(graph_, {typo.string(), {}});
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(typo.string() + ":3"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("scale.note"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { ResolveParams(graph_, {typo.string(), {}}); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr(typo.string() + ":3"), HasSubstr("scale.note"))));
 }
 
 TEST_F(DriverTest, StaleLockIsReportedAndTakenOver) {
@@ -250,13 +241,9 @@ TEST_F(DriverTest, StaleLockIsReportedAndTakenOver) {
 
 TEST_F(DriverTest, LiveLockStopsASecondRunWithAClearMessage) {
   WorkdirLock held(request_.workdir, 0, [](const std::string&) {});
-  try {
-    Run();
-    FAIL() << "a second run got in";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("in use by another demoplan run"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("pid " + std::to_string(::getpid())), std::string::npos);
-  }
+  EXPECT_THAT([&] { Run(); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("in use by another demoplan run"),
+                                              HasSubstr("pid " + std::to_string(::getpid())))));
 }
 
 TEST_F(DriverTest, FlippedByteFailsVerifyAndLoading) {

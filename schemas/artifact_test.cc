@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "schemas/error.h"
@@ -14,6 +15,10 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 namespace fs = std::filesystem;
 
@@ -92,15 +97,9 @@ TEST(Artifact, UnknownSchemaVersionNamesFileAndSupportedVersions) {
     H5Aclose(attribute);
     H5Fclose(file);
   }
-  try {
-    ReadArtifactFile(path);
-    FAIL() << "a version-7 artifact was accepted";
-  } catch (const InputError& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find(path), std::string::npos) << message;
-    EXPECT_NE(message.find("schema_version 7"), std::string::npos) << message;
-    EXPECT_NE(message.find("trajectories v1"), std::string::npos) << message;
-  }
+  EXPECT_THAT([&] { ReadArtifactFile(path); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr(path), HasSubstr("schema_version 7"),
+                                              HasSubstr("trajectories v1"))));
   fs::remove_all(dir);
 }
 
@@ -126,12 +125,8 @@ TEST(Artifact, SchemaValidationCatchesMissingAndMisshapenDatasets) {
   EXPECT_THROW(WriteArtifactFile(wrong_dtype, "/nonexistent/x.h5"), InputError);
   Artifact bad_shape = a;
   bad_shape.PutDoubles("time", {1.0, 2.0});  // N disagrees with q
-  try {
-    WriteArtifactFile(bad_shape, "/nonexistent/x.h5");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("dimension N"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { WriteArtifactFile(bad_shape, "/nonexistent/x.h5"); },
+              ThrowsMessage<InputError>(HasSubstr("dimension N")));
   Artifact extra = a;
   extra.PutDoubles("surprise", {1.0});
   EXPECT_THROW(WriteArtifactFile(extra, "/nonexistent/x.h5"), InputError);
@@ -162,12 +157,8 @@ TEST(Artifact, FlippedByteInDataIsDetectedOnLoad) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out << corrupt;
   }
-  try {
-    ReadArtifactFile(path);
-    FAIL() << "a corrupt artifact was accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("content hash mismatch"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { ReadArtifactFile(path); },
+              ThrowsMessage<InputError>(HasSubstr("content hash mismatch")));
   fs::remove_all(dir);
 }
 

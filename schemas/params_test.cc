@@ -8,6 +8,10 @@
 namespace demoplan {
 namespace {
 
+using ::testing::HasSubstr;
+using ::testing::StrEq;
+using ::testing::ThrowsMessage;
+
 struct ToyOptions {
   int k = 8;
   int landmarks = 0;
@@ -52,12 +56,8 @@ TEST(Params, TextIsCoercedToTheDeclaredType) {
 
 TEST(Params, BadValuesNameTheParameterAndWhatIsAllowed) {
   const auto& d = Table().Decls();
-  try {
-    ParseParamText(d[0], "0", "--set");
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "--set: toy.k = 0: expected an integer in [1, 1000]");
-  }
+  EXPECT_THAT([&] { ParseParamText(d[0], "0", "--set"); },
+              ThrowsMessage<InputError>(StrEq("--set: toy.k = 0: expected an integer in [1, 1000]")));
   EXPECT_THROW(ParseParamText(d[0], "8.5", "--set"), InputError);
   EXPECT_THROW(ParseParamText(d[0], "abc", "--set"), InputError);
   EXPECT_THROW(ParseParamText(d[2], "nan", "--set"), InputError);

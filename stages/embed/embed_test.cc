@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -18,6 +19,10 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 using testing::FromEdges;
 using testing::KnnGraph;
@@ -287,14 +292,9 @@ TEST(Embed, RandomLandmarksAndTheirKeptPartnersAreGeodesicRows) {
 TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {
   // Two triangles, not joined.
   const NeighbourGraph g = FromEdges(6, {{0, 1, 1}, {1, 2, 1}, {0, 2, 1}, {3, 4, 1}, {4, 5, 1}, {3, 5, 1}});
-  try {
-    EmbedGraph(g, EmbedOptions{}, SilentReporter(), "isomap");
-    FAIL() << "a disconnected graph was embedded";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("disconnected"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("vertex 3"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("neighbours.connect"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { EmbedGraph(g, EmbedOptions{}, SilentReporter(), "isomap"); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("disconnected"), HasSubstr("vertex 3"),
+                                              HasSubstr("neighbours.connect"))));
   EXPECT_THROW(AllPairsGeodesics(g, "isomap", SilentReporter()), InputError);
   EmbedOptions landmark;
   landmark.dims = 2;

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <functional>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -13,6 +14,9 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 namespace fs = std::filesystem;
 
@@ -133,12 +137,9 @@ TEST(IngestRefuses, MissingDatasetFolder) {
   Dataset d;
   // A folder without dataset.yaml holding no session logs either.
   EXPECT_CONTAINS(IngestError(d), d.dir() + ": has no dataset.yaml and no session logs");
-  try {
-    IngestDataset(d.Path("no/such/folder"), {}, SilentReporter());
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), d.Path("no/such/folder") + ": dataset folder not found");
-  }
+  EXPECT_THAT([&] { IngestDataset(d.Path("no/such/folder"), {}, SilentReporter()); },
+              ThrowsMessage<InputError>(
+                  HasSubstr(d.Path("no/such/folder") + ": dataset folder not found")));
 }
 
 TEST(IngestRefuses, MissingSessionFile) {

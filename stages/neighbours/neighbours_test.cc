@@ -9,6 +9,7 @@
 #include <tuple>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "schemas/error.h"
@@ -16,6 +17,11 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Property;
+using ::testing::Throws;
 
 const char* const kJointNames[] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
 
@@ -334,13 +340,10 @@ TEST(Neighbours, ErrorPolicyNamesTheComponentSizes) {
   NeighboursOptions o;
   o.k = 4;
   o.connect = "error";
-  try {
-    BuildSpatialGraph(TwoClusters(), o, SilentReporter());
-    FAIL() << "no InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.where(), "neighbours.connect");
-    EXPECT_NE(std::string(e.what()).find("2 components (sizes 100, 30)"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { BuildSpatialGraph(TwoClusters(), o, SilentReporter()); },
+              Throws<InputError>(AllOf(Property(&InputError::where, "neighbours.connect"),
+                                       Property(&InputError::problem,
+                                                HasSubstr("2 components (sizes 100, 30)")))));
 }
 
 TEST(Neighbours, StGraphOfUnrelatedSessionsFollowsThePolicy) {

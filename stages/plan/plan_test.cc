@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "schemas/error.h"
@@ -13,6 +14,9 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 using plan_test::kChannels;
 using plan_test::MakeWorld;
@@ -176,12 +180,8 @@ TEST(Plan, StartOutsideIsRefusedAndAsksForAnOperator) {
   EXPECT_NE(plan.reason.find("outside the demonstrated area"), std::string::npos) << plan.reason;
   EXPECT_NE(plan.reason.find("operator must guide the arm"), std::string::npos) << plan.reason;
   EXPECT_EQ(plan.samples(), 0);
-  try {
-    ThrowIfNotSucceeded(plan);
-    FAIL() << "not thrown";
-  } catch (const PlanRefused& e) {
-    EXPECT_NE(std::string(e.what()).find("operator"), std::string::npos);
-  }
+  EXPECT_THAT([&] { ThrowIfNotSucceeded(plan); },
+              ThrowsMessage<PlanRefused>(HasSubstr("operator")));
   // A planning-space point far outside is refused the same way.
   EXPECT_EQ(planner.FromPoint(Eigen::Vector2d(1.1, -1.1), "query", "p").outcome, "refused");
 }

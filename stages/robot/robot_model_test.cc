@@ -19,12 +19,19 @@
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "schemas/error.h"
 
 namespace demoplan {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Property;
+using ::testing::Throws;
+using ::testing::ThrowsMessage;
 
 const std::string kSource = DEMOPLAN_SOURCE_DIR;
 const std::string kWam = kSource + "/datasets/robots/wam7/wam7.urdf";
@@ -530,15 +537,9 @@ std::string OneLink(const std::string& visual, const std::string& collision) {
 TEST(RobotModel, MissingCollisionMeshIsAnError) {
   TempDir dir;
   const std::string path = dir.Write("one.urdf", OneLink("absent.dae", "absent.stl"));
-  try {
-    RobotModel::Load(path);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("collision mesh 'absent.stl' not found"),
-              std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("link 'arm'"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { RobotModel::Load(path); },
+              ThrowsMessage<InputError>(
+                  AllOf(HasSubstr("collision mesh 'absent.stl' not found"), HasSubstr("link 'arm'"))));
 }
 
 // A tetrahedron with edges of `edge` along the axes from the origin, as
@@ -670,12 +671,8 @@ TEST(RobotModel, MissingVisualMeshIsOnlyAWarning) {
 TEST(RobotModel, InvalidUrdfNamesTheFile) {
   TempDir dir;
   const std::string path = dir.Write("bad.urdf", "<robot name=\"x\"><link name=\"a\"></robot>");
-  try {
-    RobotModel::Load(path);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.where(), path);
-  }
+  EXPECT_THAT([&] { RobotModel::Load(path); },
+              Throws<InputError>(Property(&InputError::where, path)));
   EXPECT_THROW(RobotModel::Load(dir.Write("", "") + "/nothing.urdf"), InputError);
 }
 

@@ -8,6 +8,7 @@
 #include <random>
 
 #include <fcl/geometry/shape/sphere.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -17,6 +18,9 @@
 
 namespace demoplan {
 namespace {
+
+using ::testing::Property;
+using ::testing::Throws;
 
 using Eigen::Vector2d;
 
@@ -131,12 +135,8 @@ TEST(SafeSet, GridCoversTheBoundsPlusTheMargin) {
   EXPECT_GE(grid.upper().y(), 1.25 - 1e-12);
   EXPECT_EQ(grid.CellOf(grid.Centre(17)), 17);
   EXPECT_EQ(grid.CellOf(Vector2d(-10, 0)), -1);
-  try {
-    GridAround(points, 1e-4, 0.0, 1000);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.where(), "safeset.resolution");
-  }
+  EXPECT_THAT([&] { GridAround(points, 1e-4, 0.0, 1000); },
+              Throws<InputError>(Property(&InputError::where, "safeset.resolution")));
 }
 
 TEST(SafeSet, DemonstrationsFollowTheSessionsAndSkipDroppedPoints) {

@@ -6,12 +6,18 @@
 
 #include <thread>
 
+#include <gmock/gmock.h>
+
 #include "schemas/error.h"
 #include "stages/robot/robot_model.h"
 #include "tests/reliability/hostile_fixture.h"
 
 namespace demoplan::testing {
 namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 class Limits : public ScratchTest {
  protected:
@@ -79,13 +85,8 @@ TEST_F(Limits, MeshLargerThanTheLimitIsRefusedBeforeReading) {
       "</geometry></collision></link></robot>";
   RobotLoadOptions options;
   options.mesh_limit_name = "safeset.max_mesh_mb = 25";
-  try {
-    RobotModel::FromString(xml, (root_ / "robot").string(), "m.urdf", options);
-    FAIL() << "a 100 MB mesh was read";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("safeset.max_mesh_mb = 25"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("big.stl"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { RobotModel::FromString(xml, (root_ / "robot").string(), "m.urdf", options); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("safeset.max_mesh_mb = 25"), HasSubstr("big.stl"))));
 }
 
 TEST_F(Limits, MeshOutsideTheAllowedFoldersIsRefused) {
@@ -94,13 +95,8 @@ TEST_F(Limits, MeshOutsideTheAllowedFoldersIsRefused) {
       "</geometry></collision></link></robot>";
   RobotLoadOptions options;
   options.roots = {root_.string()};
-  try {
-    RobotModel::FromString(xml, root_.string(), "m.urdf", options);
-    FAIL() << "a mesh outside the roots was read";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/etc/passwd"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("outside"), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { RobotModel::FromString(xml, root_.string(), "m.urdf", options); },
+              ThrowsMessage<InputError>(AllOf(HasSubstr("/etc/passwd"), HasSubstr("outside"))));
   options.roots.clear();
   const std::string fifo_xml =
       "<robot name=\"m\"><link name=\"base\"><collision><geometry><mesh filename=\"pipe.stl\"/>"
