@@ -1,7 +1,7 @@
 // One plan query, as a controller runs it at every step: project the arm's
 // configuration into the planning space, locate its region, choose the
-// waypoint on the region's exit boundary and lift it. Target (DESIGN
-// section 6): median under 1 ms on the default dataset. Also times whole
+// waypoint on the region's exit boundary and lift it. Target
+// (docs/design.md §6): median under 1 ms on the default dataset. Also times whole
 // plans (every sample lifted and checked, timed) for reference.
 //
 //   plan_bench [--workdir DIR] [--dataset DIR] [--rounds N]

@@ -65,7 +65,7 @@ struct ReportInputs {
   nlohmann::json param_defaults = nlohmann::json::object();
 };
 
-// summary.json without the driver's `stages` section (DESIGN section 4):
+// summary.json without the driver's `stages` section (docs/design.md §5):
 // residual_variance, residual_variance_by_group, elbow, regions, plans,
 // assessment.
 nlohmann::json SummaryJson(const ReportInputs& inputs);

@@ -22,7 +22,7 @@ struct Report {
   // datasets files/<relative path>.
   std::map<std::string, std::vector<std::uint8_t>> files;
   // residual_variance, residual_variance_by_group, elbow, regions, plans,
-  // assessment (DESIGN section 4).
+  // assessment (docs/design.md §5).
   nlohmann::json summary_json = nlohmann::json::object();
   std::string summary;
 

@@ -1,5 +1,5 @@
 // The command line's contract: exit codes, messages that name the place,
-// and the parameter names users' scripts rely on (DESIGN section 4).
+// and the parameter names users' scripts rely on (docs/design.md §5).
 #include <unistd.h>
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Acceptance of the planning half's invariant (DESIGN section 2): what was
+// Acceptance of the planning half's invariant (docs/design.md §3.6): what was
 // demonstrated is safe, reachable and liftable. On every embedded dataset,
 // the strokes of every shape and (label `long`) the 1,000-session WAM set:
 // logged rows (before denoising, spread over every session) are valid

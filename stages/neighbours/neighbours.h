@@ -77,7 +77,7 @@ double WindowedDistance(const Eigen::MatrixXd& points, const std::vector<int>& s
                         int i, int j, int w);
 
 // The ST-Isomap graph over the rows of `points` (sessions as
-// `session_offsets`), as DESIGN section 2 defines it. Every edge length is
+// `session_offsets`), as docs/design.md §3.2 defines it. Every edge length is
 // the windowed distance: adjacent temporal neighbours (i +- 1 in the
 // session) divided by c_atn; K-1 non-trivial correspondences per point
 // (repeatedly the nearest point not masked, masking its +-tvwin samples in

@@ -48,7 +48,7 @@ struct StSearchStats {
 
 // Jenkins & Mataric's choice for every row of `rows`: K-1 non-trivial
 // correspondences (and, with st_spatial_edges, the k nearest rows), as
-// DESIGN section 2 defines them; ties go to the lower row.
+// docs/design.md §3.2 defines them; ties go to the lower row.
 //
 // Exact mode. The windowed distance is a mean over lags of Euclidean
 // distances of aligned samples, so D(i, j) <= tau implies

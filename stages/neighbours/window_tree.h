@@ -12,7 +12,7 @@
 namespace demoplan {
 
 // Exact nearest-neighbour search under ST-Isomap's windowed distance
-// (Jenkins & Mataric 2004; DESIGN section 2):
+// (Jenkins & Mataric 2004; docs/design.md §3.2):
 //
 //   D(i, j) = 1/m sum_{l < m} |x_{i-l} - x_{j-l}|,  m = min(w, m_i, m_j),
 //

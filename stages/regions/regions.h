@@ -49,10 +49,11 @@ struct RegionsOptions {
 
 const ParamTable<RegionsOptions>& RegionsParams();
 
-// The decomposition (DESIGN section 2): a frontier swept backwards from the
-// goal along level sets of the geodesic distance to the goal through safe
-// cells. A region grows while every cell of the frontier sees the region's
-// exit boundary along a straight segment through safe cells; when that
+// The decomposition (the paper, Region Decomposition and Planning;
+// docs/design.md §3.4): a frontier swept backwards from the goal along
+// level sets of the geodesic distance to the goal through safe cells. A
+// region grows while every cell of the frontier sees the region's exit
+// boundary along a straight segment through safe cells; when that
 // fails, the failing frontier piece opens a new region whose exit boundary
 // is the frontier it came from. Where the frontier splits around a hole
 // (two pieces that meet again through the cells beyond the frontier), each
@@ -122,7 +123,7 @@ class RegionMap {
   std::vector<Eigen::Vector2d> PathToGoal(const Eigen::Vector2d& x) const;
   std::vector<Eigen::Vector2d> PathToGoal(const Eigen::Vector2d& x, WaypointPolicy policy) const;
 
-  // Outside every region (DESIGN, plan policies):
+  // Outside every region (docs/design.md §3.5):
   struct Nearest {
     Eigen::Vector2d point;  // the cell centre
     int cell = -1;

@@ -26,7 +26,7 @@ struct SafeSetOptions;
 
 // The workspace a robot's collision geometry swept over a set of
 // configurations, dilated by a buffer: the known-free space of the full
-// safe-area method (Melchior & Simmons; DESIGN section 2, safe area (b)).
+// safe-area method (Melchior & Simmons; docs/design.md §3.7, the robot model).
 // Voxels of size `resolution_m` whose centre lies within
 // buffer + half a voxel diagonal of a collision body at some sampled
 // configuration are swept (so that the demonstrated configurations

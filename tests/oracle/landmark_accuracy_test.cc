@@ -1,4 +1,4 @@
-// Landmark MDS against exact classical MDS at N = 10,000 (DESIGN section 6:
+// Landmark MDS against exact classical MDS at N = 10,000 (docs/design.md §6:
 // residual variance within 0.01).
 #include <cmath>
 

@@ -1,5 +1,5 @@
 // The default ST-Isomap graph against the brute-force O(N^2) reading of its
-// definition (DESIGN section 2; Jenkins & Mataric 2004), on data shaped like
+// definition (docs/design.md §3.2; Jenkins & Mataric 2004), on data shaped like
 // recordings: the WAM scenario through ingest and denoise, sessions that
 // return to the same configurations and hold still there, a session logged
 // twice, and pen strokes written over one another.

@@ -1,4 +1,4 @@
-// ST-Isomap's geodesics against a brute-force reading of DESIGN section 2
+// ST-Isomap's geodesics against a brute-force reading of docs/design.md §3.2
 // (Jenkins & Mataric 2004) on small data.
 #include <algorithm>
 #include <cmath>
