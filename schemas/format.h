@@ -3,6 +3,7 @@
 
 // Numbers in the summaries and messages people read.
 
+#include <cstdio>
 #include <string>
 
 namespace demoplan {
@@ -21,6 +22,14 @@ inline std::string WithThousands(long long n) {
 // A count and its noun: "1 cell", "2,048 cells".
 inline std::string Counted(long long n, const std::string& one, const std::string& many) {
   return WithThousands(n) + " " + (n == 1 ? one : many);
+}
+
+// `v` to `digits` significant digits, as printf's "%.*g" (and a stream's
+// default): Significant(0.000313822, 3) -> "0.000314", 1e-9 -> "1e-09".
+inline std::string Significant(double v, int digits = 6) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*g", digits, v);
+  return text;
 }
 
 }  // namespace demoplan

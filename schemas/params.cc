@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "schemas/format.h"
 #include "schemas/file_io.h"
 #include "schemas/yaml_strict.h"
 

@@ -504,7 +504,7 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
   }
   if (prior_used) {
     note("reliability not estimable for some score features (a demonstrator's set of sessions, or one "
-         "session each): assess.prior_reliability = " + FixedOrDash(options.prior_reliability, 2) + " used");
+         "session each): assess.prior_reliability = " + Fixed(options.prior_reliability, 2) + " used");
   }
 
   // Demonstrators: labels, ratings, features, score.
