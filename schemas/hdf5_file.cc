@@ -14,8 +14,13 @@ std::recursive_mutex& Hdf5Mutex() {
 }
 
 void SilenceHdf5() {
-  static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  // A thread-safe HDF5 (Debian's is) keeps one error stack per thread, and
+  // each prints by default.
+  thread_local bool silenced = false;
+  if (!silenced) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    silenced = true;
+  }
 }
 
 namespace {
@@ -25,12 +30,6 @@ bool HasHdf5Signature(const std::string& path) {
   char signature[8] = {};
   in.read(signature, 8);
   return in.gcount() == 8 && std::string(signature, 8) == std::string("\x89HDF\r\n\x1a\n", 8);
-}
-
-// Refuses to follow any external link, whatever the file says.
-herr_t RefuseExternalLink(const char*, const char*, const char*, const char*, unsigned*, hid_t,
-                          void*) {
-  return -1;
 }
 
 struct Finding {
@@ -86,9 +85,9 @@ hid_t OpenSelfContainedHdf5(const std::string& path, const std::string& what) {
   RequireRegularFile(path, what);
   SilenceHdf5();
   if (!HasHdf5Signature(path)) throw InputError(path, what + " is not an HDF5 file");
-  Hdf5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  H5Pset_elink_cb(fapl.get(), RefuseExternalLink, nullptr);
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
+  // External links are refused by the visit below before anything is read
+  // through one (H5Lvisit lists links without following them).
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file < 0) throw InputError(path, what + " cannot be opened as HDF5 (corrupt file?)");
   Finding finding;
   const herr_t visited = H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, CheckLink, &finding);

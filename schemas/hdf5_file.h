@@ -15,11 +15,13 @@
 
 namespace demoplan {
 
-// The HDF5 library is not built thread-safe on Debian: every call goes
-// under this lock.
+// Every HDF5 call goes under this lock, so that one thread's sequence of
+// calls on a file (create, write, close) does not interleave with another's,
+// and so that an HDF5 built without thread safety is safe too.
 std::recursive_mutex& Hdf5Mutex();
 
-// Turns off HDF5's printing of its error stack (demoplan reports errors).
+// Turns off HDF5's printing of the calling thread's error stack (demoplan
+// reports errors itself). Call it on every thread before HDF5 calls.
 void SilenceHdf5();
 
 // Closes an HDF5 handle when it goes out of scope.

@@ -104,6 +104,16 @@ TEST_F(Rerun, NeighboursKReRunsTheIsomapBranchAndNoPlanningStage) {
             nlohmann::json::array({"neighbours.k 8 -> 10"}));
 }
 
+// Stages load their inputs on several threads; HDF5's own error printing
+// must be off on each (a failed probe printed an HDF5-DIAG block).
+TEST_F(Rerun, ReusingArtifactsPrintsNothingOfHdf5sOwn) {
+  const auto r = Demoplan("run --dataset datasets/planar-slot --workdir '" + Copy("quiet").string() +
+                          "' --set neighbours.k=10");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("reused"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("HDF5"), std::string::npos) << r.output;
+}
+
 TEST_F(Rerun, AnStIsomapParameterReRunsThePlanningHalfAndNotTheIsomapBranch) {
   const nlohmann::json second = RunJson(Copy("st"), "--set neighbours.st_c_ctn=20");
   EXPECT_EQ(Computed(second),
