@@ -72,7 +72,7 @@ TEST_F(Faults, KillNineAtSeededMomentsThenAgreesWithACleanRun) {
   ASSERT_EQ(Run(root_ / "clean").exit_code, 0);
   const double clean_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto clean = Hashes(root_ / "clean");
-  ASSERT_EQ(clean.size(), 11u);
+  ASSERT_EQ(clean.size(), 14u);  // one artifact per stage of the default graph
 
   std::mt19937 random(20261214);
   std::uniform_real_distribution<double> moment(0.05, 0.95);
