@@ -1,5 +1,6 @@
 #include "stages/robot/robot_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -225,8 +226,51 @@ std::string CheckedMeshPath(const std::string& filename, const std::string& base
   return checked;
 }
 
+// The byte offset of the first byte that does not continue a well-formed
+// UTF-8 sequence (RFC 3629: no overlong forms, no surrogates, at most
+// U+10FFFF), or npos. TinyXML, under urdfdom, skips a multi-byte sequence
+// by its lead byte's length alone and so reads past the end of a text that
+// ends inside one.
+std::size_t FirstInvalidUtf8(const std::string& text) {
+  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned c = b[i];
+    std::size_t length = 0;
+    unsigned low = 0x80, high = 0xBF;  // the second byte's range
+    if (c < 0x80) {
+      length = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      length = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      length = 3;
+      if (c == 0xE0) low = 0xA0;
+      if (c == 0xED) high = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      length = 4;
+      if (c == 0xF0) low = 0x90;
+      if (c == 0xF4) high = 0x8F;
+    } else {
+      return i;
+    }
+    if (n - i < length) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      const unsigned lo = k == 1 ? low : 0x80, hi = k == 1 ? high : 0xBF;
+      if (b[i + k] < lo || b[i + k] > hi) return i;
+    }
+    i += length;
+  }
+  return std::string::npos;
+}
+
 urdf::ModelInterfaceSharedPtr ParseUrdf(const std::string& urdf_xml, const std::string& source,
                                         std::map<std::string, std::set<int>>* capsules) {
+  if (const std::size_t bad = FirstInvalidUtf8(urdf_xml); bad != std::string::npos) {
+    const long line = 1 + std::count(urdf_xml.begin(), urdf_xml.begin() + bad, '\n');
+    throw InputError(source + ":" + std::to_string(line),
+                     "not UTF-8 text: byte " + std::to_string(bad) + " does not begin or continue a "
+                     "character (a URDF is XML in UTF-8)");
+  }
   const std::string xml = RewriteCapsules(urdf_xml, capsules);
   urdf::ModelInterfaceSharedPtr urdf_model;
   {

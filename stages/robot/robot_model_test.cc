@@ -542,6 +542,32 @@ TEST(RobotModel, MissingCollisionMeshIsAnError) {
                   AllOf(HasSubstr("collision mesh 'absent.stl' not found"), HasSubstr("link 'arm'"))));
 }
 
+// A URDF is XML in UTF-8: text that is not is refused, naming the byte,
+// before the XML parser (TinyXML, which over-reads a text ending inside a
+// multi-byte sequence) sees it. Well-formed multi-byte characters load.
+TEST(RobotModel, TextThatIsNotUtf8IsRefusedNamingTheByte) {
+  const auto urdf = [](const std::string& comment) {
+    return "<robot name=\"two\">\n<!-- " + comment +
+           " -->\n<link name=\"base\"/><joint name=\"j\" type=\"revolute\"><parent link=\"base\"/>"
+           "<child link=\"arm\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" "
+           "velocity=\"1\" effort=\"1\"/></joint><link name=\"arm\"/></robot>\n";
+  };
+  for (const std::string good : {"Gelenk f\xC3\xBCr den Arm", "\xE2\x82\xAC 3", "\xF0\x9F\x98\x80"}) {
+    EXPECT_EQ(RobotModel::FromString(urdf(good), ".", "good.urdf").dof(), 1) << good;
+  }
+  // A lead byte at the very end, an overlong NUL, a UTF-16 surrogate, a
+  // byte above U+10FFFF, a stray continuation byte.
+  for (const std::string bad : {"end\xCC", "nul \xC0\x80", "half \xED\xA0\x80 pair", "big \xF5\x80\x80\x80",
+                                "stray \x80"}) {
+    const std::string text = bad == "end\xCC" ? std::string(urdf("end")) + "\xCC" : urdf(bad);
+    const std::size_t at = bad == "end\xCC" ? text.size() - 1 : text.find(bad) + bad.find_first_of("\x80\xC0\xCC\xED\xF5");
+    EXPECT_THAT([&] { RobotModel::FromString(text, ".", "bad.urdf"); },
+                ThrowsMessage<InputError>(AllOf(HasSubstr("bad.urdf:"),
+                                                HasSubstr("not UTF-8 text: byte " + std::to_string(at) + " "))))
+        << bad;
+  }
+}
+
 // A tetrahedron with edges of `edge` along the axes from the origin, as
 // ASCII STL.
 std::string AsciiStlTetrahedron(double edge) {
