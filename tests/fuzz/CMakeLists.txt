@@ -29,6 +29,8 @@ if(NOT DEMOPLAN_CLANGXX OR NOT DEMOPLAN_CLANG)
 endif()
 
 set(DEMOPLAN_FUZZ_SECONDS 30 CACHE STRING "How long ctest runs each fuzz target (s)")
+set(DEMOPLAN_FUZZ_SEED 1 CACHE STRING
+    "libFuzzer's -seed in the ctest runs: fixed, so a run is reproducible; 0 draws one")
 set(fuzz_binary_dir ${CMAKE_CURRENT_BINARY_DIR}/clang)
 set(fuzz_launcher "")
 if(CMAKE_CXX_COMPILER_LAUNCHER)
@@ -51,6 +53,7 @@ foreach(target ${DEMOPLAN_FUZZ_TARGETS})
   add_test(NAME fuzz/${target}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh
                    ${fuzz_binary_dir}/tests/fuzz/fuzz_${target}
-                   ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${DEMOPLAN_FUZZ_SECONDS})
+                   ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${DEMOPLAN_FUZZ_SECONDS}
+                   ${DEMOPLAN_FUZZ_SEED})
   set_tests_properties(fuzz/${target} PROPERTIES LABELS fuzz TIMEOUT 600)
 endforeach()
