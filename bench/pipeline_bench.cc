@@ -123,8 +123,9 @@ nlohmann::json PrintStages(const nlohmann::json& record, const std::string& name
     // "neighbours": both graph stages, neighbours.isomap and neighbours.stisomap.
     const std::string stage_name = stage.at("name");
     if (!name.empty() && (stage_name == name || stage_name.rfind(name + ".", 0) == 0)) {
-      found["seconds"] = found.value("seconds", 0.0) + s;
-      found["cpu_seconds"] = found.value("cpu_seconds", 0.0) + cpu;
+      if (found.is_null()) found = {{"seconds", 0.0}, {"cpu_seconds", 0.0}};
+      found["seconds"] = found["seconds"].get<double>() + s;
+      found["cpu_seconds"] = found["cpu_seconds"].get<double>() + cpu;
     }
   }
   return found;
