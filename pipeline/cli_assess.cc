@@ -175,13 +175,7 @@ class StageLines : public RunObserver {
 // New session logs in the run's channel order, as logged.
 Trajectories ReadNewSessions(const std::vector<std::string>& files, const std::string& demonstrator,
                              const Trajectories& run) {
-  Trajectories t;
-  t.dataset_name = run.dataset_name;
-  t.channel_names = run.channel_names;
-  t.channel_units = run.channel_units;
-  t.lower = run.lower;
-  t.upper = run.upper;
-  t.velocity_limit = run.velocity_limit;
+  Trajectories t = SessionSubset(run, {});
   for (const auto& file : files) {
     const SessionLog log = ReadCsvSession(file, IngestOptions());
     Session s;

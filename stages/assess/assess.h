@@ -146,6 +146,10 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
                                   const std::vector<std::string>& demonstrators,
                                   const AssessOptions& options);
 
+// The sessions of `all` at `sessions` (indices, in that order), with its
+// dataset name, channels, limits and robot model; no sessions for {}.
+Trajectories SessionSubset(const Trajectories& all, const std::vector<int>& sessions);
+
 // R(d), d = 1..dmax, of one demonstrator's sessions embedded alone with
 // ST-Isomap, exact MDS. A connectivity policy of `error` is replaced by
 // `connect` (a demonstrator's sessions alone may fall apart where the whole

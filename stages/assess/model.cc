@@ -62,18 +62,6 @@ class LoopProgress {
   std::mutex mutex_;
 };
 
-Trajectories Subset(const Trajectories& all, const std::vector<int>& sessions) {
-  Trajectories t;
-  t.dataset_name = all.dataset_name;
-  t.channel_names = all.channel_names;
-  t.channel_units = all.channel_units;
-  t.lower = all.lower;
-  t.upper = all.upper;
-  t.velocity_limit = all.velocity_limit;
-  t.robot_urdf = all.robot_urdf;
-  for (int s : sessions) t.sessions.push_back(all.sessions[s]);
-  return t;
-}
 
 double RootMeanSquare(const std::vector<double>& v) {
   double sum = 0;
@@ -446,7 +434,7 @@ FeatureMatrix MeasureFeatures(const SkillModel& model, const Trajectories& t, co
     QuietReporter quiet(reporter);
     tbb::parallel_for(0, demonstrators, [&](int d) {
       if (reporter.Cancelled()) return;
-      out.curves[d] = OwnResidualCurve(Subset(t, members[d]), reused, model.thin, quiet, &notes[d]);
+      out.curves[d] = OwnResidualCurve(SessionSubset(t, members[d]), reused, model.thin, quiet, &notes[d]);
       progress.Done();
     });
     if (reporter.Cancelled()) throw Cancelled();
@@ -476,6 +464,19 @@ FeatureMatrix MeasureFeatures(const SkillModel& model, const Trajectories& t, co
     }
   }
   return out;
+}
+
+Trajectories SessionSubset(const Trajectories& all, const std::vector<int>& sessions) {
+  Trajectories t;
+  t.dataset_name = all.dataset_name;
+  t.channel_names = all.channel_names;
+  t.channel_units = all.channel_units;
+  t.lower = all.lower;
+  t.upper = all.upper;
+  t.velocity_limit = all.velocity_limit;
+  t.robot_urdf = all.robot_urdf;
+  for (int s : sessions) t.sessions.push_back(all.sessions[s]);
+  return t;
 }
 
 }  // namespace demoplan
