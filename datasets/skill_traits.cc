@@ -1,4 +1,5 @@
 #include "datasets/skill_traits.h"
+#include "schemas/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -68,12 +69,6 @@ void Draw(sim::Random& rng, const TraitRanges& r, bool differs, double* experien
 }
 
 double Between(double a, double b) { return a > 0 && b > 0 ? std::sqrt(a * b) : (a + b) / 2; }
-
-std::string Fixed(double v, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
-  return buffer;
-}
 
 }  // namespace
 

@@ -17,6 +17,7 @@
 #include "pipeline/store.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
+#include "schemas/format.h"
 #include "schemas/liftmap.h"
 #include "schemas/regions.h"
 #include "schemas/trajectories.h"
@@ -28,17 +29,11 @@ namespace demoplan {
 
 namespace {
 
-std::string Trim(const std::string& s) {
-  const auto begin = s.find_first_not_of(" \t\r\n");
-  if (begin == std::string::npos) return "";
-  return s.substr(begin, s.find_last_not_of(" \t\r\n") - begin + 1);
-}
-
 std::vector<std::string> SplitCommas(const std::string& line) {
   std::vector<std::string> fields;
   std::string field;
   std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  while (std::getline(in, field, ',')) fields.emplace_back(Trim(field));
   if (!line.empty() && line.back() == ',') fields.push_back("");
   return fields;
 }
@@ -125,12 +120,6 @@ std::vector<Eigen::VectorXd> ReadStarts(const std::string& path,
   return starts;
 }
 
-std::string Format(double x) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.10g", x);
-  return buffer;
-}
-
 }  // namespace
 
 std::function<int()> SetupPlan(CLI::App& app) {
@@ -211,8 +200,8 @@ std::function<int()> SetupPlan(CLI::App& app) {
       ++succeeded;
       for (int i = 0; i < plan.samples(); ++i) {
         if (numbered) csv += std::to_string(p + 1) + ",";
-        csv += Format(plan.time_s(i));
-        for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Format(plan.q(i, j));
+        csv += Significant(plan.time_s(i), 10);
+        for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Significant(plan.q(i, j), 10);
         csv += "\n";
       }
     }
@@ -247,9 +236,9 @@ std::function<int()> SetupPlan(CLI::App& app) {
       outcomes.push_back(outcome);
       std::string route;
       for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
-      std::cerr << label << ": " << plan.samples() << " samples, " << Format(plan.duration_s)
-                << " s, joint-space length " << Format(plan.path_length)
-                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Format(plan.margin)
+      std::cerr << label << ": " << plan.samples() << " samples, " << Significant(plan.duration_s, 10)
+                << " s, joint-space length " << Significant(plan.path_length, 10)
+                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 10)
                                                : std::string(", no joint limits"))
                 << ", regions " << route << " (policy " << plan.policy << ")"
                 << (plan.reason.empty() ? "" : "; " + plan.reason) << "\n";

@@ -23,6 +23,7 @@
 #include "schemas/file_io.h"
 #include "schemas/hash.h"
 #include "schemas/interrupt.h"
+#include "schemas/time.h"
 
 namespace demoplan {
 
@@ -32,16 +33,11 @@ namespace {
 
 std::string RunId() {
   const auto now = std::chrono::system_clock::now();
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
   const auto ms =
       std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[64];
-  std::strftime(text, sizeof(text), "%Y%m%dT%H%M%S", &tm);
   char suffix[32];
   std::snprintf(suffix, sizeof(suffix), "%03dZ-%d", static_cast<int>(ms), static_cast<int>(::getpid()));
-  return std::string(text) + suffix;
+  return CompactTimestamp(now) + suffix;
 }
 
 // CPU seconds (user + system) of the whole process so far, every thread.
@@ -50,15 +46,6 @@ double ProcessCpuSeconds() {
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
          usage.ru_stime.tv_usec * 1e-6;
-}
-
-std::string NowIso() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
 }
 
 constexpr std::uint64_t kMaxParamsFileBytes = 16u << 20;
@@ -233,6 +220,66 @@ std::vector<std::string> ParamDiff(const StageGraph& graph, const std::vector<st
   return diff;
 }
 
+namespace {
+
+// Why a stage that is not in the store has to run: the parameter diff over
+// the stage and its upstream stages against the previous run, and the
+// sentence the run table and `status` both print.
+struct StaleReason {
+  std::vector<std::string> param_diff;
+  std::string text;
+};
+
+std::string ChangedFiles(const nlohmann::json& before, const nlohmann::json& now) {
+  std::vector<std::string> changed;
+  for (const auto& [path, hash] : now.items()) {
+    if (!before.contains(path)) {
+      changed.push_back(path + " (new)");
+    } else if (before.at(path) != hash) {
+      changed.push_back(path);
+    }
+  }
+  for (const auto& [path, hash] : before.items()) {
+    if (!now.contains(path)) changed.push_back(path + " (no longer read)");
+  }
+  std::string text;
+  for (std::size_t i = 0; i < changed.size() && i < 3; ++i) text += (i ? ", " : "") + changed[i];
+  if (changed.size() > 3) text += " and " + std::to_string(changed.size() - 3) + " more";
+  return text;
+}
+
+StaleReason WhyStale(const StageGraph& graph, const StageDef& def,
+                     const std::optional<nlohmann::json>& previous, const nlohmann::json& resolved,
+                     const std::string& key, const nlohmann::json& files) {
+  if (!previous) return {{}, "not run before in this workdir"};
+  StaleReason why;
+  why.param_diff = ParamDiff(graph, graph.Upstream(def.name),
+                             previous->value("params", nlohmann::json::object()), resolved);
+  if (!why.param_diff.empty()) {
+    std::string text;
+    for (const auto& d : why.param_diff) text += (text.empty() ? "" : ", ") + d;
+    why.text = "re-run (" + text + ")";
+    return why;
+  }
+  const nlohmann::json* before = FindStageRecord(*previous, def.name);
+  if (before == nullptr) {
+    why.text = "not run before in this workdir";
+  } else if (before->value("key", "") == key) {
+    why.text = "its stored artifact was missing or corrupt";
+  } else if (before->value("version", def.version) != def.version) {
+    why.text = "stage version changed (v" + std::to_string(before->value("version", 0)) + " -> v" +
+               std::to_string(def.version) + ")";
+  } else if (const nlohmann::json files_before = before->value("files", nlohmann::json::object());
+             files_before.is_object() && files_before != files) {
+    why.text = "files changed: " + ChangedFiles(files_before, files);
+  } else {
+    why.text = "an input changed";
+  }
+  return why;
+}
+
+}  // namespace
+
 void ExportReport(const Artifact& report, const std::string& target_dir,
                   const nlohmann::json& stage_records, const std::string& comparison_html,
                   const nlohmann::json& run_record) {
@@ -320,7 +367,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
   }
 
   const std::string run_id = RunId();
-  const std::string started = NowIso();
+  const std::string started = IsoTimestamp();
   const auto t_start = std::chrono::steady_clock::now();
   const double cpu_start = ProcessCpuSeconds();
   std::map<std::string, std::unique_ptr<StageState>> states;
@@ -336,45 +383,6 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       s.artifact = std::make_shared<const Artifact>(store.Get(s.def->output_type, s.key));
     }
     return s.artifact;
-  };
-
-  auto reason_for = [&](const StageDef& def, const std::string& key,
-                        const nlohmann::json& files) -> std::string {
-    if (!previous) return "first run in this workdir";
-    const auto diff = ParamDiff(graph, graph.Upstream(def.name), previous->value("params", nlohmann::json::object()), resolved);
-    if (!diff.empty()) {
-      std::string text;
-      for (const auto& d : diff) text += (text.empty() ? "" : ", ") + d;
-      return "re-run (" + text + ")";
-    }
-    const nlohmann::json* before = FindStageRecord(*previous, def.name);
-    if (before == nullptr) return "not run before in this workdir";
-    if (before->value("key", "") == key) return "its stored artifact was missing or corrupt";
-    if (before->value("version", def.version) != def.version) {
-      return "stage version changed (v" + std::to_string(before->value("version", 0)) + " -> v" +
-             std::to_string(def.version) + ")";
-    }
-    const nlohmann::json files_before = before->value("files", nlohmann::json::object());
-    if (files_before.is_object() && files_before != files) {
-      std::vector<std::string> changed;
-      for (const auto& [path, hash] : files.items()) {
-        if (!files_before.contains(path)) {
-          changed.push_back(path + " (new)");
-        } else if (files_before.at(path) != hash) {
-          changed.push_back(path);
-        }
-      }
-      for (const auto& [path, hash] : files_before.items()) {
-        if (!files.contains(path)) changed.push_back(path + " (no longer read)");
-      }
-      std::string text;
-      for (std::size_t i = 0; i < changed.size() && i < 3; ++i) {
-        text += (i ? ", " : "") + changed[i];
-      }
-      if (changed.size() > 3) text += " and " + std::to_string(changed.size() - 3) + " more";
-      return "files changed: " + text;
-    }
-    return "an input changed";
   };
 
   auto process = [&](StageState& state) {
@@ -413,13 +421,10 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       state.artifact = std::make_shared<const Artifact>(std::move(*stored));
     } else {
       if (!problem.empty()) say("warning: " + problem);
-      const std::string reason =
-          problem.empty() ? reason_for(def, state.key, files) : "recomputed: " + problem;
+      const StaleReason why = WhyStale(graph, def, previous, resolved, state.key, files);
+      const std::string reason = problem.empty() ? why.text : "recomputed: " + problem;
       record["reason"] = reason;
-      record["param_diff"] =
-          previous ? ParamDiff(graph, graph.Upstream(def.name),
-                               previous->value("params", nlohmann::json::object()), resolved)
-                   : std::vector<std::string>{};
+      record["param_diff"] = why.param_diff;
       {
         std::lock_guard<std::mutex> guard(observer_mutex);
         observer.StageStarted(def.name, reason);
@@ -526,7 +531,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       {"run_id", run_id},
       {"status", failure ? "failed" : "ok"},
       {"started", started},
-      {"finished", NowIso()},
+      {"finished", IsoTimestamp()},
       {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()},
       {"cpu_seconds", ProcessCpuSeconds() - cpu_start},
       {"demoplan_version", DemoplanVersion()},
@@ -617,22 +622,10 @@ nlohmann::json PipelineStatus(const StageGraph& templated, const RunRequest& req
         metas[def.name] = stored->meta();
       } else {
         entry["state"] = "stale";
-        std::string reason = unreadable.empty() ? problem : unreadable;
-        if (reason.empty() && previous) {
-          const auto diff = ParamDiff(graph, graph.Upstream(def.name),
-                                      previous->value("params", nlohmann::json::object()), resolved);
-          for (const auto& d : diff) reason += (reason.empty() ? "" : ", ") + d;
-          if (reason.empty()) {
-            const nlohmann::json* before = FindStageRecord(*previous, def.name);
-            reason = before == nullptr ? "never run"
-                     : before->value("files", nlohmann::json::object()) != files
-                         ? "files changed"
-                         : "an input changed";
-          } else {
-            reason = "parameters changed: " + reason;
-          }
-        }
-        entry["reason"] = reason.empty() ? "never run" : reason;
+        const std::string reason = unreadable.empty() ? problem : unreadable;
+        entry["reason"] =
+            reason.empty() ? WhyStale(graph, def, previous, resolved, entry.value("key", ""), files).text
+                           : reason;
       }
     }
     all_fresh &= entry["state"] == "up to date";

@@ -329,7 +329,7 @@ TEST_F(DriverTest, StatusSaysWhatIsStaleAndWhy) {
   for (const auto& s : status["stages"]) {
     if (s["name"] == "offset") {
       EXPECT_EQ(s["state"], "stale");
-      EXPECT_EQ(s["reason"], "parameters changed: offset.offset 0.0 -> 5.0");
+      EXPECT_EQ(s["reason"], "re-run (offset.offset 0.0 -> 5.0)");
     } else {
       EXPECT_EQ(s["state"], "up to date") << s["name"];
     }

@@ -18,6 +18,7 @@
 #include "schemas/file_io.h"
 #include "schemas/interrupt.h"
 #include "schemas/reporter.h"
+#include "schemas/time.h"
 
 namespace demoplan {
 namespace {
@@ -48,15 +49,6 @@ std::string Hostname() {
   char host[256] = {0};
   ::gethostname(host, sizeof(host) - 1);
   return host;
-}
-
-std::string Now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
 }
 
 }  // namespace
@@ -126,7 +118,7 @@ WorkdirLock::WorkdirLock(const std::string& workdir, double wait_s,
   }
   const nlohmann::json record = {{"pid", static_cast<int>(::getpid())},
                                  {"host", Hostname()},
-                                 {"since", Now()}};
+                                 {"since", IsoTimestamp()}};
   const std::string text = record.dump() + "\n";
   if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, text.data(), text.size(), 0) < 0) {
     say("warning: cannot record the lock holder in " + path_);

@@ -22,7 +22,7 @@ demoplan_library(schemas
   SOURCES artifact.cc file_io.cc hash.cc hdf5_file.cc interrupt.cc params.cc yaml_strict.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc safeset.cc regions.cc
           assessment.cc report.cc
           ${embedded}
-  PUBLIC_LINK Eigen3::Eigen nlohmann_json::nlohmann_json yaml-cpp
+  PUBLIC_LINK Eigen3::Eigen nlohmann_json::nlohmann_json yaml-cpp fmt::fmt
   PRIVATE_LINK HDF5::C OpenSSL::Crypto)
 target_compile_definitions(demoplan_schemas PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}")
 

@@ -16,6 +16,7 @@
 #include "schemas/hash.h"
 #include "schemas/hdf5_file.h"
 #include "schemas/schema.h"
+#include "schemas/time.h"
 
 namespace demoplan {
 namespace {
@@ -23,15 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 
 using Handle = Hdf5Handle;
-
-std::string NowIso8601() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
 
 hid_t NativeType(DType dtype) {
   switch (dtype) {
@@ -461,7 +453,7 @@ void WriteArtifactFile(Artifact& artifact, const std::string& path) {
   ArtifactHeader& header = artifact.header();
   header.content_hash = artifact.ComputeContentHash();
   if (header.demoplan_version.empty()) header.demoplan_version = DemoplanVersion();
-  if (header.created.empty()) header.created = NowIso8601();
+  if (header.created.empty()) header.created = IsoTimestamp();
 
   CheckOutputFile(path);
   // The file is built in memory (HDF5's core driver, no backing store) and

@@ -1,3 +1,4 @@
+#include "schemas/format.h"
 #include "schemas/params.h"
 
 #include <algorithm>
@@ -11,13 +12,6 @@
 
 namespace demoplan {
 namespace {
-
-std::string Number(double x) {
-  if (std::isinf(x)) return x < 0 ? "-inf" : "inf";
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 std::size_t EditDistance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -56,7 +50,7 @@ std::string ParamDecl::TypeName() const {
 std::string ParamDecl::Allowed() const {
   auto range = [this] {
     if (std::isinf(min) && std::isinf(max)) return std::string();
-    return " in [" + Number(min) + ", " + Number(max) + "]";
+    return " in [" + Significant(min) + ", " + Significant(max) + "]";
   };
   auto list = [](const std::vector<std::string>& words) {
     std::string s;

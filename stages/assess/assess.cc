@@ -18,13 +18,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
-  return buffer;
-}
-
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream in(text);
@@ -166,8 +159,8 @@ std::string CompareWithBest(const std::string& measure, double combined, double 
   }
   if (best_name.empty() || !std::isfinite(combined)) return "";
   auto judge = [&](double value) {
-    return Fixed(value, 3) + (value >= best - 1e-9 ? " is at least as good as " : " is NOT as good as ") +
-           "the best single feature, " + best_name + " (" + Fixed(best, 3) + ")";
+    return FixedOrDash(value, 3) + (value >= best - 1e-9 ? " is at least as good as " : " is NOT as good as ") +
+           "the best single feature, " + best_name + " (" + FixedOrDash(best, 3) + ")";
   };
   std::string text = measure + ": the combined score's " + judge(combined);
   if (std::isfinite(supervised)) text += "; the supervised model's (held out) " + judge(supervised);
@@ -675,7 +668,7 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
     std::map<double, int> chosen;
     for (double l : sup.lambdas) ++chosen[l];
     nlohmann::json lambdas = nlohmann::json::object();
-    for (const auto& [l, count] : chosen) lambdas[Fixed(l, 2)] = count;
+    for (const auto& [l, count] : chosen) lambdas[FixedOrDash(l, 2)] = count;
     result.info["supervised_lambdas"] = lambdas;
     result.info["supervised_final_lambda"] = model.ordinal.lambda;
   } else if (options.supervised && k_levels >= 2) {
@@ -718,12 +711,12 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
   // Words.
   std::string weights;
   for (int j = 0; j < f; ++j) {
-    if (in_score[j]) weights += (weights.empty() ? "" : ", ") + feature_names[j] + " " + Fixed(model.weight[j], 2);
+    if (in_score[j]) weights += (weights.empty() ? "" : ", ") + feature_names[j] + " " + FixedOrDash(model.weight[j], 2);
   }
   result.score_rule =
       "score = sum_j w_j s_j z_j / sum_j w_j over the features measured: z_j the feature standardised "
       "across the demonstrators (median, 1.4826 MAD; log scale for ratio scales; clipped to +-" +
-      Fixed(options.clip, 1) + "), s_j its sign by meaning, w_j = sqrt(r_j) / (1 - r_j) from its "
+      FixedOrDash(options.clip, 1) + "), s_j its sign by meaning, w_j = sqrt(r_j) / (1 - r_j) from its "
       "reliability r_j across each demonstrator's sessions; weights: " + weights +
       "; higher = more skilled";
   nlohmann::json feature_docs = nlohmann::json::object();
@@ -745,13 +738,13 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
                                             "features");
   if (result.labelled()) {
     result.summary = "assessed " + who + " against " + std::to_string(k_levels) + " levels: AUC " +
-                     Fixed(result.auc, 2) + ", Spearman " + Fixed(result.spearman_level, 2);
+                     FixedOrDash(result.auc, 2) + ", Spearman " + FixedOrDash(result.spearman_level, 2);
     if (result.folds > 0) {
       const int correct = static_cast<int>(std::lround(result.accuracy * result.folds));
-      result.summary += "; supervised (leave-one-demonstrator-out) AUC " + Fixed(result.supervised_auc, 2) +
+      result.summary += "; supervised (leave-one-demonstrator-out) AUC " + FixedOrDash(result.supervised_auc, 2) +
                         ", accuracy " + std::to_string(correct) + "/" + std::to_string(result.folds);
     }
-    if (!best_name.empty()) result.summary += "; best single feature " + best_name + " (AUC " + Fixed(best_auc, 2) + ")";
+    if (!best_name.empty()) result.summary += "; best single feature " + best_name + " (AUC " + FixedOrDash(best_auc, 2) + ")";
     result.summary += "; most skilled: " + ds.front().demonstrator;
   } else {
     bool any_label = false;

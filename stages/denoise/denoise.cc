@@ -21,12 +21,6 @@ namespace demoplan {
 
 namespace {
 
-std::string FormatNumber(double x) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%g", x);
-  return buffer;
-}
-
 double Median(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
@@ -379,8 +373,8 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
       const long long resampled = ResampledCount(session.time_s, options.resample_hz);
       if (resampled > options.max_samples) {
         throw InputError("session " + session.id + (session.file.empty() ? "" : " (" + session.file + ")"),
-                         "resampling its " + FormatNumber(session.time_s.size() > 1 ? session.time_s(session.time_s.size() - 1) - session.time_s(0) : 0.0) +
-                             " s at denoise.resample_hz = " + FormatNumber(options.resample_hz) +
+                         "resampling its " + Significant(session.time_s.size() > 1 ? session.time_s(session.time_s.size() - 1) - session.time_s(0) : 0.0) +
+                             " s at denoise.resample_hz = " + Significant(options.resample_hz) +
                              " Hz gives " + WithThousands(resampled) +
                              " samples, more than denoise.max_samples = " +
                              WithThousands(options.max_samples));
@@ -473,7 +467,7 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
 
   std::ostringstream summary;
   if (options.resample_hz > 0) {
-    summary << WithThousands(samples_out) << " samples at " << FormatNumber(options.resample_hz) << " Hz from "
+    summary << WithThousands(samples_out) << " samples at " << Significant(options.resample_hz) << " Hz from "
             << WithThousands(samples_in) << " logged";
   } else {
     summary << "kept " << WithThousands(samples_out) << " of " << WithThousands(samples_in) << " samples";
@@ -487,7 +481,7 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
   if (options.drop_duplicates) parts.push_back(WithThousands(duplicates) + " duplicates");
   if (options.hampel) parts.push_back(WithThousands(glitches) + " glitches replaced");
   if (options.smoother == "whittaker") {
-    parts.push_back("Whittaker smoothing (lambda " + FormatNumber(options.whittaker_lambda) + ")");
+    parts.push_back("Whittaker smoothing (lambda " + Significant(options.whittaker_lambda) + ")");
   } else if (options.smoother == "savgol") {
     parts.push_back("Savitzky-Golay smoothing (window " + std::to_string(options.savgol_window) + ", order " +
                     std::to_string(options.savgol_order) + ")");

@@ -19,7 +19,6 @@
 namespace demoplan {
 namespace {
 
-using ingest::Number;
 
 // Splits a CSV text into records of fields. Unquoted fields are views into
 // the text, without the blanks around them; a quoted field is its content
@@ -205,7 +204,7 @@ std::string_view CheckedText(const std::string& path, const std::string& bytes) 
 char HeaderDelimiter(std::string_view text) {
   for (std::size_t start = 0; start < text.size();) {
     const std::size_t nl = text.find('\n', start);
-    const std::string_view line = ingest::Trim(text.substr(start, nl - start));
+    const std::string_view line = Trim(text.substr(start, nl - start));
     if (!line.empty() && line[0] != '#') return CsvRecords::DetectDelimiter(text.substr(start));
     if (nl == std::string_view::npos) break;
     start = nl + 1;
@@ -336,7 +335,7 @@ SessionLog ReadCsvSession(const std::string& path, const IngestOptions& options)
         }
         if (samples > 0 && v < previous_time) {
           throw InputError(Place(path, row, 1), "time stamps go backwards: " + Excerpt(f) +
-                                                    " after " + Number(previous_time));
+                                                    " after " + Significant(previous_time));
         }
         previous_time = v;
         times.push_back(v);

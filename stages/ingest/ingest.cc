@@ -22,7 +22,6 @@ namespace demoplan {
 namespace {
 
 namespace fs = std::filesystem;
-using ingest::Number;
 
 // One session as its reader returned it, with the metadata it gets.
 struct ReadSession {
@@ -140,9 +139,9 @@ long CheckJointLimits(const Trajectories& out, const std::vector<ReadSession>& r
         if (!(beyond > options.limit_tolerance)) continue;
         const std::string place = SamplePlace(reads[si], r, column_of[si][k]);
         const std::string message =
-            out.channel_names[k] + " = " + Number(v) + " is outside its joint limits [" +
-            Number(out.lower[k]) + ", " + Number(out.upper[k]) + "] by " + Number(beyond) +
-            ", more than ingest.limit_tolerance = " + Number(options.limit_tolerance);
+            out.channel_names[k] + " = " + Significant(v) + " is outside its joint limits [" +
+            Significant(out.lower[k]) + ", " + Significant(out.upper[k]) + "] by " + Significant(beyond) +
+            ", more than ingest.limit_tolerance = " + Significant(options.limit_tolerance);
         if (options.limit_violation == "error") {
           throw InputError(place, message + " (set ingest.limit_violation=warn to accept)");
         }

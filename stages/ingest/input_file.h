@@ -15,12 +15,6 @@ struct IngestOptions;
 
 namespace ingest {
 
-// A value as messages quote it: six significant digits.
-std::string Number(double v);
-
-// `text` without leading and trailing blanks (space, tab, CR).
-std::string_view Trim(std::string_view text);
-
 // The offset of the first byte a text file does not hold (NUL and control
 // characters other than tab, newline, carriage return and form feed), or
 // npos.

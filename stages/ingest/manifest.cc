@@ -10,6 +10,7 @@
 
 #include "schemas/error.h"
 #include "schemas/file_io.h"
+#include "schemas/format.h"
 #include "schemas/yaml_strict.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"
@@ -21,7 +22,6 @@ namespace {
 namespace fs = std::filesystem;
 using ingest::FirstBinaryByte;
 using ingest::ReadWholeFile;
-using ingest::Trim;
 
 
 std::string At(const std::string& file, const YAML::Node& node) {

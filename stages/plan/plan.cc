@@ -22,15 +22,8 @@ constexpr double kLimitSlack = 1e-9;
 // A start this many grid cells from a region cell is on the safe area's rim.
 constexpr double kRimCells = 1.5;
 
-std::string Num(double x, int precision = 3) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << x;
-  return s.str();
-}
-
 std::string PointText(const Eigen::Vector2d& p) {
-  return "(" + Num(p.x(), 4) + ", " + Num(p.y(), 4) + ")";
+  return "(" + Significant(p.x(), 4) + ", " + Significant(p.y(), 4) + ")";
 }
 
 std::string RefusalText(const std::string& detail) {
@@ -265,9 +258,9 @@ Plan Planner::FromConfiguration(const Eigen::VectorXd& q, const std::string& kin
   std::string far;
   if (projection.residual > start_tolerance_ && lift_.OffPathDistance(q) > start_tolerance_) {
     const std::string& session = lift_.data().session_ids[projection.session];
-    far = "the configuration is " + Num(projection.residual) +
+    far = "the configuration is " + Significant(projection.residual, 3) +
           " from the nearest demonstrated configuration (session " + session +
-          "); plan.start_tolerance = " + Num(start_tolerance_) +
+          "); plan.start_tolerance = " + Significant(start_tolerance_, 3) +
           (options_.start_tolerance > 0.0 ? "" : " (" + lift_.data().tolerance_rule + ")");
   }
   return Make(projection.point, &q, projection.session, projection.position, kind, label, far);
@@ -333,7 +326,7 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
       rim_step = true;
       entry = nearest->point;
       plan.reason = "the start lies on the rim of the safe area; first step into region " +
-                    std::to_string(nearest->region) + " " + Num(nearest->distance) + " away";
+                    std::to_string(nearest->region) + " " + Significant(nearest->distance, 3) + " away";
     } else {
       outside = "planning-space point " + PointText(x0) +
                 (regions_.IsSafe(x0) ? " is safe but not connected to the goal"
@@ -363,7 +356,7 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
     if (options_.policy == "nearest-region") {
       entry = nearest->point;
       plan.reason = outside + "; moved toward the nearest region (region " +
-                    std::to_string(nearest->region) + ", " + Num(nearest->distance) + " away)";
+                    std::to_string(nearest->region) + ", " + Significant(nearest->distance, 3) + " away)";
     } else {
       if (nearest->region < 0) {
         return fail("failed", outside + "; the nearest safe point " + PointText(nearest->point) +
@@ -373,7 +366,7 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
       const auto action = regions_.NextWaypoint(nearest->point);
       entry = action ? action->point : nearest->point;
       plan.reason = outside + "; executing the action of the nearest safe point " +
-                    PointText(nearest->point) + " (" + Num(nearest->distance) + " away)";
+                    PointText(nearest->point) + " (" + Significant(nearest->distance, 3) + " away)";
     }
   }
 
@@ -716,16 +709,16 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
   if (failed > 0) summary += ", " + WithThousands(failed) + " failed";
   if (succeeded > 0) {
     const double margin = Mean(plan_margin);
-    summary += std::isfinite(margin) ? "; joint-limit margin mean " + Num(margin) +
-                                           " (demonstrations " + Num(Mean(demo_margin)) + ")"
+    summary += std::isfinite(margin) ? "; joint-limit margin mean " + Significant(margin, 3) +
+                                           " (demonstrations " + Significant(Mean(demo_margin), 3) + ")"
                                      : "; no joint limits";
-    summary += ", path length mean " + Num(Mean(plan_length)) + " (demonstrations " +
-               Num(Mean(demo_length)) + ")";
+    summary += ", path length mean " + Significant(Mean(plan_length), 3) + " (demonstrations " +
+               Significant(Mean(demo_length), 3) + ")";
     if (!ratios.empty()) {
-      summary += ", length against the own demonstration median " + Num(ratio_median) +
-                 ", max " + Num(ratio_max);
+      summary += ", length against the own demonstration median " + Significant(ratio_median, 3) +
+                 ", max " + Significant(ratio_max, 3);
     }
-    summary += ", largest joint step " + Num(plan_step) + " (demonstrations " + Num(demo_step) +
+    summary += ", largest joint step " + Significant(plan_step, 3) + " (demonstrations " + Significant(demo_step, 3) +
                ")";
   }
   result.summary = summary;

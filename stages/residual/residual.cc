@@ -14,6 +14,7 @@
 #include <tbb/parallel_for.h>
 
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 namespace {
@@ -85,12 +86,6 @@ struct Partner {
   int position = 0;
   int column = -1;
 };
-
-std::string Fixed(double x, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
-  return buf;
-}
 
 }  // namespace
 

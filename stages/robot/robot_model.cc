@@ -26,6 +26,7 @@
 
 #include "schemas/error.h"
 #include "schemas/file_io.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 namespace {
@@ -40,14 +41,6 @@ class CollectingHandler : public console_bridge::OutputHandler {
   }
   std::vector<std::string> messages;
 };
-
-std::string Fixed(double v, int digits = 3) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -160,12 +153,6 @@ std::shared_ptr<fcl::CollisionGeometryd> LoadMesh(const std::string& path,
   model->computeLocalAABB();
   *triangles = static_cast<int>(faces.size());
   return model;
-}
-
-std::string WithThousands(long n) {
-  std::string digits = std::to_string(n);
-  for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(i, ",");
-  return digits;
 }
 
 }  // namespace
