@@ -1,38 +1,38 @@
-# Registration of each stage in the graph: register_<stage>.cc adapts the
-# stage's typed Run to the driver's StageDef. Add a stage's file and library
-# here once it builds.
-set(DEMOPLAN_STAGE_REGISTRATIONS
-  register_ingest.cc
-  register_denoise.cc
-  register_neighbours.cc
-  register_embed.cc
-  register_residual.cc
-  register_lift.cc
-  register_safeset.cc
-  register_regions.cc
-  register_plan.cc
-  register_assess.cc
-  register_report.cc
-)
-set(DEMOPLAN_STAGE_LIBRARIES
-  demoplan::ingest
-  demoplan::denoise
-  demoplan::neighbours
-  demoplan::embed
-  demoplan::residual
-  demoplan::lift
-  demoplan::safeset
-  demoplan::regions
-  demoplan::plan
-  demoplan::assess
-  demoplan::reports
-)
+# Every stage of stages/CMakeLists.txt's DEMOPLAN_STAGES: register_<folder>.cc
+# adapts the stage's typed Run to the driver's StageDef, demoplan::<folder> is
+# its library, and stage_list.h (generated) lists <Folder>[<Variant>]Stage()
+# for stages.h and default_graph.cc.
+if(NOT TARGET demoplan::report)
+  add_library(demoplan::report ALIAS demoplan_reports)
+endif()
+set(DEMOPLAN_STAGE_REGISTRATIONS)
+set(DEMOPLAN_STAGE_LIBRARIES)
+foreach(folder IN LISTS DEMOPLAN_STAGE_FOLDERS)
+  list(APPEND DEMOPLAN_STAGE_REGISTRATIONS register_${folder}.cc)
+  list(APPEND DEMOPLAN_STAGE_LIBRARIES demoplan::${folder})
+endforeach()
+set(stage_list "// Generated from DEMOPLAN_STAGES in stages/CMakeLists.txt.\n")
+foreach(stage IN LISTS DEMOPLAN_STAGES)
+  # neighbours.isomap -> NeighboursIsomapStage
+  string(REPLACE "." ";" parts ${stage})
+  set(function "")
+  foreach(part IN LISTS parts)
+    string(SUBSTRING ${part} 0 1 first)
+    string(SUBSTRING ${part} 1 -1 rest)
+    string(TOUPPER ${first} first)
+    string(APPEND function ${first}${rest})
+  endforeach()
+  string(APPEND stage_list "DEMOPLAN_STAGE(${function}Stage)\n")
+endforeach()
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/pipeline/stage_list.h
+     CONTENT "${stage_list}")
 
 demoplan_library(pipeline
   SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc run_compare.cc run_facts.cc
           ${DEMOPLAN_STAGE_REGISTRATIONS}
   PUBLIC_LINK demoplan::schemas ${DEMOPLAN_STAGE_LIBRARIES} Threads::Threads
   PRIVATE_LINK yaml-cpp)
+target_include_directories(demoplan_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli

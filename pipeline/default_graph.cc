@@ -4,22 +4,12 @@
 namespace demoplan {
 
 StageGraph DefaultStageGraph() {
+  // One line per stage in stages/CMakeLists.txt; the graph orders them by
+  // their inputs.
   std::vector<StageDef> stages;
-  // One line per stage; the graph orders them by their inputs.
-  stages.push_back(IngestStage());
-  stages.push_back(DenoiseStage());
-  stages.push_back(NeighboursIsomapStage());
-  stages.push_back(NeighboursStisomapStage());
-  stages.push_back(EmbedSvdStage());
-  stages.push_back(EmbedIsomapStage());
-  stages.push_back(EmbedStisomapStage());
-  stages.push_back(LiftStage());
-  stages.push_back(SafesetStage());
-  stages.push_back(RegionsStage());
-  stages.push_back(PlanStage());
-  stages.push_back(ResidualStage());
-  stages.push_back(AssessStage());
-  stages.push_back(ReportStage());
+#define DEMOPLAN_STAGE(function) stages.push_back(function());
+#include "pipeline/stage_list.h"
+#undef DEMOPLAN_STAGE
   return StageGraph(std::move(stages));
 }
 

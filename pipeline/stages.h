@@ -15,21 +15,12 @@ inline constexpr const char* kPlanningEmbeddingInput = "embed.{planning.embeddin
 const std::vector<std::string>& StGraphParams();
 bool StGraphReads(const std::string& name, const nlohmann::json& params);
 
-// The stages of the default graph; each defined in register_<name>.cc.
-StageDef IngestStage();
-StageDef DenoiseStage();
-StageDef NeighboursIsomapStage();
-StageDef NeighboursStisomapStage();
-StageDef EmbedSvdStage();
-StageDef EmbedIsomapStage();
-StageDef EmbedStisomapStage();
-StageDef ResidualStage();
-StageDef AssessStage();
-StageDef LiftStage();
-StageDef SafesetStage();
-StageDef RegionsStage();
-StageDef PlanStage();
-StageDef ReportStage();
+// The stages of the default graph, <Folder>[<Variant>]Stage() each defined
+// in register_<folder>.cc; the list is generated from DEMOPLAN_STAGES in
+// stages/CMakeLists.txt.
+#define DEMOPLAN_STAGE(function) StageDef function();
+#include "pipeline/stage_list.h"
+#undef DEMOPLAN_STAGE
 
 }  // namespace demoplan
 
