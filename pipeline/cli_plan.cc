@@ -236,9 +236,9 @@ std::function<int()> SetupPlan(CLI::App& app) {
       outcomes.push_back(outcome);
       std::string route;
       for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
-      std::cerr << label << ": " << plan.samples() << " samples, " << Significant(plan.duration_s, 10)
-                << " s, joint-space length " << Significant(plan.path_length, 10)
-                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 10)
+      std::cerr << label << ": " << plan.samples() << " samples, " << Significant(plan.duration_s, 3)
+                << " s, joint-space length " << Significant(plan.path_length, 3)
+                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 3)
                                                : std::string(", no joint limits"))
                 << ", regions " << route << " (policy " << plan.policy << ")"
                 << (plan.reason.empty() ? "" : "; " + plan.reason) << "\n";

@@ -10,6 +10,7 @@
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
@@ -134,7 +135,7 @@ std::function<int()> SetupRun(CLI::App& app) {
     int computed = 0, reused = 0;
     for (const auto& s : result.record["stages"]) (s.value("reused", false) ? reused : computed)++;
     std::cout << "run " << result.run_id << ": " << computed << " computed, " << reused
-              << " reused in " << result.record.value("seconds", 0.0) << " s; record "
+              << " reused in " << Significant(result.record.value("seconds", 0.0), 3) << " s; record "
               << (fs::path(request->workdir) / "runs" / (result.run_id + ".json")).string()
               << "\n";
     const fs::path report = fs::path(request->workdir) / "report" / "index.html";

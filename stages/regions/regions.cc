@@ -768,7 +768,7 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
 
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  reporter.Info("decomposed in " + std::to_string(seconds) + " s");
+  reporter.Info("decomposed in " + Significant(seconds, 3) + " s");
   regions.cost = {{"visibility_tests", sweep.visibility_tests() + merge_tests},
                   {"regions_swept", swept_count},
                   {"regions_merged", merged},

@@ -510,8 +510,8 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
   // Timings go to the run output and record, not into the artifact: its
   // content must depend on its inputs alone.
   std::ostringstream timing;
-  timing << "swept volume in " << sweep_seconds << " s, cell checks in " << seconds - sweep_seconds
-         << " s";
+  timing << "swept volume in " << Significant(sweep_seconds, 3) << " s, cell checks in "
+         << Significant(seconds - sweep_seconds, 3) << " s";
   reporter.Info(timing.str());
   area.cost = {{"configurations_swept", volume.configurations_sampled()},
                {"voxel_m", options.octree_resolution_m},
