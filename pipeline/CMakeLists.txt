@@ -31,7 +31,7 @@ demoplan_library(pipeline
   SOURCES stage_graph.cc store.cc lock.cc driver.cc default_graph.cc run_compare.cc run_facts.cc
           ${DEMOPLAN_STAGE_REGISTRATIONS}
   PUBLIC_LINK demoplan::schemas ${DEMOPLAN_STAGE_LIBRARIES} Threads::Threads
-  PRIVATE_LINK yaml-cpp)
+  PRIVATE_LINK yaml-cpp TBB::tbb)
 target_include_directories(demoplan_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # The command line: a table of commands (cli.cc), one file per command.

@@ -6,14 +6,16 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <set>
-#include <thread>
+
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include "pipeline/lock.h"
 #include "pipeline/run_compare.h"
@@ -326,16 +328,119 @@ void ExportReport(const Artifact& report, const std::string& target_dir,
   remove_temporary.Release();
 }
 
+namespace {
+
+// Every stage, or those `until` (a stage or a group) needs.
+std::vector<std::string> SelectStages(const StageGraph& graph, const std::string& until) {
+  if (!until.empty()) return graph.UpstreamOfTarget(until);  // throws with a suggestion
+  std::vector<std::string> selected;
+  for (const auto& s : graph.stages()) selected.push_back(s.name);
+  return selected;
+}
+
+// The dataset's absolute path when a selected stage reads it ("" when none
+// does); throws InputError when it names nothing.
+std::string DatasetDirOf(const StageGraph& graph, const std::vector<std::string>& selected,
+                         const std::string& dataset) {
+  bool needs_dataset = false;
+  for (const auto& name : selected) needs_dataset |= graph.Get(name).reads_dataset;
+  if (!needs_dataset) return "";
+  const std::string dataset_dir = fs::absolute(dataset).lexically_normal().string();
+  std::error_code ec;
+  // A session file (an HDF5 file, a bag) is a dataset of its own.
+  if (!fs::is_directory(dataset_dir, ec) && !fs::is_regular_file(dataset_dir, ec)) {
+    throw InputError(dataset, "no such dataset folder (expected a folder with dataset.yaml or "
+                              "session logs, or a session file)");
+  }
+  return dataset_dir;
+}
+
+// Runs `process` on each selected stage once all its inputs are done, at
+// most `jobs` stages at a time, as TBB tasks (a stage's own parallel loops
+// share the same workers). After a failure no further stage starts; the
+// first failure and its stage are returned.
+void ScheduleStages(const std::vector<std::string>& selected,
+                    const std::map<std::string, std::unique_ptr<StageState>>& states, int jobs,
+                    const std::function<void(StageState&)>& process, std::exception_ptr* failure,
+                    std::string* failed_stage) {
+  std::mutex mutex;
+  int running = 0;
+  tbb::task_group group;
+  std::function<void()> start_ready;  // under `mutex`
+  start_ready = [&] {
+    for (const auto& name : selected) {
+      if (*failure || running >= jobs) return;
+      StageState& s = *states.at(name);
+      if (s.started) continue;
+      bool ready = true;
+      for (const auto& input : s.def->inputs) ready &= states.at(input)->done;
+      if (!ready) continue;
+      s.started = true;
+      ++running;
+      group.run([&, stage = &s] {
+        std::exception_ptr error;
+        // Isolated, so that a stage waiting in its own parallel loop does not
+        // pick up another stage's task on its stack.
+        tbb::this_task_arena::isolate([&] {
+          try {
+            process(*stage);
+          } catch (...) {
+            error = std::current_exception();
+          }
+        });
+        std::lock_guard<std::mutex> lock(mutex);
+        --running;
+        if (error && !*failure) {
+          *failure = error;
+          *failed_stage = stage->def->name;
+        }
+        stage->done = !error;
+        start_ready();
+      });
+    }
+  };
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    start_ready();
+  }
+  group.wait();
+}
+
+// The stage's output, its header saying where it came from.
+Artifact RunStage(const StageDef& def, const StageInputs& inputs, const nlohmann::json& params,
+                  const std::vector<std::string>& input_hashes, const nlohmann::json& files,
+                  Reporter& reporter) {
+  Artifact output = def.run(inputs, params, reporter);
+  if (InterruptRequested()) throw Cancelled();
+  if (output.type() != def.output_type) {
+    throw std::logic_error("stage " + def.name + " returned a '" + output.type() +
+                           "' artifact, declared '" + def.output_type + "'");
+  }
+  output.header().stage = def.name;
+  output.header().stage_version = def.version;
+  output.header().params = params;
+  output.header().inputs = input_hashes;
+  output.header().files = files;
+  return output;
+}
+
+std::string ErrorText(const std::exception_ptr& failure) {
+  try {
+    std::rethrow_exception(failure);
+  } catch (const std::exception& e) {
+    return e.what();
+  } catch (...) {
+    return "unknown error";
+  }
+}
+
+}  // namespace
+
 RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, RunObserver& observer) {
   if (request.jobs < 1) throw InputError("--jobs", std::to_string(request.jobs) + ": must be >= 1");
   const nlohmann::json resolved = ResolveParams(templated, request.params);
   const StageGraph graph = templated.Bind(resolved);
-  std::vector<std::string> selected;
-  if (request.until.empty()) {
-    for (const auto& s : graph.stages()) selected.push_back(s.name);
-  } else {
-    selected = graph.UpstreamOfTarget(request.until);  // throws with a suggestion
-  }
+  const std::vector<std::string> selected = SelectStages(graph, request.until);
 
   std::mutex observer_mutex;
   auto say = [&](const std::string& text) {
@@ -352,19 +457,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
   Store store(request.workdir);
   const std::optional<nlohmann::json> previous = store.LatestRunRecord();
 
-  std::string dataset_dir;
-  bool needs_dataset = false;
-  for (const auto& name : selected) needs_dataset |= graph.Get(name).reads_dataset;
-  if (needs_dataset) {
-    dataset_dir = fs::absolute(request.dataset_dir).lexically_normal().string();
-    std::error_code ec;
-    // A session file (an HDF5 file, a bag) is a dataset of its own.
-    if (!fs::is_directory(dataset_dir, ec) && !fs::is_regular_file(dataset_dir, ec)) {
-      throw InputError(request.dataset_dir,
-                       "no such dataset folder (expected a folder with dataset.yaml or session "
-                       "logs, or a session file)");
-    }
-  }
+  const std::string dataset_dir = DatasetDirOf(graph, selected, request.dataset_dir);
 
   const std::string run_id = RunId();
   const std::string started = IsoTimestamp();
@@ -440,17 +533,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       StageReporter reporter(def.name, observer, observer_mutex);
       const auto t0 = std::chrono::steady_clock::now();
       const double cpu0 = ProcessCpuSeconds();
-      Artifact output = def.run(inputs, params, reporter);
-      if (InterruptRequested()) throw Cancelled();
-      if (output.type() != def.output_type) {
-        throw std::logic_error("stage " + def.name + " returned a '" + output.type() +
-                               "' artifact, declared '" + def.output_type + "'");
-      }
-      output.header().stage = def.name;
-      output.header().stage_version = def.version;
-      output.header().params = params;
-      output.header().inputs = input_hashes;
-      output.header().files = files;
+      Artifact output = RunStage(def, inputs, params, input_hashes, files, reporter);
       store.Put(def.output_type, state.key, output);
       state.content_hash = output.header().content_hash;
       state.meta = output.meta();
@@ -472,56 +555,9 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
     observer.StageFinished(record);
   };
 
-  // Schedule: a stage starts once all its inputs are done.
-  std::mutex mutex;
-  std::condition_variable changed;
   std::exception_ptr failure;
   std::string failed_stage;
-  auto next_ready = [&]() -> StageState* {
-    for (const auto& name : selected) {
-      StageState& s = *states.at(name);
-      if (s.started) continue;
-      bool ready = true;
-      for (const auto& input : s.def->inputs) ready &= states.at(input)->done;
-      if (ready) return &s;
-    }
-    return nullptr;
-  };
-  auto worker = [&]() {
-    std::unique_lock<std::mutex> lock(mutex);
-    while (true) {
-      if (failure) return;
-      const bool all_started = std::all_of(selected.begin(), selected.end(),
-                                           [&](const std::string& n) { return states.at(n)->started; });
-      if (all_started) return;
-      StageState* s = next_ready();
-      if (s == nullptr) {
-        changed.wait(lock);
-        continue;
-      }
-      s->started = true;
-      lock.unlock();
-      try {
-        process(*s);
-      } catch (...) {
-        lock.lock();
-        if (!failure) {
-          failure = std::current_exception();
-          failed_stage = s->def->name;
-        }
-        changed.notify_all();
-        return;
-      }
-      lock.lock();
-      s->done = true;
-      changed.notify_all();
-    }
-  };
-  std::vector<std::thread> workers;
-  const int jobs = std::min<int>(request.jobs, static_cast<int>(selected.size()));
-  for (int i = 1; i < jobs; ++i) workers.emplace_back(worker);
-  worker();
-  for (auto& t : workers) t.join();
+  ScheduleStages(selected, states, request.jobs, process, &failure, &failed_stage);
 
   nlohmann::json stage_records = nlohmann::json::array();
   for (const auto& name : selected) {
@@ -544,13 +580,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
       {"stages", stage_records}};
   if (failure) {
     record["failed_stage"] = failed_stage;
-    try {
-      std::rethrow_exception(failure);
-    } catch (const std::exception& e) {
-      record["error"] = e.what();
-    } catch (...) {
-      record["error"] = "unknown error";
-    }
+    record["error"] = ErrorText(failure);
     store.WriteRunRecord(run_id, record);
     std::rethrow_exception(failure);
   }
