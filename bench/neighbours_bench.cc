@@ -1,7 +1,12 @@
-// Both neighbour graphs (Isomap k-NN and ST-Isomap) for N points in 7-D
-// with the default options. Target: N = 100,000 in under 10 s.
+// Both neighbour graphs (Isomap k-NN and ST-Isomap) with the default
+// options, in process: N synthetic points in 7-D (target: N = 100,000 in
+// under 10 s), or the denoised trajectories of a run (a `trajectories`
+// artifact from a workdir's store, the graphs' real input).
 //
 //   neighbours_bench [N] [sessions]
+//   neighbours_bench --trajectories FILE.h5
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +14,7 @@
 #include <random>
 #include <string>
 
+#include "schemas/artifact.h"
 #include "stages/neighbours/neighbours.h"
 
 namespace {
@@ -50,42 +56,67 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The process's user + system CPU seconds: on a shared machine a steadier
+// figure than wall time.
+double CpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_utime.tv_usec * 1e-6 + u.ru_stime.tv_sec + u.ru_stime.tv_usec * 1e-6;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int n = 100000, sessions = 20;
-  char* end = nullptr;
-  if (argc > 1) n = static_cast<int>(std::strtol(argv[1], &end, 10));
-  if (argc > 1 && (*end != '\0' || n < 1)) n = -1;
-  if (argc > 2) sessions = static_cast<int>(std::strtol(argv[2], &end, 10));
-  if (argc > 3 || n < 1 || sessions < 1 || (argc > 2 && *end != '\0') || sessions > n) {
-    std::fprintf(stderr, "usage: neighbours_bench [N points, default 100000] [sessions, default 20]\n");
-    return 2;
+  demoplan::Trajectories t;
+  const bool recorded = argc == 3 && std::string(argv[1]) == "--trajectories";
+  if (recorded) {
+    t = demoplan::Trajectories::FromArtifact(demoplan::ReadArtifactFile(argv[2]));
+    n = static_cast<int>(t.Stacked().rows());
+    sessions = static_cast<int>(t.sessions.size());
+  } else {
+    char* end = nullptr;
+    if (argc > 1) n = static_cast<int>(std::strtol(argv[1], &end, 10));
+    if (argc > 1 && (*end != '\0' || n < 1)) n = -1;
+    if (argc > 2) sessions = static_cast<int>(std::strtol(argv[2], &end, 10));
+    if (argc > 3 || n < 1 || sessions < 1 || (argc > 2 && *end != '\0') || sessions > n) {
+      std::fprintf(stderr,
+                   "usage: neighbours_bench [N points, default 100000] [sessions, default 20]\n"
+                   "       neighbours_bench --trajectories FILE.h5\n");
+      return 2;
+    }
+    t = Synthesize(n, sessions);
   }
-  const demoplan::Trajectories t = Synthesize(n, sessions);
   const demoplan::NeighboursOptions options;
   const Eigen::MatrixXd points = demoplan::NeighbourSpace(t, options);
   auto& reporter = demoplan::SilentReporter();
 
+  const double cpu0 = CpuSeconds();
   const auto start = std::chrono::steady_clock::now();
   const demoplan::NeighbourGraph isomap = demoplan::BuildSpatialGraph(points, options, reporter);
   const double isomap_s = Seconds(start);
+  const double cpu1 = CpuSeconds();
   const auto st_start = std::chrono::steady_clock::now();
   const demoplan::NeighbourGraph st =
       demoplan::BuildStGraph(points, t.SessionOffsets(), options, reporter);
   const double st_s = Seconds(st_start);
   const double total_s = Seconds(start);
+  const double cpu2 = CpuSeconds();
+  double load[3] = {0, 0, 0};
+  getloadavg(load, 3);
 
   std::printf("neighbours_bench: N = %d points, 7-D, %d sessions (k = %d, K = %d, w = %d, tvwin = %d)\n",
               n, sessions, options.k, options.st_K, options.st_window, options.st_trivial_window);
-  std::printf("  isomap   %8.3f s  %12.0f points/s  %lld edges, %d components\n", isomap_s,
-              n / isomap_s, static_cast<long long>(isomap.edges() / 2),
+  std::printf("  isomap   %8.3f s  %7.3f s CPU  %10.0f points/s  %lld edges, %d components\n",
+              isomap_s, cpu1 - cpu0, n / isomap_s, static_cast<long long>(isomap.edges() / 2),
               isomap.connectivity.value("components", 0));
-  std::printf("  stisomap %8.3f s  %12.0f points/s  %lld edges, %zu correspondences, "
+  std::printf("  stisomap %8.3f s  %7.3f s CPU  %10.0f points/s  %lld edges, %zu correspondences, "
               "%.1f%% certified, %d retries\n",
-              st_s, n / st_s, static_cast<long long>(st.edges() / 2), st.correspondences.size(),
+              st_s, cpu2 - cpu1, n / st_s, static_cast<long long>(st.edges() / 2), st.correspondences.size(),
               100.0 * st.connectivity.value("st_certified", 0.0), st.connectivity.value("st_retries", 0));
-  std::printf("  both     %8.3f s  %12.0f points/s  (target: N = 100,000 under 10 s%s)\n", total_s,
-              n / total_s, n == 100000 ? (total_s < 10 ? ": met" : ": missed") : "");
+  std::printf("  both     %8.3f s  %7.3f s CPU  %10.0f points/s  (target: N = 100,000 under 10 s%s)\n",
+              total_s, cpu2 - cpu0, n / total_s,
+              n == 100000 && !recorded ? (total_s < 10 ? ": met" : ": missed") : "");
+  std::printf("  load average: %.2f %.2f %.2f\n", load[0], load[1], load[2]);
   return 0;
 }

@@ -62,28 +62,52 @@ struct Edge {
 };
 
 // Symmetric CSR from undirected edges; a repeated edge keeps its shortest
-// length, self-loops are dropped.
+// length, self-loops are dropped. Each row's neighbours in increasing order.
 NeighbourGraph ToCsr(int n, const std::vector<Edge>& edges) {
-  std::vector<std::pair<std::int64_t, double>> entries;  // key = a * n + b
-  entries.reserve(2 * edges.size());
+  // Both directions of every edge, bucketed by row, then each row sorted by
+  // (neighbour, length): the shortest of a repeated edge comes first.
+  std::vector<std::int64_t> start(static_cast<std::size_t>(n) + 1, 0);
   for (const Edge& e : edges) {
     if (e.a == e.b) continue;
-    entries.push_back({static_cast<std::int64_t>(e.a) * n + e.b, e.length});
-    entries.push_back({static_cast<std::int64_t>(e.b) * n + e.a, e.length});
+    ++start[e.a + 1];
+    ++start[e.b + 1];
   }
-  std::sort(entries.begin(), entries.end());
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<std::pair<std::int32_t, double>> entries(static_cast<std::size_t>(start[n]));
+  {
+    std::vector<std::int64_t> next(start.begin(), start.end() - 1);
+    for (const Edge& e : edges) {
+      if (e.a == e.b) continue;
+      entries[next[e.a]++] = {e.b, e.length};
+      entries[next[e.b]++] = {e.a, e.length};
+    }
+  }
   NeighbourGraph g;
   g.indptr.assign(n + 1, 0);
-  g.indices.reserve(entries.size());
-  g.weights.reserve(entries.size());
-  for (std::size_t t = 0; t < entries.size(); ++t) {
-    if (t > 0 && entries[t].first == entries[t - 1].first) continue;  // sorted: first is shortest
-    const int a = static_cast<int>(entries[t].first / n);
-    g.indices.push_back(static_cast<std::int32_t>(entries[t].first % n));
-    g.weights.push_back(entries[t].second);
-    ++g.indptr[a + 1];
+  std::vector<std::int64_t> kept(n, 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const tbb::blocked_range<int>& r) {
+    for (int a = r.begin(); a != r.end(); ++a) {
+      const auto first = entries.begin() + start[a], last = entries.begin() + start[a + 1];
+      std::sort(first, last);
+      // Unique neighbours moved to the front of the row; the first of a run
+      // is the shortest.
+      auto out = first;
+      for (auto t = first; t != last; ++t) {
+        if (t != first && t->first == (t - 1)->first) continue;
+        *out++ = *t;
+      }
+      kept[a] = out - first;
+    }
+  });
+  for (int a = 0; a < n; ++a) g.indptr[a + 1] = g.indptr[a] + kept[a];
+  g.indices.resize(static_cast<std::size_t>(g.indptr[n]));
+  g.weights.resize(static_cast<std::size_t>(g.indptr[n]));
+  for (int a = 0; a < n; ++a) {
+    for (std::int64_t t = 0; t < kept[a]; ++t) {
+      g.indices[g.indptr[a] + t] = entries[start[a] + t].first;
+      g.weights[g.indptr[a] + t] = entries[start[a] + t].second;
+    }
   }
-  for (int i = 0; i < n; ++i) g.indptr[i + 1] += g.indptr[i];
   g.point_index.resize(n);
   std::iota(g.point_index.begin(), g.point_index.end(), 0);
   return g;
@@ -354,8 +378,9 @@ NeighbourGraph BuildSpatialGraph(const Eigen::MatrixXd& points, const Neighbours
   auto tree = MakeTree(cloud, dims);
   reporter.Progress(0.05, "isomap: k-d tree built");
 
-  std::vector<std::vector<std::pair<int, double>>> found(n);
+  std::vector<Edge> edges;
   if (options.epsilon > 0) {
+    std::vector<std::vector<std::pair<int, double>>> found(n);
     const double r2 = options.epsilon * options.epsilon;
     ParallelRows(n, reporter, 0.05, 0.8, "isomap: epsilon-ball search", [&](int i) {
       std::vector<std::pair<std::uint32_t, double>> hits;
@@ -364,23 +389,35 @@ NeighbourGraph BuildSpatialGraph(const Eigen::MatrixXd& points, const Neighbours
         if (static_cast<int>(j) > i) found[i].push_back({static_cast<int>(j), std::sqrt(d2)});
       }
     });
+    for (int i = 0; i < n; ++i) {
+      for (const auto& [j, d] : found[i]) edges.push_back({i, j, d});
+    }
   } else {
-    const std::size_t want = std::min<std::size_t>(options.k + 1, n);
+    // k slots per point (-1: unused), filled in parallel without allocating.
+    const int k = options.k;
+    const std::size_t want = std::min<std::size_t>(k + 1, n);
+    std::vector<Edge> slots(static_cast<std::size_t>(n) * k, Edge{-1, -1, 0.0});
+    struct Found {
+      std::vector<std::uint32_t> idx;
+      std::vector<double> d2;
+    };
+    tbb::enumerable_thread_specific<Found> scratch([want] { return Found{std::vector<std::uint32_t>(want), std::vector<double>(want)}; });
     ParallelRows(n, reporter, 0.05, 0.8, "isomap: k-NN search", [&](int i) {
-      std::vector<std::uint32_t> idx(want);
-      std::vector<double> d2(want);
-      const auto got = tree->knnSearch(space.row(i).data(), want, idx.data(), d2.data());
-      for (std::size_t t = 0; t < got && static_cast<int>(found[i].size()) < options.k; ++t) {
-        if (static_cast<int>(idx[t]) != i) found[i].push_back({static_cast<int>(idx[t]), std::sqrt(d2[t])});
+      Found& f = scratch.local();
+      const auto got = tree->knnSearch(space.row(i).data(), want, f.idx.data(), f.d2.data());
+      Edge* out = slots.data() + static_cast<std::size_t>(i) * k;
+      int kept = 0;
+      for (std::size_t t = 0; t < got && kept < k; ++t) {
+        if (static_cast<int>(f.idx[t]) != i) out[kept++] = {i, static_cast<int>(f.idx[t]), std::sqrt(f.d2[t])};
       }
     });
+    edges.reserve(slots.size());
+    for (const Edge& e : slots) {
+      if (e.a >= 0) edges.push_back(e);
+    }
   }
-  std::vector<Edge> edges;
-  for (int i = 0; i < n; ++i) {
-    for (const auto& [j, d] : found[i]) edges.push_back({i, j, d});
-  }
-  found.clear();
   NeighbourGraph g = ToCsr(n, edges);
+  edges = {};
   reporter.Progress(0.85, "isomap: connectivity");
   std::unique_ptr<WindowedRows> euclidean_rows;  // w = 1: the Euclidean distance
   std::unique_ptr<WindowTree> euclidean;
@@ -449,7 +486,6 @@ NeighbourGraph BuildStGraph(const Eigen::MatrixXd& points, const std::vector<int
   if (!options.st_exact) g.connectivity["st_candidates"] = budget;
   g.connectivity["st_uncertified"] = stats.uncertified;
   g.connectivity["st_certified"] = n > 0 ? static_cast<double>(n - stats.uncertified) / n : 1.0;
-  g.connectivity["st_distances_per_point"] = n > 0 ? static_cast<double>(stats.evaluated) / n : 0.0;
   return g;
 }
 

@@ -103,9 +103,9 @@ using MeanTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adapto
 // whose window is cut short come from the WindowTree's subtree of them.
 // The rows within tau, walked in increasing distance, give the definition's
 // choice once the walk completes within tau: it then saw the same sorted
-// prefix an exhaustive walk sees. Otherwise tau doubles. Points of a session
-// are taken in order, each starting from the radius its predecessor needed,
-// since correspondences move along with the point.
+// prefix an exhaustive walk sees; otherwise the WindowTree's stream decides.
+// Points of a session are taken in order, tau from the predecessor's choice
+// (Guess), since correspondences move along with the point.
 class MeanSearch {
  public:
   MeanSearch(const WindowTree& tree, const NeighboursOptions& o)
@@ -119,18 +119,39 @@ class MeanSearch {
     std::vector<std::pair<double, int>> found;
   };
 
-  // Rows [begin, end) of one session, in order, each starting from the
-  // radius its predecessor needed.
+  // Rows [begin, end) of one session, in order, each searched within the
+  // radius its predecessor's choice suggests (Guess).
   void ChoosePiece(int begin, int end, Scratch& s, std::vector<StChoice>& out) const {
     const WindowedRows& rows = tree_.rows();
-    double tau = -1;
     for (int i = begin; i < end; ++i) {
+      const double tau = i > begin ? Guess(i, out[i - 1]) : -1;
       if (rows.WindowOf(i) == rows.window() && tau >= 0 && Choose(i, tau, s, &out[i])) {
       } else {
         out[i] = ChooseByTree(tree_, o_, -1, s.tree, i);
       }
-      tau = kRadiusGrowth * Reached(out[i]);
     }
+  }
+
+  // The radius i's search starts from. Correspondences move along with the
+  // point: the rows after its predecessor's choices are usually its own, so
+  // the farthest of them is usually just the radius it needs (the walk
+  // completes within it). A choice at its session's end, or one that would
+  // land on i itself, has no successor: then the predecessor's farthest
+  // choice with some room.
+  double Guess(int i, const StChoice& before) const {
+    const WindowedRows& rows = tree_.rows();
+    double tau = 0;
+    bool shifted = true;
+    const auto take = [&](int j) {
+      if (j + 1 >= rows.session_end(j) || j + 1 == i) {
+        shifted = false;
+      } else {
+        tau = std::max(tau, rows.Distance(i, j + 1));
+      }
+    };
+    for (const auto& p : before.picks) take(p.first);
+    for (const auto& p : before.spatial) take(p.first);
+    return shifted ? tau : kRadiusGrowth * Reached(before);
   }
 
  private:
@@ -184,9 +205,9 @@ class MeanSearch {
     return full;
   }
 
-  // A point's radius is its predecessor's times this: windows that run
-  // alongside move smoothly, and the rows within a radius grow as its
-  // seventh power in a dense cluster of 7-D means.
+  // Without shifted choices a point's radius is its predecessor's times
+  // this: windows that run alongside move smoothly, and the rows within a
+  // radius grow as its seventh power in a dense cluster of 7-D means.
   static constexpr double kRadiusGrowth = 1.05;
   // A point whose radius holds more rows than this is searched through the
   // WindowTree's stream instead.

@@ -51,19 +51,19 @@ struct StSearchStats {
 // docs/design.md §3.2 defines them; ties go to the lower row.
 //
 // Exact mode. The windowed distance is a mean over lags of Euclidean
-// distances of aligned samples, so D(i, j) <= tau implies
-// |x_{i-l} - x_{j-l}| <= tau for some lag l < m. All rows within tau of i
-// are therefore found from Euclidean balls of radius tau around i's own
-// window samples x_i .. x_{i-m+1} (a k-d tree over the samples, nanoflann),
-// each hit shifted forward by its lag. Walking those rows in increasing
+// distances of aligned samples, so the distance between two full windows'
+// means is at most D(i, j) (the norm of a mean is at most the mean of the
+// norms): every row within tau of i is found by a radius search over the
+// window means (nanoflann), plus the few rows whose window is cut short
+// (the WindowTree's subtree of them). Walking those rows in increasing
 // distance gives the definition's choice as soon as the walk completes
-// within tau, since it then saw the whole sorted prefix the exhaustive
-// walk sees; otherwise tau doubles. Points of a session are taken in order,
-// each starting from the radius its predecessor needed and reusing the
-// balls of the samples they share, which is what makes this fast on
-// demonstrations. A point that would need very large balls is searched
-// through the WindowTree instead, which streams rows in increasing
-// distance directly.
+// within tau, since it then saw the whole sorted prefix the exhaustive walk
+// sees. Points of a session are taken in order and tau comes from the
+// predecessor's choice: the rows after its correspondences are nearly
+// always the point's own, so tau is nearly always just the radius needed.
+// A point whose walk does not complete within tau, whose radius holds too
+// many rows, or whose window is cut short is searched through the
+// WindowTree instead, which streams rows in increasing distance directly.
 //
 // Approximate mode (st_exact = false): every point through the WindowTree
 // with a budget of distances; choices found after the budget ran out are
