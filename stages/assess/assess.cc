@@ -9,6 +9,9 @@
 #include <set>
 #include <sstream>
 
+#include <Spectra/MatOp/DenseSymMatProd.h>
+#include <Spectra/SymEigsSolver.h>
+
 #include "schemas/error.h"
 #include "schemas/format.h"
 #include "stages/assess/model.h"
@@ -332,6 +335,35 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
   return spread;
 }
 
+MdsResult TopEigenpairsMds(const GeodesicMatrix& distances, int dims, Reporter& reporter) {
+  const int n = distances.size();
+  if (n > kDenseMdsLimit || dims + 2 >= n) return ClassicalMds(distances, dims, reporter);
+  // B = -1/2 J D^2 J, J = I - 11'/n, with the same sums as the dense solver.
+  Eigen::MatrixXd squared(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) squared(i, j) = distances(i, j) * distances(i, j);
+  }
+  const Eigen::VectorXd row_mean = squared.rowwise().mean();
+  const double grand_mean = row_mean.mean();
+  Eigen::MatrixXd b(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) b(i, j) = -0.5 * (squared(i, j) - row_mean[i] - row_mean[j] + grand_mean);
+  }
+  Spectra::DenseSymMatProd<double> op(b);
+  const int ncv = std::min(n, std::max(2 * dims + 1, 20));
+  Spectra::SymEigsSolver<Spectra::DenseSymMatProd<double>> eigs(op, dims, ncv);
+  eigs.init();
+  eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
+  if (eigs.info() != Spectra::CompInfo::Successful) return ClassicalMds(distances, dims, reporter);
+  MdsResult result;
+  result.eigenvalues = eigs.eigenvalues();
+  result.coords = eigs.eigenvectors();
+  for (int c = 0; c < dims; ++c) result.coords.col(c) *= std::sqrt(std::max(result.eigenvalues[c], 0.0));
+  FixSigns(&result.coords);
+  result.solver = "spectra (top " + std::to_string(dims) + " eigenpairs, dense B)";
+  return result;
+}
+
 ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions& reused, int thin,
                                Reporter& reporter, std::string* note) {
   NeighboursOptions neighbours = reused.neighbours;
@@ -380,7 +412,7 @@ ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions
   const int dims = std::min(reused.embed.dims, std::max(1, graph.vertices() - 1));
   // Exact: the geodesic matrix serves both the MDS and the residual.
   const GeodesicMatrix geodesics = AllPairsGeodesics(graph, "stisomap", reporter);
-  const MdsResult mds = ClassicalMds(geodesics, dims, reporter);
+  const MdsResult mds = TopEigenpairsMds(geodesics, dims, reporter);
   ResidualCurve curve = ResidualVariance(MatrixDistances(geodesics), mds.coords, reused.residual, reporter);
   // A demonstrator with fewer points than dmax gets a curve padded with its
   // last value, so every curve has dmax entries.

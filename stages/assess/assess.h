@@ -150,6 +150,14 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
 // dataset name, channels, limits and robot model; no sessions for {}.
 Trajectories SessionSubset(const Trajectories& all, const std::vector<int>& sessions);
 
+// Classical MDS (Torgerson) of a small geodesic matrix, as ClassicalMds,
+// from the top `dims` eigenpairs of B = -1/2 J D^2 J only: Spectra's Lanczos
+// on the dense B instead of a full eigensolve. Coordinates and signs as
+// ClassicalMds's dense solver gives them; that solver where Lanczos does
+// not apply (dims + 2 >= n) or does not converge, and ClassicalMds itself
+// above kDenseMdsLimit points.
+MdsResult TopEigenpairsMds(const GeodesicMatrix& distances, int dims, Reporter& reporter);
+
 // R(d), d = 1..dmax, of one demonstrator's sessions embedded alone with
 // ST-Isomap, exact MDS. A connectivity policy of `error` is replaced by
 // `connect` (a demonstrator's sessions alone may fall apart where the whole

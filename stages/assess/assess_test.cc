@@ -156,6 +156,79 @@ TEST(SessionSpread, ConsistentSessionsSpreadLess) {
   EXPECT_LT(std::max(spread[0], spread[1]), std::min(spread[2], spread[3]));
 }
 
+// The top-d Lanczos MDS against the full dense eigensolve of the same B, on
+// ST-Isomap geodesics of repeated noisy reaches (one demonstrator's sessions)
+// and on spatial-graph geodesics of 3-D and 7-D clouds, over several seeds
+// and sizes: eigenvalues and coordinates, signs included, to tolerance.
+TEST(TopEigenpairsMds, EqualsTheFullDenseEigensolve) {
+  int compared = 0;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0, 0.01);
+    std::uniform_real_distribution<double> vary(-0.3, 0.3);
+    // Sessions of one reach, each with its own offset and speed.
+    Trajectories t;
+    for (int c = 0; c < 4; ++c) {
+      t.channel_names.push_back("j" + std::to_string(c));
+      t.channel_units.push_back("rad");
+    }
+    const int sessions = 3 + static_cast<int>(seed % 3);
+    for (int s = 0; s < sessions; ++s) {
+      Session session;
+      session.id = "s" + std::to_string(s);
+      const int samples = 30 + 20 * static_cast<int>(seed) + 5 * s;
+      session.time_s.resize(samples);
+      session.q.resize(samples, 4);
+      const double offset = vary(rng), speed = 1 + vary(rng);
+      for (int i = 0; i < samples; ++i) {
+        const double u = static_cast<double>(i) / (samples - 1);
+        session.time_s[i] = i / 25.0;
+        for (int c = 0; c < 4; ++c) {
+          session.q(i, c) = std::sin(2.5 * u * speed + 0.6 * c) + 0.2 * offset * c + noise(rng);
+        }
+      }
+      t.sessions.push_back(std::move(session));
+    }
+    NeighboursOptions st;
+    st.st_K = std::min(st.st_K, sessions);
+    const NeighbourGraph st_graph =
+        BuildStGraph(NeighbourSpace(t, st), t.SessionOffsets(), st, SilentReporter());
+    // Clouds: 3-D and 7-D, up to the dense limit.
+    std::vector<NeighbourGraph> graphs{st_graph};
+    for (int dims : {3, 7}) {
+      const int n = dims == 3 ? 150 * static_cast<int>(seed) : kDenseMdsLimit - 10 * static_cast<int>(seed);
+      Eigen::MatrixXd points(n, dims);
+      std::normal_distribution<double> unit(0, 1);
+      for (int i = 0; i < n; ++i) {
+        for (int d = 0; d < dims; ++d) points(i, d) = unit(rng) * (1.0 + d);
+      }
+      graphs.push_back(BuildSpatialGraph(points, NeighboursOptions{}, SilentReporter()));
+    }
+    for (const NeighbourGraph& g : graphs) {
+      const GeodesicMatrix geodesics = AllPairsGeodesics(g, "test", SilentReporter());
+      // The dense solver's first columns do not depend on how many are asked for.
+      ASSERT_LE(geodesics.size(), kDenseMdsLimit);
+      const MdsResult dense = ClassicalMds(geodesics, 10, SilentReporter());
+      ASSERT_EQ(dense.solver, "dense");
+      for (int dims : {2, 5, 10}) {
+        const MdsResult top = TopEigenpairsMds(geodesics, dims, SilentReporter());
+        ASSERT_EQ(top.solver.rfind("spectra", 0), 0u) << top.solver;
+        ASSERT_EQ(top.coords.rows(), dense.coords.rows());
+        ASSERT_EQ(top.coords.cols(), dims);
+        const double scale = dense.eigenvalues[0];
+        for (int c = 0; c < dims; ++c) {
+          EXPECT_NEAR(top.eigenvalues[c], dense.eigenvalues[c], 1e-9 * scale) << "seed " << seed << " column " << c;
+          const double size = dense.coords.col(c).norm();
+          EXPECT_LT((top.coords.col(c) - dense.coords.col(c)).norm(), 1e-6 * size)
+              << "seed " << seed << " n " << geodesics.size() << " column " << c << " of " << dims;
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 4 * 3 * 3);
+}
+
 TEST(Assess, ExperiencedDemonstratorsScoreHigherAndAreAssessedRight) {
   const Trajectories t = MakeDemonstrations(3, 2);
   const Assessment a = AssessWorld(t);
