@@ -37,8 +37,8 @@ target_include_directories(demoplan_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
   SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc cli_simulate.cc cli_assess.cc
-          cli_compare.cc cli_export.cc cli_init.cc
-  PUBLIC_LINK demoplan::pipeline demoplan::datasets CLI11::CLI11)
+          cli_compare.cc cli_export.cc cli_init.cc log.cc
+  PUBLIC_LINK demoplan::pipeline demoplan::datasets CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

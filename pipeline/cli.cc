@@ -1,5 +1,7 @@
 #include "pipeline/cli.h"
 
+#include "pipeline/log.h"
+
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -44,10 +46,18 @@ int RunCommandLine(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("demoplan ") + DEMOPLAN_VERSION);
   std::map<CLI::App*, std::function<int()>> runners;
+  bool quiet = false;
+  bool verbose = false;
   try {
     for (const auto& command : Commands()) {
       CLI::App* sub = app.add_subcommand(command.name, command.help);
       runners[sub] = command.setup(*sub);
+      // On every command, so that a script can silence any of them the same way.
+      CLI::Option* q = sub->add_flag("-q,--quiet", quiet,
+                                     "only the command's output, warnings and errors");
+      sub->add_flag("-v,--verbose", verbose,
+                    "also the stages' own messages, and progress as lines off a terminal")
+          ->excludes(q);
     }
     try {
       app.parse(argc, argv);
@@ -61,6 +71,7 @@ int RunCommandLine(int argc, char** argv) {
       app.exit(e);
       return 2;
     }
+    SetVerbosity(quiet ? Verbosity::kQuiet : verbose ? Verbosity::kVerbose : Verbosity::kNormal);
     for (CLI::App* sub : app.get_subcommands()) {
       // The commands that write a store or an artifact stop cleanly on
       // Ctrl-C (exit 130, temporaries removed); the others end at once.
@@ -69,25 +80,26 @@ int RunCommandLine(int argc, char** argv) {
     }
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    Log().error("error: {}", e.what());
     return 2;
   } catch (const PlanRefused& e) {
-    std::cerr << "refused: " << e.what() << "\n";
+    Log().error("refused: {}", e.what());
     return 3;
   } catch (const Cancelled&) {
-    std::cerr << "interrupted: stopped on request; nothing half-written was kept\n";
+    Log().error("interrupted: stopped on request; nothing half-written was kept");
     return kInterruptedExitCode;
   } catch (const std::filesystem::filesystem_error& e) {
     // The environment, not demoplan: a path that cannot be created, read or
     // renamed (permissions, a full disk, a file where a folder should be).
-    std::cerr << "error: " << e.path1().string() << ": " << e.code().message() << "\n";
+    Log().error("error: {}: {}", e.path1().string(), e.code().message());
     return 2;
   } catch (const std::bad_alloc&) {
+    // Straight to the stream: formatting a log message could itself fail to allocate.
     std::cerr << "error: out of memory; the input or the parameters ask for more than this "
                  "machine has (see the limits in `demoplan params`)\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "internal error: " << e.what() << "\n";
+    Log().error("internal error: {}", e.what());
     return 1;
   }
 }

@@ -12,6 +12,7 @@
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
+#include "pipeline/log.h"
 #include "pipeline/store.h"
 #include "schemas/assessment.h"
 #include "schemas/error.h"
@@ -158,17 +159,18 @@ nlohmann::json AssessmentJson(const Assessment& a) {
   return out;
 }
 
-// Prints the stage lines of the run `assess --dataset` makes, to stderr.
+// Logs the stage lines of the run `assess --dataset` makes (standard
+// output carries the assessment).
 class StageLines : public RunObserver {
  public:
   void StageWarning(const std::string& stage, const std::string& text) override {
-    std::cerr << stage << ": warning: " << text << "\n";
+    Log().warn("{}: warning: {}", stage, text);
   }
   void StageFinished(const nlohmann::json& r) override {
     char line[160];
     std::snprintf(line, sizeof line, "%-11s %-8s %7.2f s", r.value("name", "").c_str(),
                   r.value("reused", false) ? "reused" : "computed", r.value("seconds", 0.0));
-    std::cerr << line << "\n";
+    Log().info("{}", line);
   }
 };
 

@@ -8,6 +8,7 @@
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
+#include "pipeline/log.h"
 #include "pipeline/stage_graph.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
@@ -36,9 +37,12 @@ void ShowInferredManifest(const RunRequest& request) {
   const std::string path = (fs::path(request.workdir) / "dataset.inferred.yaml").string();
   fs::create_directories(request.workdir);
   WriteOutputFile(path, yaml);
-  std::cerr << request.dataset_dir << " has no dataset.yaml; the manifest inferred (written to "
-            << path << ", `demoplan init` writes it for editing):\n"
-            << yaml;
+  std::string_view shown = yaml;  // the log ends each message with its own newline
+  if (!shown.empty() && shown.back() == '\n') shown.remove_suffix(1);
+  // A warning: what the run does with the logs rests on these guesses.
+  Log().warn("{} has no dataset.yaml; the manifest inferred (written to {}, `demoplan init` "
+             "writes it for editing):\n{}",
+             request.dataset_dir, path, shown);
 }
 
 std::function<int()> SetupInit(CLI::App& app) {
@@ -59,7 +63,8 @@ std::function<int()> SetupInit(CLI::App& app) {
     }
     const std::string yaml = Inferred(*dataset, *params);
     WriteOutputFile(out.string(), yaml);
-    std::cout << yaml << "wrote " << out.string() << "\n";
+    std::cout << yaml;
+    Log().info("wrote {}", out.string());
     return 0;
   };
 }

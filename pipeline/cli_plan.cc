@@ -14,6 +14,7 @@
 
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
+#include "pipeline/log.h"
 #include "pipeline/store.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
@@ -224,7 +225,7 @@ std::function<int()> SetupPlan(CLI::App& app) {
       if (!lines.empty()) outcome["line"] = lines[p];
       if (!plan.reason.empty()) outcome["reason"] = plan.reason;
       if (!plan.succeeded()) {
-        std::cerr << label << ": " << plan.outcome << ": " << plan.reason << "\n";
+        Log().warn("{}: {}: {}", label, plan.outcome, plan.reason);
         outcomes.push_back(outcome);
         continue;
       }
@@ -236,23 +237,23 @@ std::function<int()> SetupPlan(CLI::App& app) {
       outcomes.push_back(outcome);
       std::string route;
       for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
-      std::cerr << label << ": " << plan.samples() << " samples, " << Significant(plan.duration_s, 3)
-                << " s, joint-space length " << Significant(plan.path_length, 3)
-                << (std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 3)
-                                               : std::string(", no joint limits"))
-                << ", regions " << route << " (policy " << plan.policy << ")"
-                << (plan.reason.empty() ? "" : "; " + plan.reason) << "\n";
+      Log().info("{}: {} samples, {} s, joint-space length {}{}, regions {} (policy {}){}", label,
+                 plan.samples(), Significant(plan.duration_s, 3), Significant(plan.path_length, 3),
+                 std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 3)
+                                            : std::string(", no joint limits"),
+                 route, plan.policy, plan.reason.empty() ? "" : "; " + plan.reason);
     }
     if (args->json) std::cout << outcomes.dump(2) << "\n";
     if (numbered) {
-      std::cerr << succeeded << " of " << plans.size() << " starts planned";
-      if (succeeded < static_cast<int>(plans.size())) {
-        std::cerr << "; " << plans.size() - succeeded
-                  << " refused (see above; an operator must guide the arm from those)";
-      }
-      std::cerr << "\n";
+      const std::string refused =
+          succeeded < static_cast<int>(plans.size())
+              ? fmt::format("; {} refused (see above; an operator must guide the arm from those)",
+                            plans.size() - succeeded)
+              : std::string();
+      Log().log(refused.empty() ? spdlog::level::info : spdlog::level::warn,
+                "{} of {} starts planned{}", succeeded, plans.size(), refused);
     }
-    if (succeeded > 0 && !args->out.empty()) std::cerr << "wrote " << args->out << "\n";
+    if (succeeded > 0 && !args->out.empty()) Log().info("wrote {}", args->out);
     // Exit 3 when any start was refused: scripts see it, and the plans
     // that could be made are still written.
     return succeeded == static_cast<int>(plans.size()) ? 0 : 3;

@@ -10,6 +10,7 @@
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
+#include "pipeline/log.h"
 #include "schemas/format.h"
 
 namespace demoplan {
@@ -27,35 +28,45 @@ std::string DefaultDatasetDir() {
 namespace {
 
 // Prints the run as it goes: one line per stage on `table` (standard
-// output, or standard error when standard output carries JSON), progress
-// inside long stages on standard error (redrawn in place on a terminal).
+// output, or standard error when standard output carries JSON); on
+// standard error, through the log, why each stage runs, the stages'
+// warnings and, with --verbose, their own messages. Progress inside long
+// stages is one line redrawn in place on a terminal; elsewhere it is kept
+// for --verbose, where each update is a line of its own.
 class ConsoleObserver : public RunObserver {
  public:
-  ConsoleObserver(int stages, bool quiet, std::ostream& table)
-      : stages_(stages), quiet_(quiet), tty_(::isatty(2)), table_(table) {}
+  ConsoleObserver(int stages, std::ostream& table)
+      : stages_(stages), tty_(::isatty(2)), table_(table) {}
   void Message(const std::string& text) override {
     ClearLine();
-    std::cerr << text << "\n";
+    if (text.rfind("warning: ", 0) == 0) {
+      Log().warn("{}", text);
+    } else {
+      Log().info("{}", text);
+    }
   }
   void StageStarted(const std::string& stage, const std::string& reason) override {
     ClearLine();
-    std::cerr << stage << ": " << reason << "\n";
+    Log().info("{}: {}", stage, reason);
+  }
+  void StageInfo(const std::string& stage, const std::string& text) override {
+    ClearLine();
+    Log().debug("{}: {}", stage, text);
   }
   void StageProgress(const std::string& stage, double fraction, const std::string& what) override {
-    if (quiet_) return;
     char line[256];
     std::snprintf(line, sizeof(line), "  %s: %3.0f%% %s", stage.c_str(), 100.0 * fraction,
                   what.c_str());
-    if (tty_) {
+    if (tty_ && Log().should_log(spdlog::level::info)) {
       std::cerr << "\r\033[K" << line << std::flush;
       pending_ = true;
-    } else {
-      std::cerr << line << "\n";
+    } else if (!tty_) {
+      Log().debug("{}", line);
     }
   }
   void StageWarning(const std::string& stage, const std::string& text) override {
     ClearLine();
-    std::cerr << stage << ": warning: " << text << "\n";
+    Log().warn("{}: warning: {}", stage, text);
   }
   void StageFinished(const nlohmann::json& r) override {
     ClearLine();
@@ -77,7 +88,6 @@ class ConsoleObserver : public RunObserver {
     pending_ = false;
   }
   int stages_;
-  bool quiet_;
   bool tty_;
   std::ostream& table_;
   bool pending_ = false;
@@ -88,7 +98,6 @@ class ConsoleObserver : public RunObserver {
 
 std::function<int()> SetupRun(CLI::App& app) {
   auto request = std::make_shared<RunRequest>();
-  auto quiet = std::make_shared<bool>(false);
   request->dataset_dir = "";
   request->workdir = kDefaultWorkdir;
   request->jobs = std::max(1u, std::thread::hardware_concurrency());
@@ -108,14 +117,13 @@ std::function<int()> SetupRun(CLI::App& app) {
                  "datasets/robots and the dataset folder's parent); repeatable");
   app.add_option("--wait-lock", request->lock_wait_s,
                  "seconds to wait for another run on the same workdir (default: do not wait)");
-  app.add_flag("--quiet", *quiet, "no progress lines inside stages");
   auto json = std::make_shared<bool>(false);
   app.add_flag("--json", *json, "print the run record (JSON) on standard output");
   auto pattern = std::make_shared<std::string>();
   app.add_option("--demonstrator-pattern", *pattern,
                  "without dataset.yaml: a regular expression whose first group (or match) in a "
                  "file name is its demonstrator (ingest.demonstrator_pattern)");
-  return [request, quiet, json, pattern]() {
+  return [request, json, pattern]() {
     if (request->dataset_dir.empty()) request->dataset_dir = DefaultDatasetDir();
     if (!pattern->empty()) request->params.sets.push_back("ingest.demonstrator_pattern=" + *pattern);
     const StageGraph graph = DefaultStageGraph();
@@ -123,9 +131,8 @@ std::function<int()> SetupRun(CLI::App& app) {
     const StageGraph bound = graph.Bind(ResolveParams(graph, request->params));
     const int count = static_cast<int>(
         request->until.empty() ? bound.stages().size() : bound.UpstreamOfTarget(request->until).size());
-    ConsoleObserver observer(count, *quiet, *json ? std::cerr : std::cout);
-    std::cerr << "demoplan run: dataset " << request->dataset_dir << ", workdir "
-              << request->workdir << "\n";
+    ConsoleObserver observer(count, *json ? std::cerr : std::cout);
+    Log().debug("demoplan run: dataset {}, workdir {}", request->dataset_dir, request->workdir);
     ShowInferredManifest(*request);
     const RunResult result = RunPipeline(graph, *request, observer);
     if (*json) {

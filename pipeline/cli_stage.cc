@@ -8,6 +8,7 @@
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
+#include "pipeline/log.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
 #include "schemas/interrupt.h"
@@ -136,7 +137,8 @@ std::function<int()> SetupStage(CLI::App& app) {
     for (const auto& a : loaded) file_context.input_meta.push_back(a.meta());
     const nlohmann::json files = StageFiles(def, file_context);
     CheckOutputFile(args->out);
-    Artifact output = def.run(inputs, params, SilentReporter());
+    LogReporter reporter(def.name);
+    Artifact output = def.run(inputs, params, reporter);
     if (InterruptRequested()) throw Cancelled();
     output.header().stage = def.name;
     output.header().stage_version = def.version;

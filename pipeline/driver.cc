@@ -74,7 +74,7 @@ class StageReporter : public Reporter {
   }
   void Info(std::string_view message) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    observer_.Message(stage_ + ": " + std::string(message));
+    observer_.StageInfo(stage_, std::string(message));
   }
   void Warn(std::string_view message) override {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -451,7 +451,7 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
   // Holding the lock, every temporary file in the workdir is one that a
   // killed run left.
   if (const int stale = RemoveStaleTemporaries(request.workdir); stale > 0) {
-    say("removed " + std::to_string(stale) + " temporary file" + (stale == 1 ? "" : "s") +
+    say("warning: removed " + std::to_string(stale) + " temporary file" + (stale == 1 ? "" : "s") +
         " that an interrupted run left");
   }
   Store store(request.workdir);

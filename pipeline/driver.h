@@ -60,6 +60,10 @@ class RunObserver {
     (void)stage;
     (void)text;
   }
+  // A stage's own message (Reporter::Info): detail, such as its timings.
+  virtual void StageInfo(const std::string& stage, const std::string& text) {
+    Message(stage + ": " + text);
+  }
   // `record` is the stage's entry of the run record.
   virtual void StageFinished(const nlohmann::json& record) { (void)record; }
 };

@@ -113,7 +113,7 @@ WorkdirLock::WorkdirLock(const std::string& workdir, double wait_s,
   const std::string previous = ReadAll(fd_);
   if (!previous.empty()) {
     stale_record_ = previous;
-    say("stale lock found (" + Describe(previous) +
+    say("warning: stale lock found (" + Describe(previous) +
         "): that run ended without releasing it; taking over");
   }
   const nlohmann::json record = {{"pid", static_cast<int>(::getpid())},

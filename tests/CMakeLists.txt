@@ -1,5 +1,6 @@
 # End-to-end, command-line and oracle tests.
-foreach(name cli_test e2e_test runs_test rerun_test assess_cli_test cli_dataset_test)
+foreach(name cli_test e2e_test runs_test rerun_test assess_cli_test cli_dataset_test
+    log_levels_test)
   demoplan_test(tests ${name} SOURCES ${name}.cc LINK nlohmann_json::nlohmann_json)
   target_include_directories(tests_${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(tests_${name} PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
