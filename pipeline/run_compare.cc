@@ -9,6 +9,7 @@
 #include "reports/html.h"
 #include "schemas/error.h"
 #include "schemas/file_io.h"
+#include "schemas/format.h"
 #include "schemas/params.h"
 
 namespace demoplan {
@@ -57,13 +58,6 @@ void Flatten(const std::string& name, const nlohmann::json& value,
 }
 
 bool IsInteger(const nlohmann::json& v) { return v.is_number_integer() || v.is_number_unsigned(); }
-
-std::string FormatNumber(double x, bool sign) {
-  if (x == 0.0) return "0";
-  char buffer[48];
-  std::snprintf(buffer, sizeof buffer, sign ? "%+.4g" : "%.4g", x);
-  return buffer;
-}
 
 std::string Header(const RunSnapshot& run) {
   return run.run_id + " (" + run.record.value("dataset", std::string("?")) + ")";
@@ -203,8 +197,8 @@ std::vector<ValueChange> DiffMetrics(const nlohmann::json& before, const nlohman
 
 std::string FormatMetric(const nlohmann::json& value) {
   if (value.is_null()) return "-";
-  if (IsInteger(value)) return value.dump();
-  if (value.is_number()) return FormatNumber(value.get<double>(), false);
+  if (IsInteger(value)) return WithThousands(value.get<long long>());
+  if (value.is_number()) return Decimal(value.get<double>());
   if (value.is_string()) return value.get<std::string>();
   return value.dump();
 }
@@ -213,9 +207,9 @@ std::string FormatChange(const nlohmann::json& before, const nlohmann::json& aft
   if (!before.is_number() || !after.is_number()) return "";
   if (IsInteger(before) && IsInteger(after)) {
     const long long change = after.get<long long>() - before.get<long long>();
-    return (change > 0 ? "+" : "") + std::to_string(change);
+    return (change > 0 ? "+" : "") + WithThousands(change);
   }
-  return FormatNumber(after.get<double>() - before.get<double>(), true);
+  return Decimal(after.get<double>() - before.get<double>(), 4, true);
 }
 
 nlohmann::json RunDiffJson(const RunSnapshot& a, const RunSnapshot& b, bool all) {

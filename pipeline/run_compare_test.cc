@@ -77,9 +77,10 @@ TEST(DiffMetrics, KeepsOnlyWhatMovedUnlessAllAreAskedFor) {
   EXPECT_TRUE(DiffMetrics(a, a, false).empty());
 }
 
-TEST(FormatMetric, FourSignificantDigitsIntegersAsTheyAreAndSignedChanges) {
+TEST(FormatMetric, FourSignificantDigitsIntegersInThousandsAndSignedChanges) {
   EXPECT_EQ(FormatMetric(0.19859203842690953), "0.1986");
-  EXPECT_EQ(FormatMetric(2370753), "2370753");
+  EXPECT_EQ(FormatMetric(2370753), "2,370,753");
+  EXPECT_EQ(FormatMetric(2370753.4), "2,371,000");
   EXPECT_EQ(FormatMetric(json()), "-");
   EXPECT_EQ(FormatMetric("stisomap"), "stisomap");
   EXPECT_EQ(FormatMetric(true), "true");
@@ -87,6 +88,10 @@ TEST(FormatMetric, FourSignificantDigitsIntegersAsTheyAreAndSignedChanges) {
   EXPECT_EQ(FormatChange(3, 2), "-1");
   EXPECT_EQ(FormatChange(2, 3), "+1");
   EXPECT_EQ(FormatChange(0.5, 0.5), "0");
+  // A small change in plain digits, not an exponent.
+  EXPECT_EQ(FormatChange(0.1986, 0.1986 + 1.065e-06), "+0.000001065");
+  EXPECT_EQ(FormatChange(2370753, 2370000), "-753");
+  EXPECT_EQ(FormatChange(1000, 3500), "+2,500");
   EXPECT_EQ(FormatChange(json(), 3), "");
   EXPECT_EQ(FormatChange("a", "b"), "");
 }

@@ -28,3 +28,4 @@ target_compile_definitions(demoplan_schemas PRIVATE DEMOPLAN_VERSION="${PROJECT_
 
 demoplan_test(schemas artifact_test SOURCES artifact_test.cc LINK demoplan::schemas HDF5::C)
 demoplan_test(schemas params_test SOURCES params_test.cc LINK demoplan::schemas)
+demoplan_test(schemas format_test SOURCES format_test.cc LINK demoplan::schemas)

@@ -3,7 +3,11 @@
 
 // Numbers in the summaries and messages people read.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <string>
 #include <string_view>
 
@@ -47,6 +51,35 @@ inline std::string_view Trim(std::string_view text) {
   const auto begin = text.find_first_not_of(" \t\r\n");
   if (begin == std::string_view::npos) return {};
   return text.substr(begin, text.find_last_not_of(" \t\r\n") - begin + 1);
+}
+
+// A measured value for people: `digits` significant digits in plain
+// decimal notation, the integer part grouped in thousands, and a sign on
+// request (for changes): Decimal(1.065e-06) -> "0.000001065",
+// Decimal(2370753.4) -> "2,371,000", Decimal(0.0164, 4, true) -> "+0.0164".
+// Values beyond 1e-9 .. 1e15 in magnitude keep the exponent, where plain
+// digits would no longer be read at a glance.
+inline std::string Decimal(double v, int digits = 4, bool sign = false) {
+  const std::string plus = sign && v > 0 ? "+" : "";
+  if (v == 0 || !std::isfinite(v) || std::fabs(v) < 1e-9 || std::fabs(v) >= 1e15) {
+    return plus + (v == 0 ? std::string("0") : Significant(v, digits));
+  }
+  // Rounded to its significant digits first, so that a carry (9.9996 ->
+  // 10.00) moves the exponent.
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*e", digits - 1, v);
+  const double rounded = std::strtod(text, nullptr);
+  const int exponent = std::atoi(std::strchr(text, 'e') + 1);
+  const int decimals = exponent >= digits - 1 ? 0 : digits - 1 - exponent;
+  std::snprintf(text, sizeof(text), "%.*f", decimals, std::fabs(rounded));
+  std::string plain = text;
+  if (plain.find('.') != std::string::npos) {
+    plain.erase(plain.find_last_not_of('0') + 1);
+    if (plain.back() == '.') plain.pop_back();
+  }
+  const std::size_t point = std::min(plain.find('.'), plain.size());
+  const std::string whole = WithThousands(std::atoll(plain.substr(0, point).c_str()));
+  return (v < 0 ? "-" : plus) + whole + plain.substr(point);
 }
 
 }  // namespace demoplan

@@ -346,9 +346,9 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
                    {"cells_in_triangulation", liftable},
                    {"cells_within_radius", ball},
                    {"rejected_outside_triangulation", outside}};
-    summary << "ball model (radius " << radius << (options.segments ? ", segments" : "")
+    summary << "ball model (radius " << Decimal(radius, 3) << (options.segments ? ", segments" : "")
             << "): " << WithThousands(result.SafeCount()) << " of " << WithThousands(grid.cells())
-            << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << cell << ")";
+            << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << Decimal(cell, 3) << ")";
     if (outside > 0) summary << "; " << WithThousands(outside) << " outside the triangulation";
   } else {
     RobotSafeArea area = RobotSafeCells(grid, result.liftable, lift, trajectories, options,
@@ -365,7 +365,7 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
     result.cost["cells_in_triangulation"] = liftable;
     summary << "robot model: " << WithThousands(result.SafeCount()) << " of "
             << WithThousands(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
-            << ", cell " << cell << "); " << area.brief;
+            << ", cell " << Decimal(cell, 3) << "); " << area.brief;
   }
   // Reachability: the 8-connected components of the safe cells; a safe
   // cell in a component without a demonstration's end cannot reach the goal.

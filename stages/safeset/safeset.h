@@ -16,7 +16,7 @@
 
 namespace demoplan {
 
-constexpr int kSafeSetStageVersion = 2;
+constexpr int kSafeSetStageVersion = 3;
 
 struct SafeSetOptions {
   // The planning space (shared with lift, regions and plan).
