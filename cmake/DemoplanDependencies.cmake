@@ -54,9 +54,6 @@ if(DEMOPLAN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_program(DEMOPLAN_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 endif()
-if(DEMOPLAN_BUILD_BENCHMARKS)
-  find_package(benchmark REQUIRED)
-endif()
 
 # ROS 1 bags: rosbag_storage with the sensor_msgs message headers. Their
 # catkin configs pull in ROS 2's ament through pluginlib, so the headers
