@@ -33,6 +33,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Where `sweep-table --out TABLE` writes its figure, without the extension:
+// sweep.csv -> sweep_residual_variance(.png, .svg).
+std::string SweepFigureStem(const std::string& table) {
+  return fs::path(table).replace_extension("").string() + "_residual_variance";
+}
+
 struct GridAxis {
   std::string name;
   std::vector<std::string> values;
@@ -213,7 +219,9 @@ std::function<int()> SetupExport(CLI::App& app) {
         "#   snakemake --profile PROFILE    (a cluster, e.g. SLURM, through Snakemake's profiles)\n"
         "configfile: \"config.yaml\"\n"
         "DEMOPLAN = config[\"demoplan\"]\n\n"
-        "rule all:\n    input: \"sweep.csv\"\n\n";
+        "rule all:\n    input: \"sweep.csv\", " +
+        PythonString(SweepFigureStem("sweep.csv") + ".png") + ", " +
+        PythonString(SweepFigureStem("sweep.csv") + ".svg") + "\n\n";
     std::vector<std::string> reports;
     for (const auto& p : workflow["points"]) reports.push_back(p["stages"]["report"]);
     snakefile += "rule sweep:\n    input:\n";
@@ -221,8 +229,13 @@ std::function<int()> SetupExport(CLI::App& app) {
       snakefile += "        " + PythonString(r) + ",\n";
     }
     snakefile += "        \"workflow.json\",\n";
-    snakefile += "    output: \"sweep.csv\"\n";
-    snakefile += "    shell: \"{DEMOPLAN} sweep-table --workflow workflow.json --out {output:q}\"\n\n";
+    // The figure `sweep-table` writes beside the table is an output too, so
+    // that Snakemake knows, checks and removes it.
+    snakefile += "    output:\n        table=\"sweep.csv\",\n        png=" +
+                 PythonString(SweepFigureStem("sweep.csv") + ".png") + ",\n        svg=" +
+                 PythonString(SweepFigureStem("sweep.csv") + ".svg") + ",\n";
+    snakefile +=
+        "    shell: \"{DEMOPLAN} sweep-table --workflow workflow.json --out {output.table:q}\"\n\n";
     for (const auto& output : rule_order) {
       const Rule& rule = rules.at(output);
       snakefile += "rule " + rule.name + ":\n";
@@ -305,7 +318,7 @@ std::function<int()> SetupSweepTable(CLI::App& app) {
     // The sweep report's figure beside the table: R(2) against the swept
     // parameter.
     const plot::Rendered figure = SweepFigure(SweepFigureDataOf(sweep));
-    const fs::path stem = fs::path(args->out).replace_extension("").string() + "_residual_variance";
+    const fs::path stem = SweepFigureStem(args->out);
     WriteOutputFile(stem.string() + ".png", std::string(figure.png.begin(), figure.png.end()));
     WriteOutputFile(stem.string() + ".svg", figure.svg);
     std::cout << "wrote " << args->out << ": " << workflow["points"].size() << " rows, and its figure "

@@ -110,6 +110,9 @@ TEST(Snakemake, ExportedSweepMatchesDemoplanRunStageByStage) {
     const fs::path figure = wf / (std::string("sweep_residual_variance") + ext);
     ASSERT_TRUE(fs::exists(figure)) << figure;
     EXPECT_GT(fs::file_size(figure), 10'000u) << figure;
+    // Declared as the sweep rule's output, so that Snakemake tracks it.
+    EXPECT_NE(Slurp(wf / "Snakefile").find(figure.filename().string() + "\","),
+              std::string::npos);
   }
   fs::remove_all(root);
 }
