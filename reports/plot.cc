@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <regex>
 #include <stdexcept>
@@ -106,6 +108,22 @@ std::vector<double> NiceTicks(double lo, double hi, int target, bool integer_onl
   for (double k = std::ceil((lo - eps) / step); k * step <= hi + eps; k += 1) {
     const double v = k * step;
     ticks.push_back(std::abs(v) < eps ? 0.0 : v);
+  }
+  return ticks;
+}
+
+std::vector<double> LabelledTicks(double lo, double hi, double pixels, double spacing,
+                                  bool integer_only) {
+  // A range that hugs its data can hold a single multiple of the nice step
+  // (0.8 of 0.68 .. 0.99), and one label gives no scale: finer steps are
+  // tried, down to labels half the spacing apart, until three fall inside.
+  const int target = std::max(2, static_cast<int>(pixels / spacing));
+  std::vector<double> ticks = NiceTicks(lo, hi, target, integer_only);
+  for (int finer = target + 1; ticks.size() < 3 && finer <= 200; ++finer) {
+    std::vector<double> more = NiceTicks(lo, hi, finer, integer_only);
+    if (more.size() < 2) continue;
+    if ((more[1] - more[0]) / (hi - lo) * pixels < spacing / 2) break;
+    if (more.size() > ticks.size()) ticks = std::move(more);
   }
   return ticks;
 }
@@ -428,7 +446,7 @@ void PanelPainter::FindLimits() {
     }
   }
   auto step = [](double lo, double hi, double pixels, double spacing, bool integer) {
-    const auto ticks = NiceTicks(lo, hi, std::max(2, static_cast<int>(pixels / spacing)), integer);
+    const auto ticks = LabelledTicks(lo, hi, pixels, spacing, integer);
     return ticks.size() >= 2 ? ticks[1] - ticks[0] : hi - lo;
   };
   // Dimensions (integer ticks) are few and short: tick every one that fits.
@@ -808,6 +826,124 @@ std::string NormaliseSvgIds(const std::string& svg) {
 
 namespace {
 
+// Path data to 0.01 px: cairo writes six decimals, four more than any
+// screen or printer resolves.
+std::string RoundPathData(const std::string& d) {
+  std::string out;
+  out.reserve(d.size());
+  for (std::size_t i = 0; i < d.size();) {
+    const char c = d[i];
+    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '.')) {
+      out += c;
+      ++i;
+      continue;
+    }
+    char* end = nullptr;
+    const double v = std::strtod(d.c_str() + i, &end);
+    if (end == d.c_str() + i) {
+      out += c;
+      ++i;
+      continue;
+    }
+    char text[48];
+    std::snprintf(text, sizeof text, "%.2f", v);
+    std::string number = text;
+    number.erase(number.find_last_not_of('0') + 1);
+    if (number.back() == '.') number.pop_back();
+    if (number == "-0") number = "0";
+    out += number;
+    i = static_cast<std::size_t>(end - d.c_str());
+  }
+  return out;
+}
+
+struct SvgPath {
+  std::string style, d, transform;
+};
+
+// `<path style=".." d=".."[ transform=".."]/>` exactly, as cairo writes it.
+// (By hand: std::regex recurses per character, and a path's data runs to
+// megabytes.)
+bool ParsePath(const std::string& element, SvgPath* path) {
+  std::size_t at = 0;
+  auto quoted = [&](const char* before, std::string* value) {
+    const std::size_t n = std::strlen(before);
+    if (element.compare(at, n, before) != 0) return false;
+    const std::size_t close = element.find('"', at + n);
+    if (close == std::string::npos) return false;
+    *value = element.substr(at + n, close - at - n);
+    at = close + 1;
+    return true;
+  };
+  path->transform.clear();
+  if (!quoted("<path style=\"", &path->style) || !quoted(" d=\"", &path->d)) return false;
+  if (element.compare(at, 2, "/>") == 0) return at + 2 == element.size();
+  return quoted(" transform=\"", &path->transform) && element.compare(at, 2, "/>") == 0 &&
+         at + 2 == element.size();
+}
+
+std::string PathElement(const SvgPath& p) {
+  return "<path style=\"" + p.style + "\" d=\"" + p.d + "\"" +
+         (p.transform.empty() ? "" : " transform=\"" + p.transform + "\"") + "/>";
+}
+
+// Drawn in one path or in several, an opaque style paints the same pixels;
+// a translucent one would paint the overlaps of its pieces once, not twice.
+bool Opaque(const std::string& style) {
+  for (std::size_t at = style.find("opacity:"); at != std::string::npos;
+       at = style.find("opacity:", at + 1)) {
+    const std::size_t value = at + 8;
+    if (style.compare(value, 1, "1") != 0 ||
+        (value + 1 < style.size() && style[value + 1] != ';')) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string CompactSvg(const std::string& svg) {
+  std::string out;
+  out.reserve(svg.size() / 2);
+  std::optional<SvgPath> pending;
+  auto flush = [&] {
+    if (pending) out += PathElement(*pending);
+    pending.reset();
+  };
+  std::size_t i = 0;
+  while (i < svg.size()) {
+    const std::size_t start = svg.find("<path ", i);
+    if (start == std::string::npos) break;
+    const std::size_t end = svg.find("/>", start);
+    if (end == std::string::npos) break;
+    const std::string between = svg.substr(i, start - i);
+    const std::string element = svg.substr(start, end + 2 - start);
+    SvgPath path;
+    const bool parsed = ParsePath(element, &path);
+    const bool blank = between.find_first_not_of(" \n") == std::string::npos;
+    if (parsed) path.d = RoundPathData(path.d);
+    if (parsed && pending && blank && Opaque(path.style) && path.style == pending->style &&
+        path.transform == pending->transform) {
+      pending->d += " " + path.d;  // consecutive: the drawing order is kept
+    } else {
+      flush();
+      out += between;
+      if (parsed && Opaque(path.style)) {
+        pending = std::move(path);
+      } else {
+        out += parsed ? PathElement(path) : element;
+      }
+    }
+    i = end + 2;
+  }
+  flush();
+  out.append(svg, i, std::string::npos);
+  return out;
+}
+
+namespace {
+
 // PLplot keeps the current stream in global state.
 std::mutex& PlplotMutex() {
   static std::mutex mutex;
@@ -843,7 +979,7 @@ Figure::Rendered Figure::Render() const {
     if (device[0] == 'p') {
       out.png.assign(bytes.begin(), bytes.end());
     } else {
-      out.svg = NormaliseSvgIds(bytes);
+      out.svg = CompactSvg(NormaliseSvgIds(bytes));
     }
   }
   return out;

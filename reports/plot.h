@@ -178,12 +178,19 @@ using Rendered = Figure::Rendered;
 // ten) giving about `target` ticks; and their labels, with as many decimals
 // as the step needs.
 std::vector<double> NiceTicks(double lo, double hi, int target, bool integer_only = false);
+// The ticks an axis of `pixels` labels, about `spacing` pixels apart, and
+// at least three where labels at half that spacing allow it.
+std::vector<double> LabelledTicks(double lo, double hi, double pixels, double spacing,
+                                  bool integer_only = false);
 std::vector<std::string> TickLabels(const std::vector<double>& ticks);
 
 // cairo numbers the groups of an SVG from a process-wide counter: renumber
 // them in order of appearance so that the same figure gives the same bytes
 // whatever was drawn before it.
 std::string NormaliseSvgIds(const std::string& svg);
+// The same drawing in fewer bytes: path coordinates to 0.01 px, and runs
+// of consecutive opaque paths of one style joined into one path.
+std::string CompactSvg(const std::string& svg);
 
 }  // namespace demoplan::plot
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -31,6 +32,29 @@ TEST(NiceTicks, StepsAreOneTwoOrFiveTimesAPowerOfTen) {
   const auto wide = NiceTicks(-1234, 5678, 6);
   EXPECT_NEAR(wide[1] - wide[0], 1000, 1e-9);
   EXPECT_DOUBLE_EQ(wide.front(), -1000);
+}
+
+// A range that hugs its data (a panel of one joint, one skill feature)
+// still gets a scale. Labels may come as close as half the spacing, and
+// some step of 1, 2 or 5 lies between that and 2.5 times it, so an axis of
+// 140 px at 55 px spacing has two labels at least and one of 210 px three.
+TEST(LabelledTicks, TightRangesGetAScale) {
+  std::mt19937 random(6);
+  std::uniform_real_distribution<double> centre(-5, 5), log_width(-3, 3), pixels(140, 600);
+  for (int i = 0; i < 3000; ++i) {
+    const double width = std::pow(10.0, log_width(random));
+    const double lo = centre(random) * width, hi = lo + width, px = pixels(random);
+    const auto ticks = LabelledTicks(lo, hi, px, 55);
+    ASSERT_GE(ticks.size(), 2u) << lo << " .. " << hi << " over " << px << " px";
+    if (px >= 210) {
+      EXPECT_GE(ticks.size(), 3u) << lo << " .. " << hi << " over " << px << " px";
+    }
+    for (double t : ticks) EXPECT_TRUE(t >= lo - 1e-9 * width && t <= hi + 1e-9 * width);
+    EXPECT_GE((ticks[1] - ticks[0]) / width * px, 55 / 2.0 - 1e-6);
+  }
+  // 0.68 .. 0.99 over 180 px: NiceTicks alone labels only 0.8.
+  ASSERT_EQ(NiceTicks(0.68, 0.99, 180 / 95).size(), 1u);
+  EXPECT_GE(LabelledTicks(0.68, 0.99, 180, 95).size(), 2u);
 }
 
 TEST(NiceTicks, IntegerAxesGetWholeSteps) {
@@ -91,6 +115,20 @@ TEST(Figure, RenderingTwiceGivesTheSameBytes) {
   // Nothing that changes from run to run: no dates, no process-wide ids.
   EXPECT_EQ(a.svg.find("date"), std::string::npos);
   EXPECT_EQ(a.svg.find("surface2\""), std::string::npos);
+}
+
+TEST(CompactSvg, JoinsConsecutiveOpaquePathsOfOneStyleAndRoundsToHundredths) {
+  const std::string a = "<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:1;\" d=\"M 1.123456 2 L 3.999999 -0.001 \" transform=\"matrix(1,0,0,-1,0,9)\"/>";
+  const std::string b = "<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:1;\" d=\"M 5 6 L 7.5 8 \" transform=\"matrix(1,0,0,-1,0,9)\"/>";
+  const std::string faint = "<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:0.3;\" d=\"M 1 1 L 2 2 \"/>";
+  EXPECT_EQ(CompactSvg("<svg>\n" + a + "\n" + b + "\n</svg>"),
+            "<svg>\n<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:1;\" d=\"M 1.12 2 L 4 0  M 5 6 L 7.5 8 \" transform=\"matrix(1,0,0,-1,0,9)\"/>\n</svg>");
+  // Translucent paths stay apart (their overlaps would lose a layer), and
+  // so do paths with something between them.
+  EXPECT_EQ(CompactSvg(faint + "\n" + faint), "<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:0.3;\" d=\"M 1 1 L 2 2 \"/>\n<path style=\"stroke:rgb(0%,0%,0%);stroke-opacity:0.3;\" d=\"M 1 1 L 2 2 \"/>");
+  EXPECT_EQ(CompactSvg(b + "<g/>" + b), b + "<g/>" + b);
+  // Anything else passes through unchanged.
+  EXPECT_EQ(CompactSvg("<svg><path d=\"M 1.23456 0\"/></svg>"), "<svg><path d=\"M 1.23456 0\"/></svg>");
 }
 
 TEST(NormaliseSvgIds, RenumbersSurfacesInOrderOfAppearance) {

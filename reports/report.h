@@ -22,7 +22,7 @@
 
 namespace demoplan {
 
-constexpr int kReportStageVersion = 3;
+constexpr int kReportStageVersion = 4;
 
 struct ReportOptions {
   // Plans drawn in the figures (the first that succeeded); the tables list
