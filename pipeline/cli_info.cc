@@ -10,6 +10,7 @@
 #include "pipeline/driver.h"
 #include "pipeline/store.h"
 #include "schemas/error.h"
+#include "schemas/format.h"
 
 namespace demoplan {
 
@@ -203,8 +204,10 @@ std::function<int()> SetupVerify(CLI::App& app) {
       return problems.empty() ? 0 : 2;
     }
     for (const auto& p : problems) std::cout << "CORRUPT " << p.path << ": " << p.problem << "\n";
-    std::cout << "checked " << checked << " artifacts: "
-              << (problems.empty() ? "all intact" : std::to_string(problems.size()) + " corrupt")
+    std::cout << "checked " << Counted(checked, "artifact", "artifacts") << ": "
+              << (problems.empty()
+                      ? "all intact"
+                      : WithThousands(static_cast<long long>(problems.size())) + " corrupt")
               << "\n";
     return problems.empty() ? 0 : 2;
   };
