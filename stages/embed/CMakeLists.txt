@@ -1,6 +1,7 @@
 demoplan_library(embed
-  SOURCES embed.cc
+  SOURCES embed.cc block_krylov.cc
   PUBLIC_LINK demoplan::schemas
-  PRIVATE_LINK TBB::tbb Spectra::Spectra)
+  PRIVATE_LINK TBB::tbb)
 
 demoplan_test(embed embed_test SOURCES embed_test.cc LINK demoplan::embed TBB::tbb)
+demoplan_test(embed block_krylov_test SOURCES block_krylov_test.cc LINK demoplan::embed)

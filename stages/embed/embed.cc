@@ -9,12 +9,12 @@
 #include <limits>
 #include <mutex>
 #include <random>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
-#include <Spectra/SymEigsSolver.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -22,6 +22,7 @@
 
 #include "schemas/error.h"
 #include "schemas/format.h"
+#include "stages/embed/block_krylov.h"
 
 namespace demoplan {
 namespace {
@@ -119,31 +120,64 @@ DEMOPLAN_VECTOR_CLONES void LowerThrough(double through, const double* row, doub
   LowerThroughRow(through, row, dist, n);
 }
 
-// sum_j row[j]^2 x[j] in float64, in eight interleaved partial sums (vector
-// lanes) added at the end.
-template <class T>
-inline double SquaredDotRow(const T* row, const double* x, int n) {
+// y_r(:) += sum_j s_r[j] x(j, :) for four rows r of precomputed squares s_r
+// and a row-major block x of width 8 L: each x row is loaded once for the
+// four rows, each square broadcast once for the whole block. Always inlined,
+// so that it is compiled for the caller's vector unit.
+template <int L>
+__attribute__((always_inline)) inline void SquaresTimesBlock(const double* s, int n, const double* x, double* const* y) {
   typedef double Lanes __attribute__((vector_size(64)));
-  Lanes acc = {0, 0, 0, 0, 0, 0, 0, 0};
-  int j = 0;
-  for (; j + 8 <= n; j += 8) {
-    Lanes r, v;
-    for (int l = 0; l < 8; ++l) {
-      r[l] = static_cast<double>(row[j + l]);
-      v[l] = x[j + l];
-    }
-    acc += r * r * v;
+  Lanes acc[4][L];
+  for (int r = 0; r < 4; ++r) {
+    for (int l = 0; l < L; ++l) acc[r][l] = Lanes{0, 0, 0, 0, 0, 0, 0, 0};
   }
-  double sum = 0;
-  for (int l = 0; l < 8; ++l) sum += acc[l];
-  for (; j < n; ++j) sum += static_cast<double>(row[j]) * row[j] * x[j];
-  return sum;
+  for (int j = 0; j < n; ++j) {
+    Lanes v[L];
+    for (int l = 0; l < L; ++l) __builtin_memcpy(&v[l], x + (static_cast<std::size_t>(j) * L + l) * 8, sizeof(Lanes));
+    for (int r = 0; r < 4; ++r) {
+      const double sr = s[r * n + j];
+      for (int l = 0; l < L; ++l) acc[r][l] += sr * v[l];
+    }
+  }
+  for (int r = 0; r < 4; ++r) {
+    for (int l = 0; l < L; ++l) {
+      for (int k = 0; k < 8; ++k) y[r][l * 8 + k] += acc[r][l][k];
+    }
+  }
 }
-DEMOPLAN_VECTOR_CLONES double SquaredDot(const float* row, const double* x, int n) {
-  return SquaredDotRow(row, x, n);
+
+// Four rows of D^2 X over columns [0, n) of the given row pointers (a
+// tile): y[r](:) += sum_j rows[r][j]^2 x(j, :), x row-major of width b
+// (a multiple of 8, at most 64). `squares` holds 4 n doubles. Each matrix
+// element is read once for all b vectors; every sum is formed in the same
+// order on every target and thread count.
+template <class T>
+__attribute__((always_inline)) inline void SquaredRowsTimesBlockRows(const T* const* rows, int n, const double* x, int b,
+                                      double* const* y, double* squares) {
+  for (int r = 0; r < 4; ++r) {
+    const T* row = rows[r];
+    double* out = squares + static_cast<std::size_t>(r) * n;
+    for (int j = 0; j < n; ++j) out[j] = static_cast<double>(row[j]) * static_cast<double>(row[j]);
+  }
+  switch (b / 8) {
+    case 1: SquaresTimesBlock<1>(squares, n, x, y); break;
+    case 2: SquaresTimesBlock<2>(squares, n, x, y); break;
+    case 3: SquaresTimesBlock<3>(squares, n, x, y); break;
+    case 4: SquaresTimesBlock<4>(squares, n, x, y); break;
+    case 5: SquaresTimesBlock<5>(squares, n, x, y); break;
+    case 6: SquaresTimesBlock<6>(squares, n, x, y); break;
+    case 7: SquaresTimesBlock<7>(squares, n, x, y); break;
+    case 8: SquaresTimesBlock<8>(squares, n, x, y); break;
+    default: throw std::logic_error("SquaredRowsTimesBlock: block width must be 8..64");
+  }
 }
-DEMOPLAN_VECTOR_CLONES double SquaredDot(const double* row, const double* x, int n) {
-  return SquaredDotRow(row, x, n);
+DEMOPLAN_VECTOR_CLONES void SquaredRowsTimesBlock(const float* const* rows, int n, const double* x,
+                                                  int b, double* const* y, double* squares) {
+  SquaredRowsTimesBlockRows(rows, n, x, b, y, squares);
+}
+DEMOPLAN_VECTOR_CLONES void SquaredRowsTimesBlock(const double* const* rows, int n, const double* x,
+                                                  int b, double* const* y, double* squares) {
+  SquaredRowsTimesBlockRows(rows, n, x, b, y, squares);
 }
 
 // Dijkstra from one source that reuses finished rows of the geodesic matrix.
@@ -254,36 +288,58 @@ void ReusingRows(const NeighbourGraph& graph, const std::vector<int>& sources,
   }
 }
 
-// y = -1/2 J D^2 J x without forming J D^2 J: centre x, multiply by the
-// squared distances, centre the result.
-class CentredSquaredDistances {
+// Y = -1/2 J D^2 J X for a block X without forming J D^2 J: centre X's
+// columns, multiply by the squared distances, centre the result's columns.
+// One pass over the matrix per block.
+class CentredSquaredDistancesBlock {
  public:
-  using Scalar = double;
-  explicit CentredSquaredDistances(const GeodesicMatrix& d) : d_(d), centred_(d.size()) {}
-  Eigen::Index rows() const { return d_.size(); }
-  Eigen::Index cols() const { return d_.size(); }
+  explicit CentredSquaredDistancesBlock(const GeodesicMatrix& d) : d_(d) {}
 
-  void perform_op(const double* x_in, double* y_out) const {
+  void operator()(const VectorBlock& x_in, VectorBlock* y_out) const {
     const int n = d_.size();
-    Eigen::Map<const Eigen::VectorXd> x(x_in, n);
-    centred_ = x.array() - x.mean();
-    Eigen::Map<Eigen::VectorXd> y(y_out, n);
-    tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i < r.end(); ++i) {
-        y[i] = d_.single_precision() ? SquaredDot(d_.RowF(i), centred_.data(), n)
-                                     : SquaredDot(d_.RowD(i), centred_.data(), n);
+    const int b = static_cast<int>(x_in.cols());
+    VectorBlock x = x_in.rowwise() - x_in.colwise().mean();
+    VectorBlock& y = *y_out;
+    y.setZero(n, b);
+    // Column tiles of 2,048 (a 256 KiB tile of a 16-wide block stays in
+    // cache), groups of four rows in parallel.
+    constexpr int kTile = 2048;
+    const int groups = (n + 3) / 4;
+    tbb::enumerable_thread_specific<std::vector<double>> buffers(
+        [b] { return std::vector<double>(4 * kTile + b); });
+    tbb::parallel_for(tbb::blocked_range<int>(0, groups, 4), [&](const tbb::blocked_range<int>& r) {
+      std::vector<double>& buffer = buffers.local();
+      double* squares = buffer.data();
+      double* discard = buffer.data() + 4 * kTile;  // rows past the last
+      for (int t = 0; t < n; t += kTile) {
+        const int width = std::min(kTile, n - t);
+        const double* xt = x.data() + static_cast<std::size_t>(t) * b;
+        for (int g = r.begin(); g < r.end(); ++g) {
+          double* out[4];
+          const float* rows_f[4];
+          const double* rows_d[4];
+          for (int k = 0; k < 4; ++k) {
+            const int i = std::min(4 * g + k, n - 1);
+            out[k] = 4 * g + k < n ? y.data() + static_cast<std::size_t>(i) * b : discard;
+            if (d_.single_precision()) {
+              rows_f[k] = d_.RowF(i) + t;
+            } else {
+              rows_d[k] = d_.RowD(i) + t;
+            }
+          }
+          if (d_.single_precision()) {
+            SquaredRowsTimesBlock(rows_f, width, xt, b, out, squares);
+          } else {
+            SquaredRowsTimesBlock(rows_d, width, xt, b, out, squares);
+          }
+        }
       }
     });
-    const double mean = y.mean();
-    y = -0.5 * (y.array() - mean);
-    ++products_;
+    y = -0.5 * (y.rowwise() - y.colwise().mean());
   }
-  int products() const { return products_; }
 
  private:
   const GeodesicMatrix& d_;
-  mutable Eigen::VectorXd centred_;
-  mutable int products_ = 0;
 };
 
 // Coordinates sqrt(max(l, 0)) v of the top `dims` eigenpairs (descending),
@@ -632,21 +688,19 @@ void FixSigns(Eigen::MatrixXd* columns) {
 
 MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter) {
   const int n = distances.size();
-  if (n <= kDenseMdsLimit || dims + 2 >= n) return DenseMds(distances, dims);
-  CentredSquaredDistances op(distances);
-  const int ncv = std::min(n, std::max(2 * dims + 1, 20));
-  Spectra::SymEigsSolver<CentredSquaredDistances> eigs(op, dims, ncv);
-  eigs.init();
-  reporter.Progress(0.0, "classical MDS (Lanczos)");
-  eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
-  if (eigs.info() != Spectra::CompInfo::Successful) {
-    throw std::runtime_error("classical MDS: Spectra did not converge for " + std::to_string(dims) +
-                             " eigenpairs of a " + WithThousands(n) + "-point matrix after " +
-                             std::to_string(op.products()) + " products");
-  }
-  reporter.Progress(1.0, "classical MDS (Lanczos)");
-  return FromEigenpairs(eigs.eigenvalues(), eigs.eigenvectors(), dims,
-                        "spectra (" + std::to_string(op.products()) + " matrix-vector products)");
+  const int block = MdsBlockWidth(dims);
+  if (n <= kDenseMdsLimit || 2 * block > n) return DenseMds(distances, dims);
+  reporter.Progress(0.0, "classical MDS (block Krylov)");
+  const CentredSquaredDistancesBlock op(distances);
+  const BlockEigenpairs eig = BlockKrylovEigenpairs(n, dims, block, std::cref(op), kMdsTolerance);
+  reporter.Progress(1.0, "classical MDS (block Krylov)");
+  std::ostringstream solver;
+  solver << "block Krylov (" << block << " vectors, " << eig.passes
+         << " passes over the matrix; largest relative residual " << std::setprecision(2)
+         << eig.residual << ")";
+  MdsResult result = FromEigenpairs(eig.values, eig.vectors, dims, solver.str());
+  result.residual = eig.residual;
+  return result;
 }
 
 Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter) {
@@ -825,6 +879,7 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
     }
   }
   info["solver"] = mds.solver;
+  if (mds.residual > 0) info["eigen_residual"] = mds.residual;
   embedding.coords = std::move(mds.coords);
   embedding.eigenvalues = std::move(mds.eigenvalues);
   for (Eigen::Index i = 0; i < embedding.coords.size(); ++i) {

@@ -19,7 +19,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 2;
+constexpr int kEmbedStageVersion = 3;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
@@ -184,16 +184,30 @@ GeodesicMatrix GeodesicRowsFrom(const NeighbourGraph& graph, const std::vector<i
 struct MdsResult {
   Eigen::MatrixXd coords;       // n x dims, column i = sqrt(max(l_i, 0)) v_i
   Eigen::VectorXd eigenvalues;  // dims, descending
-  std::string solver;           // "dense", "spectra (k matrix-vector products)"
+  std::string solver;           // "dense", "block Krylov (b vectors, k passes ...)"
+  // Iterative solver: its certificate, the largest ||B v - l v|| relative
+  // to max(|l|, 1e-2 ||B||) over the returned pairs (BlockEigenpairs);
+  // 0 for the dense solver.
+  double residual = 0;
 };
 
 // Below this many points MDS uses a dense eigensolver.
 constexpr int kDenseMdsLimit = 600;
 
+// The iterative MDS stops when every returned pair's relative residual is
+// at most this.
+constexpr double kMdsTolerance = 1e-10;
+
+// Vectors per pass of the iterative MDS: dims plus at least 6 (the gap to
+// the unwanted eigenvalues then sets the convergence rate), rounded up to a
+// multiple of 8 (a vector register of float64 lanes per row of the block).
+constexpr int MdsBlockWidth(int dims) { return (dims + 6 + 7) / 8 * 8; }
+
 // Classical MDS (Torgerson): the top `dims` eigenpairs of
-// B = -1/2 J D^2 J, J = I - 11'/n. For large n Spectra's Lanczos solver is
-// used with the centring applied inside the matrix-vector product, so no
-// second n x n matrix exists.
+// B = -1/2 J D^2 J, J = I - 11'/n. For large n a block Krylov solver
+// (BlockKrylovEigenpairs) multiplies MdsBlockWidth(dims) vectors per pass,
+// with the centring applied inside the product, so no second n x n matrix
+// exists and the matrix is read once per pass for the whole block.
 MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter);
 
 // Deterministic sign convention: each column's entry of largest absolute

@@ -303,7 +303,7 @@ TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {
 }
 
 TEST(Embed, ClassicalMdsRecoversAPlanarConfiguration) {
-  for (int n : {80, 900}) {  // dense and Lanczos paths
+  for (int n : {80, 900}) {  // dense and block Krylov paths
     Eigen::MatrixXd x = RandomPoints(n, 2, 3);
     x.col(0) *= 3;  // distinct variances: distinct eigenvalues
     const NeighbourGraph g = n <= 100 ? CompleteGraph(x) : KnnGraph(x, 8);
@@ -314,7 +314,7 @@ TEST(Embed, ClassicalMdsRecoversAPlanarConfiguration) {
       d.SetRow(i, row.data());
     }
     const MdsResult mds = ClassicalMds(d, 3, SilentReporter());
-    EXPECT_EQ(mds.solver.rfind(n <= kDenseMdsLimit ? "dense" : "spectra", 0), 0u) << mds.solver;
+    EXPECT_EQ(mds.solver.rfind(n <= kDenseMdsLimit ? "dense" : "block Krylov", 0), 0u) << mds.solver;
     EXPECT_LT(ProcrustesResidual(mds.coords.leftCols(2), x), 1e-9) << "n = " << n;
     // The third eigenvalue of a planar configuration is zero.
     EXPECT_NEAR(mds.eigenvalues[2], 0, 1e-8 * mds.eigenvalues[0]);
@@ -324,13 +324,15 @@ TEST(Embed, ClassicalMdsRecoversAPlanarConfiguration) {
   }
 }
 
-TEST(Embed, LanczosAndDenseMdsAgree) {
+TEST(Embed, BlockKrylovAndDenseMdsAgree) {
   const int n = 700;
   const Eigen::MatrixXd x = RandomPoints(n, 3, 4);
   const NeighbourGraph g = KnnGraph(x, 7);
   const GeodesicMatrix d = AllPairsGeodesics(g, "isomap", SilentReporter());
   const MdsResult lanczos = ClassicalMds(d, 4, SilentReporter());
-  ASSERT_EQ(lanczos.solver.rfind("spectra", 0), 0u);
+  ASSERT_EQ(lanczos.solver.rfind("block Krylov", 0), 0u);
+  EXPECT_GT(lanczos.residual, 0);
+  EXPECT_LE(lanczos.residual, kMdsTolerance);
   // Reference: the full eigendecomposition of the explicitly centred matrix.
   Eigen::MatrixXd b(n, n);
   for (int i = 0; i < n; ++i) {
