@@ -6,6 +6,7 @@
 #include <atomic>
 #include <functional>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <random>
@@ -28,8 +29,6 @@ namespace demoplan {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr std::int32_t kUnseen = -1;
-constexpr std::int32_t kSettled = -2;
 
 void ThrowIfCancelled(Reporter& reporter) {
   if (reporter.Cancelled()) throw Cancelled();
@@ -423,72 +422,72 @@ const ParamTable<EmbedOptions>& EmbedParams() {
 
 // ---------------------------------------------------------------------------
 
-ShortestPaths::ShortestPaths(const NeighbourGraph& graph)
-    : graph_(graph), position_(graph.vertices(), kUnseen) {
-  heap_.reserve(graph.vertices());
+void RadixHeap::clear() {
+  for (auto& bucket : buckets_) bucket.clear();
+  last_ = 0;
+  size_ = 0;
 }
 
-void ShortestPaths::SiftUp(int at, Entry entry) {
-  while (at > 0) {
-    const int parent = (at - 1) / 4;
-    if (heap_[parent].key <= entry.key) break;
-    heap_[at] = heap_[parent];
-    position_[heap_[at].vertex] = at;
-    at = parent;
+void RadixHeap::push(double key, std::int32_t vertex) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &key, sizeof bits);
+  buckets_[Bucket(bits, last_)].push_back({bits, vertex});
+  ++size_;
+}
+
+RadixHeap::Entry RadixHeap::pop() {
+  if (buckets_[0].empty()) {
+    int b = 1;
+    while (buckets_[b].empty()) ++b;
+    std::uint64_t least = buckets_[b][0].key;
+    for (const Entry& e : buckets_[b]) least = std::min(least, e.key);
+    last_ = least;
+    // Every entry of bucket b shares more leading bits with the new last
+    // key than with the old one: each moves to a lower bucket.
+    for (const Entry& e : buckets_[b]) buckets_[Bucket(e.key, last_)].push_back(e);
+    buckets_[b].clear();
   }
-  heap_[at] = entry;
-  position_[entry.vertex] = at;
+  const Entry top = buckets_[0].back();
+  buckets_[0].pop_back();
+  --size_;
+  return top;
 }
 
-void ShortestPaths::SiftDown(int at, Entry entry) {
-  const int n = static_cast<int>(heap_.size());
-  for (;;) {
-    const int first = 4 * at + 1;
-    if (first >= n) break;
-    int best = first;
-    const int last = std::min(first + 4, n);
-    for (int c = first + 1; c < last; ++c) {
-      if (heap_[c].key < heap_[best].key) best = c;
+double RadixHeap::KeyValue(std::uint64_t key) {
+  double value;
+  std::memcpy(&value, &key, sizeof value);
+  return value;
+}
+
+ShortestPaths::ShortestPaths(const NeighbourGraph& graph) : graph_(graph) {
+  for (double w : graph.weights) {
+    if (!(w >= 0) || !std::isfinite(w)) {
+      throw std::logic_error("ShortestPaths: edge weights must be finite and non-negative");
     }
-    if (heap_[best].key >= entry.key) break;
-    heap_[at] = heap_[best];
-    position_[heap_[at].vertex] = at;
-    at = best;
   }
-  heap_[at] = entry;
-  position_[entry.vertex] = at;
 }
 
 void ShortestPaths::From(int source, double* dist) {
   const int n = graph_.vertices();
   if (source < 0 || source >= n) throw std::logic_error("ShortestPaths: source out of range");
   std::fill(dist, dist + n, kInf);
-  std::fill(position_.begin(), position_.end(), kUnseen);
   heap_.clear();
   const std::int64_t* indptr = graph_.indptr.data();
   const std::int32_t* indices = graph_.indices.data();
   const double* weights = graph_.weights.data();
   dist[source] = 0.0;
-  heap_.push_back({0.0, source});
-  position_[source] = 0;
+  heap_.push(0.0, source);
   while (!heap_.empty()) {
-    const std::int32_t u = heap_[0].vertex;
-    const double du = heap_[0].key;
-    position_[u] = kSettled;
-    const Entry last = heap_.back();
-    heap_.pop_back();
-    if (!heap_.empty()) SiftDown(0, last);
+    const RadixHeap::Entry top = heap_.pop();
+    const std::int32_t u = top.vertex;
+    const double du = RadixHeap::KeyValue(top.key);
+    if (du != dist[u]) continue;  // lowered since it was pushed
     for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
       const std::int32_t v = indices[e];
       const double candidate = du + weights[e];
       if (candidate < dist[v]) {
         dist[v] = candidate;
-        if (position_[v] == kUnseen) {
-          heap_.push_back({candidate, v});
-          SiftUp(static_cast<int>(heap_.size()) - 1, {candidate, v});
-        } else {
-          SiftUp(position_[v], {candidate, v});
-        }
+        heap_.push(candidate, v);
       }
     }
   }

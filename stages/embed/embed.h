@@ -60,29 +60,48 @@ const ParamTable<EmbedOptions>& EmbedParams();
 // Geodesic distances over a neighbour graph (Tenenbaum et al. 2000: the
 // shortest path through the graph approximates the manifold distance).
 
+// A monotone priority queue of (non-negative double key, vertex): a radix
+// heap (Ahuja, Mehlhorn, Orlin & Tarjan 1990) over the keys' IEEE bit
+// patterns, which order non-negative doubles as the numbers do. Keys pushed
+// must not be below the last key popped, which Dijkstra with non-negative
+// weights guarantees; each entry then moves between buckets at most 64
+// times, and no decrease-key is needed (a stale entry is skipped by the
+// caller).
+class RadixHeap {
+ public:
+  struct Entry {
+    std::uint64_t key;
+    std::int32_t vertex;
+  };
+  bool empty() const { return size_ == 0; }
+  void clear();
+  void push(double key, std::int32_t vertex);
+  // Removes and returns an entry of the smallest key.
+  Entry pop();
+  static double KeyValue(std::uint64_t key);
+
+ private:
+  static int Bucket(std::uint64_t key, std::uint64_t last) {
+    return key == last ? 0 : 64 - __builtin_clzll(key ^ last);
+  }
+  std::vector<Entry> buckets_[65];
+  std::uint64_t last_ = 0;
+  std::size_t size_ = 0;
+};
+
 // Dijkstra from one vertex at a time over the CSR graph. One object per
 // thread: it owns the heap it works in.
 class ShortestPaths {
  public:
+  // Throws std::logic_error for a negative or non-finite edge weight.
   explicit ShortestPaths(const NeighbourGraph& graph);
   // Path lengths from `source` to every vertex into dist[0 .. V); +inf for a
   // vertex that cannot be reached.
   void From(int source, double* dist);
 
  private:
-  struct Entry {
-    double key;
-    std::int32_t vertex;
-  };
-  void SiftUp(int at, Entry entry);
-  void SiftDown(int at, Entry entry);
-
   const NeighbourGraph& graph_;
-  // An indexed 4-ary min-heap of (tentative distance, vertex), keys stored
-  // in the heap so that a node's children share a cache line;
-  // position_[v] is v's slot, kUnseen or kSettled.
-  std::vector<Entry> heap_;
-  std::vector<std::int32_t> position_;
+  RadixHeap heap_;
 };
 
 // The graph with its vertices renumbered in breadth-first order from a
