@@ -12,6 +12,8 @@
 
 namespace demoplan {
 
+struct SchemaSpec;  // schemas/archive.h
+
 // The element types an artifact's datasets may have.
 enum class DType { kFloat64, kFloat32, kInt64, kInt32, kUInt8, kString };
 const char* DTypeName(DType dtype);            // "float64", ...

@@ -4,17 +4,11 @@
 #include <cmath>
 #include <limits>
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// JSON has no NaN: a missing number is null.
-nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-double NumberFrom(const nlohmann::json& j) { return j.is_number() ? j.get<double>() : kNaN; }
 double MetaNumber(const nlohmann::json& meta, const char* key) {
   return NumberFrom(meta.value(key, nlohmann::json()));
 }
@@ -23,13 +17,6 @@ nlohmann::json ByName(const std::vector<std::string>& names, const std::vector<d
   nlohmann::json out = nlohmann::json::object();
   for (std::size_t f = 0; f < names.size() && f < values.size(); ++f) out[names[f]] = NumberOrNull(values[f]);
   return out;
-}
-
-Array Matrix(std::int64_t rows, std::int64_t cols, std::vector<double> data) {
-  Array a;
-  a.shape = {rows, cols};
-  a.data = std::move(data);
-  return a;
 }
 
 }  // namespace
@@ -106,190 +93,122 @@ nlohmann::json Assessment::Metrics() const {
           {"score_rule", score_rule}};
 }
 
-Artifact Assessment::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  const auto m = static_cast<std::int64_t>(demonstrators.size());
+const char* const Assessment::kDescription =
+    "Skill assessment of each of M demonstrators (most skilled first) and each of S sessions: F "
+    "skill features (feature_names; their formulas in meta info.features), the unsupervised "
+    "combined score with each feature's contribution, the leave-one-demonstrator-out supervised "
+    "model where labels are ordered, and each feature's own agreement with the labels (meta "
+    "agreement).";
+
+template <class Archive>
+void Assessment::Serialize(Archive& ar) {
+  using D = DemonstratorSkill;
+  using S = SessionSkill;
   const auto f = static_cast<std::int64_t>(feature_names.size());
-  std::vector<std::string> names, labels, level_names;
-  std::vector<std::int64_t> points, elbows, ranks;
-  std::vector<double> residual, residual_2d, retained, spread, rating, score, supervised, features,
-      contributions;
-  nlohmann::json session_ids = nlohmann::json::object();
-  for (const auto& d : demonstrators) {
-    if (static_cast<int>(d.residual.size()) != dmax) {
-      throw std::logic_error("assessment: residual curve of " + d.demonstrator + " has " +
-                             std::to_string(d.residual.size()) + " values, dmax is " +
-                             std::to_string(dmax));
-    }
-    if (static_cast<std::int64_t>(d.features.size()) != f ||
-        static_cast<std::int64_t>(d.contributions.size()) != f) {
-      throw std::logic_error("assessment: " + d.demonstrator + " lacks features");
-    }
-    names.push_back(d.demonstrator);
-    labels.push_back(d.label);
-    level_names.push_back(d.level);
-    points.push_back(d.points);
-    elbows.push_back(d.elbow);
-    ranks.push_back(d.rank);
-    residual.insert(residual.end(), d.residual.begin(), d.residual.end());
-    residual_2d.push_back(d.residual_2d);
-    retained.push_back(d.retained);
-    spread.push_back(d.spread);
-    rating.push_back(d.rating);
-    score.push_back(d.score);
-    supervised.push_back(d.supervised_score);
-    features.insert(features.end(), d.features.begin(), d.features.end());
-    contributions.insert(contributions.end(), d.contributions.begin(), d.contributions.end());
-    session_ids[d.demonstrator] = d.sessions;
-  }
-  a.PutStrings("demonstrator", names);
-  a.PutStrings("label", labels);
-  a.PutStrings("level", level_names);
-  a.PutInts("points", points);
-  a.Set("residual", Matrix(m, dmax, residual));
-  a.PutInts("elbow", elbows);
-  a.PutDoubles("residual_2d", residual_2d);
-  a.PutDoubles("retained", retained);
-  a.PutDoubles("spread", spread);
-  a.PutDoubles("rating", rating);
-  a.PutDoubles("score", score);
-  a.PutDoubles("supervised_score", supervised);
-  a.PutInts("rank", ranks);
-  a.PutStrings("feature_names", feature_names);
-  a.Set("features", Matrix(m, f, features));
-  a.Set("contributions", Matrix(m, f, contributions));
-  std::vector<std::string> sid, sdem;
-  std::vector<double> sfeatures, sscore, srating;
-  for (const auto& s : sessions) {
-    if (static_cast<std::int64_t>(s.features.size()) != f) {
-      throw std::logic_error("assessment: session " + s.id + " lacks features");
-    }
-    sid.push_back(s.id);
-    sdem.push_back(s.demonstrator);
-    sfeatures.insert(sfeatures.end(), s.features.begin(), s.features.end());
-    sscore.push_back(s.score);
-    srating.push_back(s.rating);
-  }
-  a.PutStrings("session_id", sid);
-  a.PutStrings("session_demonstrator", sdem);
-  a.Set("session_features", Matrix(static_cast<std::int64_t>(sessions.size()), f, sfeatures));
-  a.PutDoubles("session_score", sscore);
-  a.PutDoubles("session_rating", srating);
-  nlohmann::json& meta = a.meta();
-  meta["dmax"] = dmax;
-  meta["embedding"] = embedding;
-  meta["score_rule"] = score_rule;
-  meta["levels"] = levels;
-  meta["positive_label"] = positive_label;
-  meta["auc"] = NumberOrNull(auc);
-  meta["spearman_level"] = NumberOrNull(spearman_level);
-  meta["spearman_rating"] = NumberOrNull(spearman_rating);
-  meta["accuracy"] = NumberOrNull(accuracy);
-  meta["supervised_auc"] = NumberOrNull(supervised_auc);
-  meta["supervised_spearman_level"] = NumberOrNull(supervised_spearman_level);
-  meta["supervised_spearman_rating"] = NumberOrNull(supervised_spearman_rating);
-  meta["folds"] = folds;
-  meta["agreement"] = AgreementTable();
-  meta["verdict"] = verdict;
-  meta["model"] = model;
-  meta["sessions"] = session_ids;
-  meta["info"] = info;
-  meta["summary"] = summary;
-  return a;
+  const auto& m = demonstrators;
+  ar.Data("demonstrator", ColumnOf(m, &D::demonstrator), {"M"}, "demonstrator id");
+  ar.Data("label", ColumnOf(m, &D::label), {"M"}, "skill label from the manifest, empty when none");
+  ar.Data("level", ColumnOf(m, &D::level), {"M"},
+          "assessed level: predicted leave-one-demonstrator-out, or 'rank k of n'");
+  ar.Data("points", ColumnOf(m, &D::points), {"M"}, "samples of the demonstrator's sessions");
+  ar.Data("residual", RowsOf(m, &D::residual, dmax), {"M", "D"},
+          "R(d) of the demonstrator's sessions embedded alone (ST-Isomap)");
+  ar.Data("elbow", ColumnOf(m, &D::elbow), {"M"}, "intrinsic dimension at the elbow of that curve");
+  ar.Data("residual_2d", ColumnOf(m, &D::residual_2d), {"M"}, "R(2) of that curve");
+  ar.Data("retained", ColumnOf(m, &D::retained), {"M"}, "mean of R(d) over d = 2..D");
+  ar.Data("spread", ColumnOf(m, &D::spread), {"M"},
+          "RMS distance of the sessions from the consensus path in the shared embedding, relative "
+          "to the embedding's RMS radius");
+  ar.Data("rating", ColumnOf(m, &D::rating), {"M"},
+          "mean manifest rating of the demonstrator's sessions (NaN: unrated)");
+  ar.Data("score", ColumnOf(m, &D::score), {"M"},
+          "unsupervised combined skill score, higher = more skilled (meta score_rule)");
+  ar.Data("supervised_score", ColumnOf(m, &D::supervised_score), {"M"},
+          "supervised model's latent score, fitted without the demonstrator (NaN: no supervised "
+          "model)");
+  ar.Data("rank", ColumnOf(m, &D::rank), {"M"}, "1 = most skilled by score");
+  ar.Data("feature_names", feature_names, {"F"}, "the skill features");
+  ar.Data("features", RowsOf(m, &D::features, f), {"M", "F"},
+          "each demonstrator's features (NaN: not measured)");
+  ar.Data("contributions", RowsOf(m, &D::contributions, f), {"M", "F"},
+          "each feature's share of the demonstrator's score (they add up to the score)");
+  ar.Data("session_id", ColumnOf(sessions, &S::id), {"S"}, "session id");
+  ar.Data("session_demonstrator", ColumnOf(sessions, &S::demonstrator), {"S"},
+          "the session's demonstrator");
+  ar.Data("session_features", RowsOf(sessions, &S::features, f), {"S", "F"},
+          "each session's features (NaN for features of a demonstrator's set of sessions)");
+  ar.Data("session_score", ColumnOf(sessions, &S::score), {"S"},
+          "combined score of the session's own features");
+  ar.Data("session_rating", ColumnOf(sessions, &S::rating), {"S"}, "manifest rating (NaN: unrated)");
+  ar.Meta("dmax", dmax, "largest dimension of the residual curves");
+  ar.Meta("embedding", embedding, "the shared embedding the spread is measured in");
+  ar.Meta("score_rule", score_rule, "the combined score's definition");
+  ar.Meta("levels", levels, "ordered skill levels, lowest first, assessed against; empty when none");
+  ar.Meta("positive_label", positive_label, "the highest level; empty when no labels");
+  ar.Meta("auc", OrNull(auc),
+          "AUC of the combined score, highest level against lowest (null without labels)");
+  ar.Meta("spearman_level", OrNull(spearman_level),
+          "Spearman's rho of the combined score against the level order");
+  ar.Meta("spearman_rating", OrNull(spearman_rating),
+          "Spearman's rho of the combined score against the mean rating");
+  ar.Meta("accuracy", OrNull(accuracy),
+          "leave-one-demonstrator-out accuracy of the supervised model's levels");
+  ar.Meta("supervised_auc", OrNull(supervised_auc), "AUC of the held-out supervised scores");
+  ar.Meta("supervised_spearman_level", OrNull(supervised_spearman_level),
+          "Spearman's rho of the held-out supervised scores against the level order");
+  ar.Meta("supervised_spearman_rating", OrNull(supervised_spearman_rating),
+          "the same against the mean rating");
+  ar.Meta("folds", folds, "held-out demonstrators assessed");
+  ar.Meta("agreement", Convert([this] { return AgreementTable(); },
+                               [this](const nlohmann::json& rows) {
+                                 for (const auto& row : rows) {
+                                   FeatureAgreement g;
+                                   g.name = row.value("feature", "");
+                                   g.in_score = row.value("in_score", false);
+                                   g.reliability = MetaNumber(row, "reliability");
+                                   g.weight = MetaNumber(row, "weight");
+                                   g.supervised_weight = MetaNumber(row, "supervised_weight");
+                                   g.auc = MetaNumber(row, "auc");
+                                   g.spearman_level = MetaNumber(row, "spearman_level");
+                                   g.spearman_rating = MetaNumber(row, "spearman_rating");
+                                   agreement.push_back(g);
+                                 }
+                               }),
+          "per feature: in_score, reliability, weight, supervised_weight, auc, spearman_level, "
+          "spearman_rating");
+  ar.Meta("verdict", verdict,
+          "whether the combined scores are at least as good as the best single feature");
+  ar.Meta("model", model, "what scoring a new session against this assessment needs");
+  // Read after the demonstrator datasets, whose names it keys.
+  ar.Meta("sessions",
+          Convert(
+              [this] {
+                nlohmann::json ids = nlohmann::json::object();
+                for (const auto& d : demonstrators) ids[d.demonstrator] = d.sessions;
+                return ids;
+              },
+              [this](const nlohmann::json& ids) {
+                for (auto& d : demonstrators) {
+                  if (ids.contains(d.demonstrator)) {
+                    d.sessions = ids[d.demonstrator].get<std::vector<std::string>>();
+                  }
+                }
+              }),
+          "demonstrator -> session ids");
+  ar.Meta("info", info, "parameters of the run used, feature formulas, notes");
+  ar.Meta("summary", summary, "one line on what the stage did");
 }
 
+SchemaSpec Assessment::Schema() { return DescribeFields<Assessment>(); }
+
+Artifact Assessment::ToArtifact() const { return WriteFields(*this); }
+
 Assessment Assessment::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'assessment'");
-  }
-  Assessment result;
-  const nlohmann::json& meta = a.meta();
-  result.dmax = meta.at("dmax").get<int>();
-  result.embedding = meta.value("embedding", "");
-  result.score_rule = meta.value("score_rule", "");
-  result.levels = meta.value("levels", std::vector<std::string>{});
-  result.positive_label = meta.value("positive_label", "");
-  result.auc = MetaNumber(meta, "auc");
-  result.spearman_level = MetaNumber(meta, "spearman_level");
-  result.spearman_rating = MetaNumber(meta, "spearman_rating");
-  result.accuracy = MetaNumber(meta, "accuracy");
-  result.supervised_auc = MetaNumber(meta, "supervised_auc");
-  result.supervised_spearman_level = MetaNumber(meta, "supervised_spearman_level");
-  result.supervised_spearman_rating = MetaNumber(meta, "supervised_spearman_rating");
-  result.folds = meta.value("folds", 0);
-  result.verdict = meta.value("verdict", "");
-  result.model = meta.value("model", nlohmann::json::object());
-  result.info = meta.value("info", nlohmann::json::object());
-  result.summary = meta.value("summary", "");
-  for (const auto& row : meta.value("agreement", nlohmann::json::array())) {
-    FeatureAgreement g;
-    g.name = row.value("feature", "");
-    g.in_score = row.value("in_score", false);
-    g.reliability = NumberFrom(row.value("reliability", nlohmann::json()));
-    g.weight = NumberFrom(row.value("weight", nlohmann::json()));
-    g.supervised_weight = NumberFrom(row.value("supervised_weight", nlohmann::json()));
-    g.auc = NumberFrom(row.value("auc", nlohmann::json()));
-    g.spearman_level = NumberFrom(row.value("spearman_level", nlohmann::json()));
-    g.spearman_rating = NumberFrom(row.value("spearman_rating", nlohmann::json()));
-    result.agreement.push_back(g);
-  }
-  result.feature_names = a.GetStrings("feature_names");
-  const std::size_t f = result.feature_names.size();
-  const auto names = a.GetStrings("demonstrator");
-  const auto labels = a.GetStrings("label");
-  const auto level_names = a.GetStrings("level");
-  const auto points = a.GetInts("points");
-  const auto elbows = a.GetInts("elbow");
-  const auto ranks = a.GetInts("rank");
-  const auto residual = a.GetDoubles("residual");
-  const auto residual_2d = a.GetDoubles("residual_2d");
-  const auto retained = a.GetDoubles("retained");
-  const auto spread = a.GetDoubles("spread");
-  const auto rating = a.GetDoubles("rating");
-  const auto score = a.GetDoubles("score");
-  const auto supervised = a.GetDoubles("supervised_score");
-  const auto features = a.GetDoubles("features");
-  const auto contributions = a.GetDoubles("contributions");
-  const std::size_t m = names.size();
-  if (residual.size() != m * static_cast<std::size_t>(result.dmax)) {
-    throw InputError(a.source(), "assessment: residual is not demonstrators x dmax");
-  }
-  const nlohmann::json session_ids = meta.value("sessions", nlohmann::json::object());
-  for (std::size_t i = 0; i < m; ++i) {
-    DemonstratorSkill d;
-    d.demonstrator = names[i];
-    d.label = labels[i];
-    d.level = level_names[i];
-    d.points = points[i];
-    d.elbow = static_cast<int>(elbows[i]);
-    d.rank = static_cast<int>(ranks[i]);
-    d.residual.assign(residual.begin() + i * result.dmax, residual.begin() + (i + 1) * result.dmax);
-    d.residual_2d = residual_2d[i];
-    d.retained = retained[i];
-    d.spread = spread[i];
-    d.rating = rating[i];
-    d.score = score[i];
-    d.supervised_score = supervised[i];
-    d.features.assign(features.begin() + i * f, features.begin() + (i + 1) * f);
-    d.contributions.assign(contributions.begin() + i * f, contributions.begin() + (i + 1) * f);
-    if (session_ids.contains(d.demonstrator)) {
-      d.sessions = session_ids[d.demonstrator].get<std::vector<std::string>>();
+  Assessment result = ReadFields<Assessment>(a);
+  for (const auto& d : result.demonstrators) {
+    if (static_cast<int>(d.residual.size()) != result.dmax) {
+      throw InputError(a.source(), "assessment: residual is not demonstrators x dmax");
     }
-    result.demonstrators.push_back(std::move(d));
-  }
-  const auto sid = a.GetStrings("session_id");
-  const auto sdem = a.GetStrings("session_demonstrator");
-  const auto sfeatures = a.GetDoubles("session_features");
-  const auto sscore = a.GetDoubles("session_score");
-  const auto srating = a.GetDoubles("session_rating");
-  for (std::size_t s = 0; s < sid.size(); ++s) {
-    SessionSkill k;
-    k.id = sid[s];
-    k.demonstrator = sdem[s];
-    k.features.assign(sfeatures.begin() + s * f, sfeatures.begin() + (s + 1) * f);
-    k.score = sscore[s];
-    k.rating = srating[s];
-    result.sessions.push_back(std::move(k));
   }
   return result;
 }

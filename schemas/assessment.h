@@ -69,6 +69,8 @@ struct FeatureAgreement {
 // The `assessment` artifact: every demonstrator, most skilled first.
 struct Assessment {
   static constexpr const char* kType = "assessment";
+  static constexpr int kVersion = 2;
+  static const char* const kDescription;
 
   int dmax = 0;
   std::string embedding;   // the shared embedding the spread is measured in
@@ -116,6 +118,10 @@ struct Assessment {
 
   Artifact ToArtifact() const;
   static Assessment FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

@@ -2,8 +2,7 @@
 
 #include <stdexcept>
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 
@@ -15,62 +14,62 @@ const MethodEmbedding& Embeddings::Method(const std::string& name) const {
   return it->second;
 }
 
+const char* const Embeddings::kDescription =
+    "One method's embedding (svd, isomap or stisomap) of the trajectory samples in dmax "
+    "dimensions; each method is its own artifact, written by its own stage (embed.svd, "
+    "embed.isomap, embed.stisomap).";
+
+template <class Archive>
+void Embeddings::Serialize(Archive& ar) {
+  MethodEmbedding& e = SingleEntry(ar, methods, "method", "svd, isomap or stisomap");
+  ar.Data("coords", e.coords, {"N", "D"},
+          "coordinates: principal (svd) or MDS of the geodesic distances (isomap, stisomap)");
+  ar.Data("eigenvalues", e.eigenvalues, {"D"},
+          "variance along each axis (svd) or top eigenvalues of -J D^2 J / 2");
+  ar.Data("point_index", e.point_index, {"N"}, "point -> stacked trajectory row");
+  const bool svd = e.mean.size() > 0;
+  ar.OptionalData("mean", e.mean, svd, {"C"}, "svd: data mean");
+  ar.OptionalData("components", e.components, svd, {"D", "C"}, "svd: principal axes (rows)");
+  ar.OptionalData("landmarks", e.landmarks, !e.landmarks.empty(), {"L"},
+                  "landmark MDS: the landmark points (indices into point_index)");
+  const bool partners = !e.landmark_partners.empty();
+  ar.OptionalData("landmark_partners", e.landmark_partners, partners, {"P"},
+                  "landmark MDS: a seeded sample of points (indices into point_index)");
+  ar.OptionalData("landmark_distances", e.landmark_distances, partners, {"L", "P"},
+                  "geodesic distance from each landmark to each sampled point");
+  ar.Meta("dmax", dmax, "largest dimension embedded");
+  ar.Meta("info", e.info, "exact or landmark, landmark count, eigensolver, sign convention");
+  ar.Meta("summary", summary, "one line on what the stage did");
+}
+
+SchemaSpec Embeddings::Schema() { return DescribeFields<Embeddings>(); }
+
 Artifact Embeddings::ToArtifact() const {
   if (methods.size() != 1) {
     throw std::logic_error("an embedding artifact holds one method, not " +
                            std::to_string(methods.size()));
   }
-  const auto& [m, e] = *methods.begin();
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  a.PutMatrix("coords", e.coords);
-  a.PutVector("eigenvalues", e.eigenvalues);
-  a.PutInts("point_index", e.point_index);
-  if (e.mean.size() > 0) {
-    a.PutVector("mean", e.mean);
-    a.PutMatrix("components", e.components);
-  }
-  if (!e.landmarks.empty()) a.PutInts("landmarks", e.landmarks);
-  if (!e.landmark_partners.empty()) {
-    a.PutInts("landmark_partners", e.landmark_partners);
-    a.PutMatrixF("landmark_distances", e.landmark_distances);
-  }
-  a.meta()["method"] = m;
-  a.meta()["dmax"] = dmax;
-  a.meta()["info"] = e.info;
-  a.meta()["summary"] = summary;
-  return a;
+  return WriteFields(*this);
 }
 
 Embeddings Embeddings::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'embedding'");
+  Embeddings result = ReadFields<Embeddings>(a);
+  const auto& [m, e] = *result.methods.begin();
+  if (a.Has("mean") != a.Has("components")) {
+    throw InputError(a.source(), "embedding '" + m + "': mean and components go together");
   }
-  Embeddings result;
-  result.dmax = a.meta().at("dmax").get<int>();
-  result.summary = a.meta().value("summary", "");
-  const std::string m = a.meta().at("method").get<std::string>();
-  MethodEmbedding e;
-  e.coords = a.GetMatrix("coords");
-  e.eigenvalues = a.GetVector("eigenvalues");
-  e.point_index = a.GetInts("point_index");
-  if (a.Has("mean")) {
-    e.mean = a.GetVector("mean");
-    e.components = a.GetMatrix("components");
+  if (a.Has("landmark_partners") != a.Has("landmark_distances")) {
+    throw InputError(a.source(),
+                     "embedding '" + m + "': landmark_partners and landmark_distances go together");
   }
-  if (a.Has("landmarks")) e.landmarks = a.GetInts("landmarks");
-  if (a.Has("landmark_partners")) {
-    e.landmark_partners = a.GetInts("landmark_partners");
-    e.landmark_distances = a.GetMatrixF("landmark_distances");
-    if (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
-        e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size())) {
-      throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
-    }
+  if (a.Has("landmark_partners") &&
+      (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
+       e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size()))) {
+    throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
   }
-  if (a.meta().contains("info")) e.info = a.meta()["info"];
   if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
     throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");
   }
-  result.methods[m] = std::move(e);
   return result;
 }
 

@@ -52,6 +52,8 @@ struct MethodEmbedding {
 // parameter only one method reads re-runs only that method.
 struct Embeddings {
   static constexpr const char* kType = "embedding";
+  static constexpr int kVersion = 2;
+  static const char* const kDescription;
 
   int dmax = 0;
   std::map<std::string, MethodEmbedding> methods;
@@ -62,6 +64,10 @@ struct Embeddings {
   Artifact ToArtifact() const;
   // One `embedding` artifact: a single method.
   static Embeddings FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
   // Several, one method each; they must agree on dmax and not repeat a method.
   static Embeddings FromArtifacts(const std::vector<const Artifact*>& artifacts);
 };

@@ -2,54 +2,46 @@
 
 #include <stdexcept>
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
+
+const char* const Graphs::kDescription =
+    "One neighbour graph (isomap: spatial k-NN / epsilon; stisomap: spatio-temporal), written by "
+    "its own stage (neighbours.isomap, neighbours.stisomap), as symmetric CSR over V vertices with "
+    "E directed entries (each undirected edge twice).";
+
+template <class Archive>
+void Graphs::Serialize(Archive& ar) {
+  NeighbourGraph& g = SingleEntry(ar, methods, "method", "isomap or stisomap");
+  ar.Data("indptr", g.indptr, {"V+1"}, "CSR row pointers");
+  ar.Data("indices", g.indices, {"E"}, "CSR column indices");
+  ar.Data("weights", g.weights, {"E"}, "edge lengths (stisomap: scaled windowed distances)");
+  ar.Data("point_index", g.point_index, {"V"}, "vertex -> stacked trajectory row");
+  ar.Data("correspondences", AsRows(g.correspondences), {"*", 2},
+          "stisomap: non-trivial spatio-temporal correspondence pairs (vertex ids); isomap: 0 "
+          "rows");
+  ar.Meta("connectivity", g.connectivity,
+          "components found, their sizes, the policy and what it did");
+  ar.Meta("summary", summary, "one line on what the stage did");
+}
+
+SchemaSpec Graphs::Schema() { return DescribeFields<Graphs>(); }
 
 Artifact Graphs::ToArtifact() const {
   if (methods.size() != 1) {
     throw std::logic_error("a graph artifact holds one graph, not " + std::to_string(methods.size()));
   }
-  const auto& [method, g] = *methods.begin();
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  a.PutInts("indptr", g.indptr);
-  a.PutInt32s("indices", g.indices);
-  a.PutDoubles("weights", g.weights);
-  a.PutInts("point_index", g.point_index);
-  std::vector<std::int64_t> pairs;
-  pairs.reserve(2 * g.correspondences.size());
-  for (const auto& p : g.correspondences) pairs.insert(pairs.end(), p.begin(), p.end());
-  a.Set("correspondences",
-        Array{{static_cast<std::int64_t>(g.correspondences.size()), 2}, std::move(pairs)});
-  a.meta()["method"] = method;
-  a.meta()["connectivity"] = g.connectivity;
-  a.meta()["summary"] = summary;
-  return a;
+  return WriteFields(*this);
 }
 
 Graphs Graphs::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'graph'");
-  }
-  Graphs graphs;
-  graphs.summary = a.meta().value("summary", "");
-  const std::string m = a.meta().at("method").get<std::string>();
-  NeighbourGraph g;
-  g.indptr = a.GetInts("indptr");
-  g.indices = a.GetInt32s("indices");
-  g.weights = a.GetDoubles("weights");
-  g.point_index = a.GetInts("point_index");
-  const auto pairs = a.GetInts("correspondences");
-  for (std::size_t i = 0; i + 1 < pairs.size(); i += 2) {
-    g.correspondences.push_back({pairs[i], pairs[i + 1]});
-  }
-  if (a.meta().contains("connectivity")) g.connectivity = a.meta()["connectivity"];
+  Graphs graphs = ReadFields<Graphs>(a);
+  const auto& [m, g] = *graphs.methods.begin();
   if (g.indptr.empty() || g.indptr.back() != g.edges() ||
       static_cast<int>(g.point_index.size()) != g.vertices()) {
     throw InputError(a.source(), "graph '" + m + "' is inconsistent (CSR sizes disagree)");
   }
-  graphs.methods[m] = std::move(g);
   return graphs;
 }
 

@@ -38,6 +38,8 @@ struct NeighbourGraph {
 // stage and a parameter only one graph reads re-runs only that graph.
 struct Graphs {
   static constexpr const char* kType = "graph";
+  static constexpr int kVersion = 2;
+  static const char* const kDescription;
 
   std::map<std::string, NeighbourGraph> methods;
   std::string summary;
@@ -46,6 +48,10 @@ struct Graphs {
   Artifact ToArtifact() const;
   // One `graph` artifact: a single method's graph.
   static Graphs FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
   // Several, one graph each, not repeating a method.
   static Graphs FromArtifacts(const std::vector<const Artifact*>& artifacts);
 };

@@ -1,82 +1,87 @@
 #include "schemas/liftmap.h"
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 
-Artifact LiftMapData::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  a.PutMatrix("points/coords", point_coords);
-  a.PutMatrix("points/configurations", point_configurations);
-  a.PutInts("points/row", point_row);
-  a.PutInts("points/vertex", vertex_of_point);
-  a.PutMatrix("vertices/coords", vertex_coords);
-  a.PutMatrix("vertices/configurations", vertex_configurations);
-  a.PutInts("vertices/members", vertex_members);
-  std::vector<std::int32_t> flat;
-  flat.reserve(3 * triangles.size());
-  for (const auto& t : triangles) flat.insert(flat.end(), t.begin(), t.end());
-  a.PutInt32s("triangles", std::move(flat), {static_cast<std::int64_t>(triangles.size()), 3});
-  a.PutStrings("channel_names", channel_names);
-  a.meta()["embedding"] = embedding;
-  a.meta()["dimension"] = dimension;
-  a.meta()["merge_distance"] = merge_distance;
-  a.PutStrings("sessions/ids", session_ids);
-  a.PutInts("sessions/offsets", session_offsets);
-  a.PutInts("sessions/points", session_points);
-  a.PutDoubles("sessions/logged_distance", logged_distance);
-  a.PutMatrix("logged/off_path", off_path_configurations.size() > 0
-                                     ? off_path_configurations
-                                     : Eigen::MatrixXd(0, point_configurations.cols()));
-  a.meta()["project_k"] = project_k;
-  a.meta()["kernel_k"] = kernel_k;
-  a.meta()["branch_width"] = branch_width;
-  a.meta()["stretch"] = stretch;
-  a.meta()["sample_spacing"] = sample_spacing;
-  a.meta()["largest_step"] = largest_step;
-  a.meta()["start_tolerance"] = start_tolerance;
-  a.meta()["tolerance_rule"] = tolerance_rule;
-  a.meta()["triangulation"] =
-      "CGAL Delaunay_triangulation_2, exact predicates; rebuilt on load from vertices/coords";
-  a.meta()["summary"] = summary;
-  return a;
+const char* const LiftMapData::kDescription =
+    "The lift map between the 2-D planning space and the configuration space: the embedded "
+    "demonstration points (N), the Delaunay triangulation's vertices after merging duplicate "
+    "planning-space points (V), its triangles (T), C channels. The triangulation is rebuilt on "
+    "load from vertices/coords in stored order and checked against triangles.";
+
+template <class Archive>
+void LiftMapData::Serialize(Archive& ar) {
+  ar.Data("points/coords", point_coords, {"N", 2},
+          "planning-space coordinates of every embedded demonstration point");
+  ar.Data("points/configurations", point_configurations, {"N", "C"},
+          "configuration of every embedded demonstration point");
+  ar.Data("points/row", point_row, {"N"}, "point -> stacked trajectory row");
+  ar.Data("points/vertex", vertex_of_point, {"N"},
+          "point -> the triangulation vertex it was merged into (the merge record)");
+  ar.Data("vertices/coords", vertex_coords, {"V", 2},
+          "triangulation vertices in the planning space");
+  ar.Data("vertices/configurations", vertex_configurations, {"V", "C"},
+          "vertex configuration: mean over the points merged into it");
+  ar.Data("vertices/members", vertex_members, {"V"}, "number of points merged into each vertex");
+  ar.Data("triangles", AsRows(triangles), {"T", 3},
+          "finite Delaunay triangles (vertex indices, counterclockwise); 0 rows when collinear");
+  ar.Data("channel_names", channel_names, {"C"}, "channel names");
+  ar.Data("sessions/ids", session_ids, {"S"}, "session ids");
+  ar.Data("sessions/offsets", session_offsets, {"S+1"},
+          "session s owns sessions/points[offsets[s] .. offsets[s+1])");
+  ar.Data("sessions/points", session_points, {"N"},
+          "point indices, session by session, in time order: each session's embedded path");
+  ar.Data("logged/off_path",
+          WriteAs(off_path_configurations,
+                  [this] {
+                    return off_path_configurations.size() > 0
+                               ? off_path_configurations
+                               : Eigen::MatrixXd(0, point_configurations.cols());
+                  }),
+          {"M", "C"},
+          "logged samples (before denoising) that denoising moved farther than the start "
+          "tolerance from the demonstrated paths: demonstrated configurations all the same");
+  ar.Data("sessions/logged_distance", logged_distance, {"S"},
+          "largest distance from a logged sample of the session (before denoising) to the "
+          "demonstrated paths, channel units");
+  ar.Meta("embedding", embedding, "the planning embedding (svd, isomap, stisomap)");
+  ar.Meta("dimension", dimension,
+          "affine dimension of the vertices: 2, 1 (collinear: only points on the line lift) or 0");
+  ar.Meta("merge_distance", merge_distance,
+          "planning-space points closer than this were merged (planning units)");
+  ar.Meta("project_k", project_k,
+          "demonstration samples whose segments project() searches for the nearest point of the "
+          "demonstrated paths");
+  ar.Meta("kernel_k", kernel_k, "planning-space neighbours of the branch lift");
+  ar.Meta("branch_width", branch_width,
+          "width of the branch lift's joint-space gate (channel units)");
+  ar.Meta("stretch", stretch,
+          "joint-space distance per planning-space distance along the demonstrations, 90th "
+          "percentile");
+  ar.Meta("sample_spacing", sample_spacing,
+          "median joint-space step between consecutive samples of a session");
+  ar.Meta("largest_step", largest_step,
+          "largest joint-space step between consecutive samples of a session");
+  ar.Meta("start_tolerance", start_tolerance,
+          "a start configuration this close to the demonstrated paths is a demonstrated one "
+          "(channel units)");
+  ar.OptionalMeta("tolerance_rule", tolerance_rule, "how start_tolerance was derived");
+  ar.OptionalMeta("triangulation",
+                  WriteOnly([] {
+                    return "CGAL Delaunay_triangulation_2, exact predicates; rebuilt on load from "
+                           "vertices/coords";
+                  }),
+                  "how the triangulation is obtained on load");
+  ar.Meta("summary", summary, "one line on what the stage did");
 }
 
+SchemaSpec LiftMapData::Schema() { return DescribeFields<LiftMapData>(); }
+
+Artifact LiftMapData::ToArtifact() const { return WriteFields(*this); }
+
 LiftMapData LiftMapData::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'liftmap'");
-  }
-  LiftMapData d;
-  d.embedding = a.meta().at("embedding").get<std::string>();
-  d.dimension = a.meta().at("dimension").get<int>();
-  d.merge_distance = a.meta().at("merge_distance").get<double>();
-  d.project_k = a.meta().at("project_k").get<int>();
-  d.kernel_k = a.meta().at("kernel_k").get<int>();
-  d.branch_width = a.meta().at("branch_width").get<double>();
-  d.stretch = a.meta().at("stretch").get<double>();
-  d.sample_spacing = a.meta().at("sample_spacing").get<double>();
-  d.largest_step = a.meta().at("largest_step").get<double>();
-  d.start_tolerance = a.meta().at("start_tolerance").get<double>();
-  d.tolerance_rule = a.meta().value("tolerance_rule", "");
-  d.session_ids = a.GetStrings("sessions/ids");
-  d.session_offsets = a.GetInts("sessions/offsets");
-  d.session_points = a.GetInts("sessions/points");
-  d.logged_distance = a.GetDoubles("sessions/logged_distance");
-  d.off_path_configurations = a.GetMatrix("logged/off_path");
-  d.summary = a.meta().value("summary", "");
-  d.point_coords = a.GetMatrix("points/coords");
-  d.point_configurations = a.GetMatrix("points/configurations");
-  d.point_row = a.GetInts("points/row");
-  d.vertex_of_point = a.GetInts("points/vertex");
-  d.vertex_coords = a.GetMatrix("vertices/coords");
-  d.vertex_configurations = a.GetMatrix("vertices/configurations");
-  d.vertex_members = a.GetInts("vertices/members");
-  d.channel_names = a.GetStrings("channel_names");
-  const auto flat = a.GetInt32s("triangles");
-  for (std::size_t i = 0; i + 2 < flat.size(); i += 3) {
-    d.triangles.push_back({flat[i], flat[i + 1], flat[i + 2]});
-  }
+  LiftMapData d = ReadFields<LiftMapData>(a);
   const auto n = static_cast<std::int64_t>(d.point_coords.rows());
   const auto v = static_cast<std::int64_t>(d.vertex_coords.rows());
   bool ok = d.point_coords.cols() == 2 && d.vertex_coords.cols() == 2 &&

@@ -23,6 +23,8 @@ namespace demoplan {
 // readers such as figures and h5py.
 struct LiftMapData {
   static constexpr const char* kType = "liftmap";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   std::string embedding;  // the planning embedding ("stisomap", ...)
   std::vector<std::string> channel_names;
@@ -91,6 +93,10 @@ struct LiftMapData {
   Artifact ToArtifact() const;
   // Checks the sizes agree; throws InputError naming the artifact otherwise.
   static LiftMapData FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

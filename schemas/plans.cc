@@ -1,162 +1,74 @@
 #include "schemas/plans.h"
 
-#include <limits>
-
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 
-Artifact Plans::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  const auto p = static_cast<Eigen::Index>(plans.size());
-  const auto c = static_cast<Eigen::Index>(channel_names.size());
-  Eigen::Index s_total = 0;
-  for (const Plan& plan : plans) s_total += plan.q.rows();
+const char* const Plans::kDescription =
+    "Plans from start configurations or planning-space points to the goal region, sampled in the "
+    "planning space, lifted to joint space and timed. P plans with S samples in all, C channels.";
 
-  std::vector<std::int64_t> offsets{0}, region_offsets{0};
-  std::vector<std::string> kind, label, policy, outcome, reason;
-  std::vector<std::uint8_t> outside;
-  std::vector<double> margin, fraction, length, acceleration, duration;
-  std::vector<std::int32_t> visited, sample_region;
-  std::vector<std::uint8_t> sample_lifted;
-  Eigen::MatrixXd start_point(p, 2), start_q(p, c), planning(s_total, 2), q(s_total, c);
-  Eigen::VectorXd time(s_total);
-  Eigen::Index row = 0;
-  for (Eigen::Index i = 0; i < p; ++i) {
-    const Plan& plan = plans[static_cast<std::size_t>(i)];
-    if (plan.q.cols() != c && plan.q.rows() > 0) {
-      throw std::logic_error("plan has " + std::to_string(plan.q.cols()) + " channels, expected " +
-                             std::to_string(c));
-    }
-    kind.push_back(plan.start_kind);
-    label.push_back(plan.start_label);
-    policy.push_back(plan.policy);
-    outcome.push_back(plan.outcome);
-    reason.push_back(plan.reason);
-    outside.push_back(plan.start_outside ? 1 : 0);
-    margin.push_back(plan.margin);
-    fraction.push_back(plan.margin_fraction);
-    length.push_back(plan.path_length);
-    acceleration.push_back(plan.max_acceleration);
-    duration.push_back(plan.duration_s);
-    start_point.row(i) = plan.start_point.transpose();
-    if (plan.start_q.size() == c) {
-      start_q.row(i) = plan.start_q.transpose();
-    } else {
-      start_q.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
-    }
-    visited.insert(visited.end(), plan.regions_visited.begin(), plan.regions_visited.end());
-    region_offsets.push_back(static_cast<std::int64_t>(visited.size()));
-    const Eigen::Index n = plan.q.rows();
-    if (n > 0) {
-      planning.middleRows(row, n) = plan.planning;
-      q.middleRows(row, n) = plan.q;
-      time.segment(row, n) = plan.time_s;
-    }
-    sample_region.insert(sample_region.end(), plan.region.begin(), plan.region.end());
-    sample_lifted.insert(sample_lifted.end(), plan.lifted.begin(), plan.lifted.end());
-    row += n;
-    offsets.push_back(row);
-  }
-  a.PutInts("plans/offsets", offsets);
-  a.PutStrings("plans/start_kind", kind);
-  a.PutStrings("plans/start_label", label);
-  a.PutStrings("plans/policy", policy);
-  a.PutStrings("plans/outcome", outcome);
-  a.PutStrings("plans/reason", reason);
-  a.PutBytes("plans/start_outside", outside);
-  a.PutMatrix("plans/start_point", start_point);
-  a.PutMatrix("plans/start_q", start_q);
-  a.PutDoubles("plans/margin", margin);
-  a.PutDoubles("plans/margin_fraction", fraction);
-  a.PutDoubles("plans/path_length", length);
-  a.PutDoubles("plans/max_acceleration", acceleration);
-  a.PutDoubles("plans/duration_s", duration);
-  a.PutInts("plans/regions_offsets", region_offsets);
-  a.PutInt32s("plans/regions_visited", visited);
-  a.PutMatrix("samples/planning", planning);
-  a.PutMatrix("samples/q", q);
-  a.PutVector("samples/time", time);
-  a.PutInt32s("samples/region", sample_region);
-  a.PutBytes("samples/lifted", sample_lifted);
-  a.PutStrings("channel_names", channel_names);
-  a.meta()["embedding"] = embedding;
-  a.meta()["metrics"] = metrics;
-  a.meta()["summary"] = summary;
-  return a;
+template <class Archive>
+void Plans::Serialize(Archive& ar) {
+  const auto c = static_cast<std::int64_t>(channel_names.size());
+  ar.Data("plans/offsets", OffsetsOf(plans, &Plan::q), {"P+1"},
+          "plan p holds samples offsets[p] .. offsets[p+1]-1");
+  ar.Data("plans/start_kind", ColumnOf(plans, &Plan::start_kind), {"P"},
+          "demonstration, random-cell or query");
+  ar.Data("plans/start_label", ColumnOf(plans, &Plan::start_label), {"P"},
+          "session id, cell index or query");
+  ar.Data("plans/policy", ColumnOf(plans, &Plan::policy), {"P"},
+          "plan.policy for a start outside every region: refuse, nearest-region or nearest-safe");
+  ar.Data("plans/outcome", ColumnOf(plans, &Plan::outcome), {"P"}, "succeeded, refused or failed");
+  ar.Data("plans/reason", ColumnOf(plans, &Plan::reason), {"P"},
+          "why refused or failed, or how an outside start was brought in");
+  ar.Data("plans/start_outside", ColumnOf(plans, &Plan::start_outside), {"P"},
+          "1 when the start lay in no region");
+  ar.Data("plans/start_point", RowsOf(plans, &Plan::start_point, 2), {"P", 2},
+          "the start in the planning space");
+  ar.Data("plans/start_q", RowsOf(plans, &Plan::start_q, c, true), {"P", "C"},
+          "the start configuration (NaN when the start was a planning-space point)");
+  ar.Data("plans/margin", ColumnOf(plans, &Plan::margin), {"P"},
+          "smallest distance of a sample to a joint limit (channel units; NaN: no plan or no "
+          "limits)");
+  ar.Data("plans/margin_fraction", ColumnOf(plans, &Plan::margin_fraction), {"P"},
+          "the same as a fraction of the joint's range");
+  ar.Data("plans/path_length", ColumnOf(plans, &Plan::path_length), {"P"},
+          "joint-space path length (Euclidean, channel units)");
+  ar.Data("plans/max_acceleration", ColumnOf(plans, &Plan::max_acceleration), {"P"},
+          "largest joint acceleration (channel units / s^2)");
+  ar.Data("plans/duration_s", ColumnOf(plans, &Plan::duration_s), {"P"},
+          "duration of the timed plan");
+  ar.Data("plans/regions_offsets", OffsetsOf(plans, &Plan::regions_visited), {"P+1"},
+          "plan p visited regions_visited[regions_offsets[p] .. regions_offsets[p+1]-1]");
+  ar.Data("plans/regions_visited",
+          Concatenated(plans, &Plan::regions_visited, "plans/regions_offsets"), {"R"},
+          "regions visited, in order");
+  ar.Data("samples/planning", Concatenated(plans, &Plan::planning, "plans/offsets", 2), {"S", 2},
+          "sample in the planning space");
+  ar.Data("samples/q", Concatenated(plans, &Plan::q, "plans/offsets", c), {"S", "C"},
+          "sample configuration");
+  ar.Data("samples/time", Concatenated(plans, &Plan::time_s, "plans/offsets"), {"S"},
+          "seconds from the plan's start");
+  ar.Data("samples/region", Concatenated(plans, &Plan::region, "plans/offsets"), {"S"},
+          "region of the sample, -1 outside every region");
+  ar.Data("samples/lifted", Concatenated(plans, &Plan::lifted, "plans/offsets"), {"S"},
+          "1: lifted through the triangulation; 0: the start configuration or a joint-space "
+          "approach");
+  ar.Data("channel_names", channel_names, {"C"}, "channel names");
+  ar.Meta("embedding", embedding, "the planning embedding");
+  ar.Meta("metrics", metrics,
+          "attempted, succeeded, success_rate; joint-limit margins and path lengths of the plans "
+          "against the demonstrations' own");
+  ar.Meta("summary", summary, "one line on what the stage did");
 }
 
-Plans Plans::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'plans'");
-  }
-  Plans result;
-  result.embedding = a.meta().at("embedding").get<std::string>();
-  result.metrics = a.meta().at("metrics");
-  result.summary = a.meta().value("summary", "");
-  result.channel_names = a.GetStrings("channel_names");
-  const auto offsets = a.GetInts("plans/offsets");
-  const auto region_offsets = a.GetInts("plans/regions_offsets");
-  const auto kind = a.GetStrings("plans/start_kind");
-  const auto label = a.GetStrings("plans/start_label");
-  const auto policy = a.GetStrings("plans/policy");
-  const auto outcome = a.GetStrings("plans/outcome");
-  const auto reason = a.GetStrings("plans/reason");
-  const auto outside = a.GetBytes("plans/start_outside");
-  const Eigen::MatrixXd start_point = a.GetMatrix("plans/start_point");
-  const Eigen::MatrixXd start_q = a.GetMatrix("plans/start_q");
-  const auto margin = a.GetDoubles("plans/margin");
-  const auto fraction = a.GetDoubles("plans/margin_fraction");
-  const auto length = a.GetDoubles("plans/path_length");
-  const auto acceleration = a.GetDoubles("plans/max_acceleration");
-  const auto duration = a.GetDoubles("plans/duration_s");
-  const auto visited = a.GetInt32s("plans/regions_visited");
-  const Eigen::MatrixXd planning = a.GetMatrix("samples/planning");
-  const Eigen::MatrixXd q = a.GetMatrix("samples/q");
-  const Eigen::VectorXd time = a.GetVector("samples/time");
-  const auto region = a.GetInt32s("samples/region");
-  const auto lifted = a.GetBytes("samples/lifted");
-  const std::size_t p = kind.size();
-  const auto s_total = static_cast<std::int64_t>(q.rows());
-  bool ok = offsets.size() == p + 1 && region_offsets.size() == p + 1 && offsets.front() == 0 &&
-            offsets.back() == s_total && region_offsets.front() == 0 &&
-            region_offsets.back() == static_cast<std::int64_t>(visited.size()) &&
-            planning.rows() == s_total && time.size() == s_total &&
-            static_cast<std::int64_t>(region.size()) == s_total &&
-            static_cast<std::int64_t>(lifted.size()) == s_total &&
-            q.cols() == static_cast<Eigen::Index>(result.channel_names.size());
-  for (std::size_t i = 0; ok && i < p; ++i) {
-    ok = offsets[i] <= offsets[i + 1] && region_offsets[i] <= region_offsets[i + 1];
-  }
-  if (!ok) throw InputError(a.source(), "plans artifact is inconsistent (offsets and sizes disagree)");
-  for (std::size_t i = 0; i < p; ++i) {
-    Plan plan;
-    plan.start_kind = kind[i];
-    plan.start_label = label[i];
-    plan.policy = policy[i];
-    plan.outcome = outcome[i];
-    plan.reason = reason[i];
-    plan.start_outside = outside[i] != 0;
-    const auto r = static_cast<Eigen::Index>(i);
-    plan.start_point = start_point.row(r).transpose();
-    if (start_q.row(r).allFinite()) plan.start_q = start_q.row(r).transpose();
-    plan.margin = margin[i];
-    plan.margin_fraction = fraction[i];
-    plan.path_length = length[i];
-    plan.max_acceleration = acceleration[i];
-    plan.duration_s = duration[i];
-    plan.regions_visited.assign(visited.begin() + region_offsets[i],
-                                visited.begin() + region_offsets[i + 1]);
-    const Eigen::Index begin = offsets[i], n = offsets[i + 1] - offsets[i];
-    plan.planning = planning.middleRows(begin, n);
-    plan.q = q.middleRows(begin, n);
-    plan.time_s = time.segment(begin, n);
-    plan.region.assign(region.begin() + begin, region.begin() + begin + n);
-    plan.lifted.assign(lifted.begin() + begin, lifted.begin() + begin + n);
-    result.plans.push_back(std::move(plan));
-  }
-  return result;
-}
+SchemaSpec Plans::Schema() { return DescribeFields<Plans>(); }
+
+Artifact Plans::ToArtifact() const { return WriteFields(*this); }
+
+// The field list's shapes tie every dataset to P, S and C; the offsets are
+// checked where they index.
+Plans Plans::FromArtifact(const Artifact& a) { return ReadFields<Plans>(a); }
 
 }  // namespace demoplan

@@ -59,6 +59,8 @@ struct Plan {
 // compare them with the demonstrations' own.
 struct Plans {
   static constexpr const char* kType = "plans";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   std::string embedding;
   std::vector<std::string> channel_names;
@@ -70,6 +72,10 @@ struct Plans {
 
   Artifact ToArtifact() const;
   static Plans FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

@@ -2,8 +2,7 @@
 
 #include <string>
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 
@@ -23,56 +22,66 @@ void CheckCsr(const Artifact& a, const std::vector<std::int64_t>& offsets, std::
 
 }  // namespace
 
-Artifact Regions::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  WritePlanningGrid(a, grid);
-  a.PutInt32s("labels", labels, {grid.ny, grid.nx});
-  a.Set("distance", Array{{grid.ny, grid.nx}, distance});
-  a.PutInts("region/cell_count", cell_count);
-  a.PutInts("region/exit_offsets", exit_offsets);
-  a.PutInts("region/exit_cells", exit_cells);
-  a.PutInts("region/successor_offsets", successor_offsets);
-  a.PutInts("region/successors", successors);
-  a.PutDoubles("region/boundary_width", boundary_width);
-  a.PutMatrix("region/boundary_centre", boundary_centre);
-  a.PutDoubles("region/entry_distance", entry_distance);
-  a.PutMatrix("rings/vertices", ring_vertices);
-  a.PutInts("rings/offsets", ring_offsets);
-  a.PutInt32s("rings/region", ring_region);
-  a.PutBytes("rings/hole", ring_hole);
-  a.PutMatrix("goal/points", goal_points);
-  a.meta()["embedding"] = embedding;
-  a.meta()["model"] = model;
-  a.meta()["count"] = count();
-  a.meta()["goal_construction"] = goal_construction;
-  a.meta()["waypoint_policy"] = waypoint_policy;
-  a.meta()["compromise_width"] = compromise_width;
-  a.meta()["invariants"] = invariants;
-  a.meta()["cost"] = cost;
-  a.meta()["summary"] = summary;
-  return a;
+const char* const Regions::kDescription =
+    "The safe area of the planning space decomposed into R regions for sequential composition; "
+    "region 0 is the goal. Grid of NY x NX cells (as the safeset's); K rings of V vertices "
+    "outline the regions; S demonstration end points.";
+
+template <class Archive>
+void Regions::Serialize(Archive& ar) {
+  grid.Serialize(ar);
+  const std::vector<std::int64_t> cells{grid.ny, grid.nx};
+  ar.Data("labels", WithShape(labels, cells), {"NY", "NX"},
+          "region of each cell; -1 unsafe, -2 safe but not connected to the goal");
+  ar.Data("distance", WithShape(distance, cells), {"NY", "NX"},
+          "geodesic distance to the goal through safe cells, planning units; NaN where unsafe or "
+          "unreachable");
+  ar.Data("region/cell_count", cell_count, {"R"}, "cells per region");
+  ar.Data("region/exit_offsets", exit_offsets, {"R+1"},
+          "region r's exit boundary is exit_cells[offsets[r] .. offsets[r+1])");
+  ar.Data("region/exit_cells", exit_cells, {"E"},
+          "exit boundary cells (grid index iy * NX + ix), in regions nearer the goal");
+  ar.Data("region/successor_offsets", successor_offsets, {"R+1"},
+          "region r's successors are successors[offsets[r] .. offsets[r+1])");
+  ar.Data("region/successors", successors, {"G"}, "regions the exit boundary lies in (smaller ids)");
+  ar.Data("region/boundary_width", boundary_width, {"R"},
+          "extent of the exit boundary, planning units (0 for the goal)");
+  ar.Data("region/boundary_centre", boundary_centre, {"R", 2},
+          "the safest point of the exit boundary (largest clearance)");
+  ar.Data("region/entry_distance", entry_distance, {"R"},
+          "smallest geodesic distance to the goal in the region");
+  ar.Data("rings/vertices", ring_vertices, {"V", 2}, "polygon ring vertices, planning units");
+  ar.Data("rings/offsets", ring_offsets, {"K+1"}, "ring k is vertices[offsets[k] .. offsets[k+1])");
+  ar.Data("rings/region", ring_region, {"K"}, "the region a ring outlines");
+  ar.Data("rings/hole", ring_hole, {"K"},
+          "1: a hole (clockwise); 0: an outer boundary (counter-clockwise)");
+  ar.Data("goal/points", goal_points, {"S", 2}, "the demonstrations' end points");
+  ar.Meta("embedding", embedding, "the planning space");
+  ar.Meta("model", model, "the safe-set model the regions were built on");
+  ar.Meta("count", WriteOnly([this] { return count(); }), "number of regions, the goal included");
+  ar.Meta("goal_construction", goal_construction, "how the goal region was formed");
+  ar.Meta("waypoint_policy", waypoint_policy, "centre, nearest or compromise");
+  ar.Meta("compromise_width", compromise_width,
+          "boundary width at which the compromise weighs centre and nearest equally");
+  ar.Meta("invariants", invariants, "coverage and the counted violations of each invariant");
+  ar.Meta("cost", cost, "seconds and visibility tests");
+  ar.Meta("summary", summary, "one line on what the stage did");
 }
 
+SchemaSpec Regions::Schema() { return DescribeFields<Regions>(); }
+
+Artifact Regions::ToArtifact() const { return WriteFields(*this); }
+
 Regions Regions::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'regions'");
-  }
-  Regions r;
-  r.grid = ReadPlanningGrid(a);
-  r.labels = a.GetInt32s("labels");
-  r.distance = a.GetDoubles("distance");
+  Regions r = ReadFields<Regions>(a);
+  r.grid.CheckCells(a);
   if (static_cast<int>(r.labels.size()) != r.grid.cells() ||
       static_cast<int>(r.distance.size()) != r.grid.cells()) {
     throw InputError(a.source(), "labels/distance do not match the grid's " +
                                      std::to_string(r.grid.cells()) + " cells");
   }
-  r.cell_count = a.GetInts("region/cell_count");
   const int n = r.count();
   if (n < 1) throw InputError(a.source(), "has no regions (not even the goal)");
-  r.exit_offsets = a.GetInts("region/exit_offsets");
-  r.exit_cells = a.GetInts("region/exit_cells");
-  r.successor_offsets = a.GetInts("region/successor_offsets");
-  r.successors = a.GetInts("region/successors");
   CheckCsr(a, r.exit_offsets, r.exit_cells.size(), n, "region/exit");
   CheckCsr(a, r.successor_offsets, r.successors.size(), n, "region/successor");
   for (auto c : r.exit_cells) {
@@ -84,26 +93,10 @@ Regions Regions::FromArtifact(const Artifact& a) {
   for (auto l : r.labels) {
     if (l >= n || l < kUnreachable) throw InputError(a.source(), "label is not a region");
   }
-  r.boundary_width = a.GetDoubles("region/boundary_width");
-  r.boundary_centre = a.GetMatrix("region/boundary_centre");
-  r.entry_distance = a.GetDoubles("region/entry_distance");
   if (static_cast<int>(r.boundary_width.size()) != n || r.boundary_centre.rows() != n ||
-      r.boundary_centre.cols() != 2 || static_cast<int>(r.entry_distance.size()) != n) {
+      static_cast<int>(r.entry_distance.size()) != n) {
     throw InputError(a.source(), "per-region arrays disagree with the region count");
   }
-  r.ring_vertices = a.GetMatrix("rings/vertices");
-  r.ring_offsets = a.GetInts("rings/offsets");
-  r.ring_region = a.GetInt32s("rings/region");
-  r.ring_hole = a.GetBytes("rings/hole");
-  r.goal_points = a.GetMatrix("goal/points");
-  r.embedding = a.meta().at("embedding").get<std::string>();
-  r.model = a.meta().value("model", "");
-  r.goal_construction = a.meta().value("goal_construction", "");
-  r.waypoint_policy = a.meta().at("waypoint_policy").get<std::string>();
-  r.compromise_width = a.meta().at("compromise_width").get<double>();
-  r.invariants = a.meta().value("invariants", nlohmann::json::object());
-  r.cost = a.meta().value("cost", nlohmann::json::object());
-  r.summary = a.meta().value("summary", "");
   return r;
 }
 

@@ -20,6 +20,8 @@ namespace demoplan {
 // cell of r a straight segment through safe cells reaches that boundary.
 struct Regions {
   static constexpr const char* kType = "regions";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   // Labels of cells that belong to no region.
   static constexpr std::int32_t kUnsafe = -1;
@@ -73,6 +75,10 @@ struct Regions {
 
   Artifact ToArtifact() const;
   static Regions FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

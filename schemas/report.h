@@ -17,6 +17,8 @@ namespace demoplan {
 // files out and adds the `stages` section to summary.json.
 struct Report {
   static constexpr const char* kType = "report";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   // Relative path ("index.html", "fig4_projection.png") -> bytes; stored as
   // datasets files/<relative path>.
@@ -28,6 +30,10 @@ struct Report {
 
   Artifact ToArtifact() const;
   static Report FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

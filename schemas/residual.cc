@@ -1,7 +1,6 @@
 #include "schemas/residual.h"
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 namespace {
@@ -14,106 +13,158 @@ nlohmann::json CurveJson(const ResidualCurve& c) {
           {"standard_error", c.standard_error}};
 }
 
-ResidualCurve CurveFrom(const std::vector<double>& r, const nlohmann::json& j) {
-  ResidualCurve c;
-  c.r = r;
+void ReadCurveJson(const nlohmann::json& j, ResidualCurve& c) {
   c.points = j.value("points", std::int64_t{0});
   c.pairs = j.value("pairs", std::int64_t{0});
   c.sampled = j.value("sampled", false);
   c.elbow = j.value("elbow", 0);
-  c.standard_error = j.value("standard_error", std::vector<double>(r.size(), 0.0));
-  return c;
+  c.standard_error = j.value("standard_error", std::vector<double>(c.r.size(), 0.0));
 }
 
-Eigen::VectorXd ToVector(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+// Every method a residual artifact may hold, and how its R(d) is measured.
+constexpr std::pair<const char*, const char*> kMethods[] = {
+    {"svd", "R(d) over every point: reprojected against original Euclidean distances"},
+    {"isomap", "R(d) over every point: geodesic against embedding distances"},
+    {"stisomap", "R(d) over every point: ST geodesic against embedding distances"}};
+
+// method -> a member of its overall curve.
+template <class M>
+nlohmann::json PerMethod(const Residuals& r, M ResidualCurve::*member) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [m, res] : r.methods) out[m] = res.overall.*member;
+  return out;
+}
+
+// group -> method -> a member of the group's curve.
+template <class M>
+nlohmann::json PerGroupAndMethod(const Residuals& r, M ResidualCurve::*member) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& g : r.groups) {
+    out[g] = nlohmann::json::object();
+    for (const auto& [m, res] : r.methods) out[g][m] = res.by_group.at(g).*member;
+  }
+  return out;
 }
 
 }  // namespace
 
-Artifact Residuals::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  const auto G = static_cast<Eigen::Index>(groups.size());
-  if (G > 0) a.PutStrings("groups", groups);
-  nlohmann::json overall = nlohmann::json::object();
-  nlohmann::json by_group = nlohmann::json::object();
-  nlohmann::json elbow = nlohmann::json::object();
-  nlohmann::json elbow_by_group = nlohmann::json::object();
-  nlohmann::json curves = nlohmann::json::object();
-  for (const auto& g : groups) {
-    by_group[g] = nlohmann::json::object();
-    elbow_by_group[g] = nlohmann::json::object();
+const char* const Residuals::kDescription =
+    "Residual variance R(d) = 1 - rho^2, d = 1..D, per method (svd, isomap, stisomap), over all "
+    "embedded points and per demonstrator group (skill label, G groups).";
+
+template <class Archive>
+void Residuals::Serialize(Archive& ar) {
+  ar.Meta("dmax", dmax, "largest dimension analysed");
+  // Read first: the methods listed are the ones whose datasets are read.
+  ar.Meta("methods", Convert(
+                         [this] {
+                           std::vector<std::string> names;
+                           for (const auto& [m, res] : methods) names.push_back(m);
+                           return nlohmann::json(names);
+                         },
+                         [this](const nlohmann::json& names) {
+                           for (const auto& m : names) methods[m.get<std::string>()];
+                         }),
+          "methods present");
+  ar.OptionalData("groups", groups, !groups.empty(), {"G"},
+                  "the skill labels, sorted; absent when no session has one");
+  MethodResidual absent;
+  for (const auto& [m, overall] : kMethods) {
+    const bool present = methods.count(m) > 0;
+    MethodResidual& res = present ? methods.at(m) : absent;
+    const std::string name = m;
+    // The groups' curves as the rows of a G x dmax matrix.
+    const auto by_group = [&](std::vector<double> ResidualCurve::*member) {
+      return ConvertData<Eigen::MatrixXd>(
+          [this, &res, member] {
+            Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(groups.size()), dmax);
+            for (std::size_t g = 0; g < groups.size(); ++g) {
+              const std::vector<double>& v = res.by_group.at(groups[g]).*member;
+              for (std::size_t d = 0; d < v.size() && d < static_cast<std::size_t>(dmax); ++d) {
+                rows(static_cast<Eigen::Index>(g), static_cast<Eigen::Index>(d)) = v[d];
+              }
+            }
+            return rows;
+          },
+          [this, &res, member](const Eigen::MatrixXd& rows) {
+            for (std::size_t g = 0; g < groups.size() && g < static_cast<std::size_t>(rows.rows()); ++g) {
+              const Eigen::VectorXd row = rows.row(static_cast<Eigen::Index>(g)).transpose();
+              res.by_group[groups[g]].*member = std::vector<double>(row.data(), row.data() + row.size());
+            }
+          });
+    };
+    ar.OptionalData(name + "/overall", res.overall.r, present, {"D"}, overall);
+    ar.OptionalData(name + "/overall_stderr", res.overall.standard_error, present, {"D"},
+                    "standard error of R(d) (0: every pair used)");
+    const bool grouped = present && !groups.empty();
+    ar.OptionalData(name + "/by_group", by_group(&ResidualCurve::r), grouped, {"G", "D"},
+                    "R(d) over the pairs within each group");
+    ar.OptionalData(name + "/by_group_stderr", by_group(&ResidualCurve::standard_error), grouped,
+                    {"G", "D"}, "standard errors of by_group");
   }
-  std::vector<std::string> names;
+  ar.Meta("groups", WriteOnly([this] { return groups; }), "skill labels (may be empty)");
+  // Summaries of the curves, for readers of the meta alone (the report).
+  ar.Meta("residual_variance", WriteOnly([this] { return PerMethod(*this, &ResidualCurve::r); }),
+          "method -> [R(1), ..., R(dmax)] over every point");
+  ar.Meta("residual_variance_by_group",
+          WriteOnly([this] { return PerGroupAndMethod(*this, &ResidualCurve::r); }),
+          "group -> method -> [R(1), ..., R(dmax)]");
+  ar.Meta("elbow", WriteOnly([this] { return PerMethod(*this, &ResidualCurve::elbow); }),
+          "method -> intrinsic dimension at the elbow (overall)");
+  ar.Meta("elbow_by_group", WriteOnly([this] { return PerGroupAndMethod(*this, &ResidualCurve::elbow); }),
+          "group -> method -> elbow");
+  ar.Meta("curves", Convert(
+                        [this] {
+                          nlohmann::json curves = nlohmann::json::object();
+                          for (const auto& [m, res] : methods) {
+                            nlohmann::json group_curves = nlohmann::json::object();
+                            for (const auto& g : groups) group_curves[g] = CurveJson(res.by_group.at(g));
+                            curves[m] = {{"overall", CurveJson(res.overall)}, {"groups", group_curves}};
+                          }
+                          return curves;
+                        },
+                        [this](const nlohmann::json& curves) {
+                          for (auto& [m, res] : methods) {
+                            const nlohmann::json c = curves.value(m, nlohmann::json::object());
+                            ReadCurveJson(c.value("overall", nlohmann::json::object()), res.overall);
+                            const nlohmann::json g = c.value("groups", nlohmann::json::object());
+                            for (auto& [group, curve] : res.by_group) {
+                              ReadCurveJson(g.value(group, nlohmann::json::object()), curve);
+                            }
+                          }
+                        }),
+          "method -> {overall, groups: {group -> ...}}, each {points, pairs, sampled, "
+          "standard_error}");
+  ar.Meta("info", info, "the elbow rule, the pair sampling and its seed");
+  ar.Meta("summary", summary, "one line on what the stage did");
+}
+
+SchemaSpec Residuals::Schema() { return DescribeFields<Residuals>(); }
+
+Artifact Residuals::ToArtifact() const {
   for (const auto& [m, res] : methods) {
-    names.push_back(m);
     if (static_cast<int>(res.overall.r.size()) != dmax) {
       throw std::logic_error("Residuals: method '" + m + "' curve length differs from dmax");
     }
-    a.PutVector(m + "/overall", ToVector(res.overall.r));
-    a.PutVector(m + "/overall_stderr", ToVector(res.overall.standard_error));
-    overall[m] = res.overall.r;
-    elbow[m] = res.overall.elbow;
-    nlohmann::json group_curves = nlohmann::json::object();
-    if (G > 0) {
-      Eigen::MatrixXd r(G, dmax), se(G, dmax);
-      for (Eigen::Index g = 0; g < G; ++g) {
-        const ResidualCurve& c = res.by_group.at(groups[g]);
-        r.row(g) = ToVector(c.r).transpose();
-        se.row(g) = ToVector(c.standard_error).transpose();
-        by_group[groups[g]][m] = c.r;
-        elbow_by_group[groups[g]][m] = c.elbow;
-        group_curves[groups[g]] = CurveJson(c);
-      }
-      a.PutMatrix(m + "/by_group", r);
-      a.PutMatrix(m + "/by_group_stderr", se);
-    }
-    curves[m] = {{"overall", CurveJson(res.overall)}, {"groups", group_curves}};
   }
-  a.meta()["dmax"] = dmax;
-  a.meta()["methods"] = names;
-  a.meta()["groups"] = groups;
-  a.meta()["residual_variance"] = overall;
-  a.meta()["residual_variance_by_group"] = by_group;
-  a.meta()["elbow"] = elbow;
-  a.meta()["elbow_by_group"] = elbow_by_group;
-  a.meta()["curves"] = curves;
-  a.meta()["info"] = info;
-  a.meta()["summary"] = summary;
-  return a;
+  return WriteFields(*this);
 }
 
 Residuals Residuals::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'residual'");
-  }
-  Residuals result;
-  result.dmax = a.meta().at("dmax").get<int>();
-  result.summary = a.meta().value("summary", "");
-  result.info = a.meta().value("info", nlohmann::json::object());
-  if (a.Has("groups")) result.groups = a.GetStrings("groups");
+  Residuals result = ReadFields<Residuals>(a);
   const nlohmann::json& curves = a.meta().at("curves");
-  for (const auto& method : a.meta().at("methods")) {
-    const std::string m = method.get<std::string>();
+  for (const auto& [m, res] : result.methods) {
     if (!curves.contains(m)) throw InputError(a.source(), "residual '" + m + "' has no curve info");
-    MethodResidual res;
-    res.overall = CurveFrom(a.GetDoubles(m + "/overall"), curves[m]["overall"]);
+    a.Get(m + "/overall");
     if (!result.groups.empty()) {
-      const Eigen::MatrixXd r = a.GetMatrix(m + "/by_group");
-      if (r.rows() != static_cast<Eigen::Index>(result.groups.size()) || r.cols() != result.dmax) {
+      const Array& r = a.Get(m + "/by_group");
+      if (r.shape[0] != static_cast<std::int64_t>(result.groups.size()) || r.shape[1] != result.dmax) {
         throw InputError(a.source(), "residual '" + m + "/by_group' has the wrong shape");
-      }
-      for (std::size_t g = 0; g < result.groups.size(); ++g) {
-        std::vector<double> row(r.cols());
-        for (Eigen::Index d = 0; d < r.cols(); ++d) row[d] = r(g, d);
-        res.by_group[result.groups[g]] =
-            CurveFrom(row, curves[m]["groups"].value(result.groups[g], nlohmann::json::object()));
       }
     }
     if (static_cast<int>(res.overall.r.size()) != result.dmax) {
       throw InputError(a.source(), "residual '" + m + "/overall' does not have dmax values");
     }
-    result.methods[m] = std::move(res);
   }
   return result;
 }

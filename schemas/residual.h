@@ -33,6 +33,8 @@ struct MethodResidual {
 // The `residual` artifact: "svd", "isomap", "stisomap".
 struct Residuals {
   static constexpr const char* kType = "residual";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   int dmax = 0;
   std::vector<std::string> groups;  // skill labels, sorted
@@ -43,6 +45,10 @@ struct Residuals {
 
   Artifact ToArtifact() const;
   static Residuals FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

@@ -32,12 +32,14 @@ struct PlanningGrid {
   // The cell containing `p`, or -1 when `p` is outside the grid.
   int CellOf(const Eigen::Vector2d& p) const;
   Eigen::Vector2d upper() const { return origin + cell * Eigen::Vector2d(nx, ny); }
-};
 
-// A grid as artifact content: dataset `grid/origin` and meta `grid`
-// ({cell, nx, ny}). The reader throws InputError for a grid without cells.
-void WritePlanningGrid(Artifact& artifact, const PlanningGrid& grid);
-PlanningGrid ReadPlanningGrid(const Artifact& artifact);
+  // A grid as artifact content: dataset `grid/origin` and meta `grid`
+  // ({cell, nx, ny}), in the field lists of safeset and regions.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  // Throws InputError naming `artifact` for a grid without cells.
+  void CheckCells(const Artifact& artifact) const;
+};
 
 // The embedded demonstrations as polylines in the planning space: points
 // [offsets[s], offsets[s+1]) belong to demonstration s, in time order.
@@ -57,6 +59,8 @@ struct PlanningDemos {
 // known-free workspace and inside its joint limits).
 struct SafeSet {
   static constexpr const char* kType = "safeset";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   std::string embedding;  // the planning space: "svd", "isomap" or "stisomap"
   std::string model;      // "ball" or "robot": the model actually used
@@ -84,6 +88,10 @@ struct SafeSet {
 
   Artifact ToArtifact() const;
   static SafeSet FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan

@@ -7,13 +7,21 @@
 #include <regex>
 #include <stdexcept>
 
+#include "schemas/archive.h"
 #include "schemas/artifact.h"
+#include "schemas/assessment.h"
+#include "schemas/embedding.h"
 #include "schemas/error.h"
+#include "schemas/graph.h"
+#include "schemas/liftmap.h"
+#include "schemas/plans.h"
+#include "schemas/regions.h"
+#include "schemas/report.h"
+#include "schemas/residual.h"
+#include "schemas/safeset.h"
+#include "schemas/trajectories.h"
 
 namespace demoplan {
-
-// Defined in the generated schemas_embedded.cc.
-std::vector<std::pair<std::string, std::string>> EmbeddedSchemaFiles();
 
 namespace {
 
@@ -22,15 +30,7 @@ using Registry = std::map<std::string, std::map<int, nlohmann::json>>;
 const Registry& Schemas() {
   static const Registry registry = [] {
     Registry r;
-    for (const auto& [file, text] : EmbeddedSchemaFiles()) {
-      nlohmann::json schema;
-      try {
-        schema = nlohmann::json::parse(text);
-      } catch (const nlohmann::json::exception& e) {
-        throw std::logic_error("schemas/defs/" + file + " is not valid JSON: " + e.what());
-      }
-      r[schema.at("type").get<std::string>()][schema.at("version").get<int>()] = schema;
-    }
+    for (const SchemaSpec& spec : ArtifactSchemas()) r[spec.type][spec.version] = SchemaJson(spec);
     return r;
   }();
   return registry;
@@ -49,6 +49,12 @@ std::string ShapeText(const std::vector<std::int64_t>& shape) {
 }
 
 }  // namespace
+
+std::vector<SchemaSpec> ArtifactSchemas() {
+  return {Trajectories::Schema(), Graphs::Schema(),  Embeddings::Schema(), Residuals::Schema(),
+          LiftMapData::Schema(),  Plans::Schema(),   SafeSet::Schema(),    Regions::Schema(),
+          Assessment::Schema(),   Report::Schema()};
+}
 
 const nlohmann::json* FindSchema(const std::string& type, int version) {
   const auto& r = Schemas();

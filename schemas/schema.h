@@ -9,10 +9,16 @@
 namespace demoplan {
 
 class Artifact;
+struct SchemaSpec;
 
-// The artifact schemas of schemas/defs/<type>.v<version>.json, compiled into
-// the program. Each describes the datasets (name, dtype, shape, whether
-// optional) and the meta keys an artifact of that type and version holds.
+// Every artifact type's current schema, from its field list (schemas/archive.h).
+std::vector<SchemaSpec> ArtifactSchemas();
+
+// The artifact schemas, as declared by each type's field list (its
+// Serialize; schemas/defs/<type>.v<version>.json is the same text, kept equal
+// by schema_defs_test). Each describes the datasets (name, dtype, shape,
+// whether optional) and the meta keys an artifact of that type and version
+// holds.
 const nlohmann::json* FindSchema(const std::string& type, int version);
 std::vector<int> SupportedVersions(const std::string& type);
 std::vector<std::string> SchemaTypes();

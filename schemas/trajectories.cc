@@ -1,9 +1,10 @@
 #include "schemas/trajectories.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
-#include "schemas/error.h"
-#include "schemas/schema.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 
@@ -36,103 +37,62 @@ Eigen::MatrixXd Trajectories::Stacked() const {
   return all;
 }
 
-Artifact Trajectories::ToArtifact() const {
-  Artifact a(kType, CurrentSchemaVersion(kType));
-  const int n = TotalSamples();
-  Eigen::VectorXd time(n);
-  int row = 0;
-  std::vector<std::string> ids, files, demonstrators, skills, tasks, notes;
-  std::vector<double> ratings;
-  bool rated = false;
-  for (const auto& s : sessions) {
-    ratings.push_back(s.rating);
-    rated = rated || std::isfinite(s.rating);
-    time.segment(row, s.time_s.size()) = s.time_s;
-    row += static_cast<int>(s.time_s.size());
-    ids.push_back(s.id);
-    files.push_back(s.file);
-    demonstrators.push_back(s.demonstrator);
-    skills.push_back(s.skill);
-    tasks.push_back(s.task);
-    notes.push_back(s.notes);
-  }
-  a.PutVector("time", time);
-  a.PutMatrix("q", Stacked());
-  const auto offsets = SessionOffsets();
-  a.PutInts("session_offsets", std::vector<std::int64_t>(offsets.begin(), offsets.end()));
-  a.PutStrings("session_id", ids);
-  a.PutStrings("session_file", files);
-  a.PutStrings("session_demonstrator", demonstrators);
-  a.PutStrings("session_skill", skills);
-  a.PutStrings("session_task", tasks);
-  a.PutStrings("session_notes", notes);
+const char* const Trajectories::kDescription =
+    "Every session of a dataset, stacked in session order, in one channel order. N samples, S "
+    "sessions, C channels.";
+
+template <class Archive>
+void Trajectories::Serialize(Archive& ar) {
+  ar.Data("time", Concatenated(sessions, &Session::time_s, "session_offsets"), {"N"},
+          "seconds since the session's first logged sample");
+  ar.Data("q", Concatenated(sessions, &Session::q, "session_offsets", channels()), {"N", "C"},
+          "channel values (e.g. joint angles, rad)");
+  ar.Data("session_offsets", OffsetsOf(sessions, &Session::q), {"S+1"},
+          "session s holds rows offsets[s] .. offsets[s+1]-1");
+  ar.Data("session_id", ColumnOf(sessions, &Session::id), {"S"}, "session identifier");
+  ar.Data("session_file", ColumnOf(sessions, &Session::file), {"S"},
+          "log file, relative to the dataset");
+  ar.Data("session_demonstrator", ColumnOf(sessions, &Session::demonstrator), {"S"},
+          "demonstrator id");
+  ar.Data("session_skill", ColumnOf(sessions, &Session::skill), {"S"},
+          "skill label, empty when unknown");
+  ar.Data("session_task", ColumnOf(sessions, &Session::task), {"S"}, "task name");
+  ar.Data("session_notes", ColumnOf(sessions, &Session::notes), {"S"}, "free-text notes");
   // Written only when some session is rated, so that unrated datasets keep
   // their content hash.
-  if (rated) a.PutDoubles("session_rating", ratings);
-  a.PutStrings("channel_names", channel_names);
-  a.PutStrings("channel_units", channel_units);
+  const bool rated = std::any_of(sessions.begin(), sessions.end(),
+                                 [](const Session& s) { return std::isfinite(s.rating); });
+  ar.OptionalData("session_rating", ColumnOf(sessions, &Session::rating), rated, {"S"},
+                  "the manifest's numeric rating of each session (NaN: unrated); absent when no "
+                  "session is rated");
+  ar.Data("channel_names", channel_names, {"C"}, "channel names");
+  ar.Data("channel_units", channel_units, {"C"}, "channel units");
   const auto or_nan = [this](const Eigen::VectorXd& v) {
-    return v.size() == channels() ? v
-                                  : Eigen::VectorXd::Constant(
-                                        channels(), std::numeric_limits<double>::quiet_NaN());
+    return [this, &v]() -> Eigen::VectorXd {
+      return v.size() == channels() ? v
+                                    : Eigen::VectorXd::Constant(
+                                          channels(), std::numeric_limits<double>::quiet_NaN());
+    };
   };
-  a.PutVector("channel_lower", or_nan(lower));
-  a.PutVector("channel_upper", or_nan(upper));
-  a.PutVector("channel_velocity_limit", or_nan(velocity_limit));
-  a.meta()["dataset_name"] = dataset_name;
-  a.meta()["robot_urdf"] = robot_urdf;
-  a.meta()["summary"] = summary;
-  a.meta()["processing"] = processing;
-  if (!skill_levels.empty()) a.meta()["skill_levels"] = skill_levels;
-  return a;
+  ar.Data("channel_lower", WriteAs(lower, or_nan(lower)), {"C"},
+          "lower limit per channel (NaN: none)");
+  ar.Data("channel_upper", WriteAs(upper, or_nan(upper)), {"C"},
+          "upper limit per channel (NaN: none)");
+  ar.Data("channel_velocity_limit", WriteAs(velocity_limit, or_nan(velocity_limit)), {"C"},
+          "velocity limit per channel (NaN: none)");
+  ar.Meta("dataset_name", dataset_name, "the manifest's name");
+  ar.Meta("robot_urdf", robot_urdf, "absolute path of the robot model, empty when none");
+  ar.Meta("summary", summary, "one line on what the producing stage did");
+  ar.Meta("processing", processing,
+          "the producing stage's counts (samples kept, dropped and why)");
+  ar.OptionalMeta("skill_levels", skill_levels,
+                  "optional: the manifest's skill_levels, lowest first", !skill_levels.empty());
 }
 
-Trajectories Trajectories::FromArtifact(const Artifact& a) {
-  if (a.type() != kType) {
-    throw InputError(a.source(), "is a '" + a.type() + "' artifact, expected 'trajectories'");
-  }
-  Trajectories t;
-  t.dataset_name = a.meta().value("dataset_name", "");
-  t.robot_urdf = a.meta().value("robot_urdf", "");
-  t.summary = a.meta().value("summary", "");
-  t.processing = a.meta().value("processing", nlohmann::json::object());
-  t.skill_levels = a.meta().value("skill_levels", std::vector<std::string>{});
-  t.channel_names = a.GetStrings("channel_names");
-  t.channel_units = a.GetStrings("channel_units");
-  t.lower = a.GetVector("channel_lower");
-  t.upper = a.GetVector("channel_upper");
-  t.velocity_limit = a.GetVector("channel_velocity_limit");
-  const Eigen::VectorXd time = a.GetVector("time");
-  const Eigen::MatrixXd q = a.GetMatrix("q");
-  const auto offsets = a.GetInts("session_offsets");
-  const auto ids = a.GetStrings("session_id");
-  const auto files = a.GetStrings("session_file");
-  const auto demonstrators = a.GetStrings("session_demonstrator");
-  const auto skills = a.GetStrings("session_skill");
-  const auto tasks = a.GetStrings("session_task");
-  const auto notes = a.GetStrings("session_notes");
-  const auto ratings = a.Has("session_rating") ? a.GetDoubles("session_rating") : std::vector<double>{};
-  if (offsets.empty() || offsets.front() != 0 || offsets.back() != q.rows()) {
-    throw InputError(a.source(), "session_offsets do not cover the samples");
-  }
-  for (std::size_t s = 0; s + 1 < offsets.size(); ++s) {
-    if (offsets[s + 1] < offsets[s]) {
-      throw InputError(a.source(), "session_offsets are not increasing");
-    }
-    Session session;
-    session.id = ids[s];
-    session.file = files[s];
-    session.demonstrator = demonstrators[s];
-    session.skill = skills[s];
-    session.task = tasks[s];
-    session.notes = notes[s];
-    if (!ratings.empty()) session.rating = ratings[s];
-    const auto begin = offsets[s], count = offsets[s + 1] - offsets[s];
-    session.time_s = time.segment(begin, count);
-    session.q = q.middleRows(begin, count);
-    t.sessions.push_back(std::move(session));
-  }
-  return t;
-}
+SchemaSpec Trajectories::Schema() { return DescribeFields<Trajectories>(); }
+
+Artifact Trajectories::ToArtifact() const { return WriteFields(*this); }
+
+Trajectories Trajectories::FromArtifact(const Artifact& a) { return ReadFields<Trajectories>(a); }
 
 }  // namespace demoplan

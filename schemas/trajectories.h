@@ -29,6 +29,8 @@ struct Session {
 // channel order. Written by ingest, rewritten by denoise.
 struct Trajectories {
   static constexpr const char* kType = "trajectories";
+  static constexpr int kVersion = 1;
+  static const char* const kDescription;
 
   std::string dataset_name;
   std::vector<std::string> channel_names;
@@ -54,6 +56,10 @@ struct Trajectories {
 
   Artifact ToArtifact() const;
   static Trajectories FromArtifact(const Artifact& artifact);
+  // The field list (schemas/archive.h) and the schema it declares.
+  template <class Archive>
+  void Serialize(Archive& ar);
+  static SchemaSpec Schema();
 };
 
 }  // namespace demoplan
