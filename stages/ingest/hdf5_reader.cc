@@ -15,14 +15,10 @@
 #include "schemas/file_io.h"
 #include "schemas/format.h"
 #include "schemas/hdf5_file.h"
+#include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 
 namespace demoplan {
-
-// robomimic's name first; then the names other converters use.
-const std::vector<std::string> kHdf5AutoKeys = {"robot0_joint_pos", "joint_pos",
-                                                "joint_positions", "qpos", "joint_states"};
-const std::vector<std::string> kRobomimicLevels = {"worse", "okay", "better"};
 
 namespace {
 
@@ -273,58 +269,17 @@ std::vector<int> DemosOf(hid_t file, const std::string& path) {
   return demos;
 }
 
-}  // namespace
-
-std::vector<int> Hdf5Demos(const std::string& path) {
-  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
-  H5Handle file(OpenSessionFile(path), H5Fclose);
-  return DemosOf(file.get(), path);
-}
-
-std::string Hdf5ObsKey(const std::string& path, int demo, const IngestOptions& options) {
-  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
-  H5Handle file(OpenSessionFile(path), H5Fclose);
-  return ResolveObsKey(file.get(), path, demo, options);
-}
-
-int Hdf5Columns(const std::string& path, int demo, const IngestOptions& options) {
-  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
-  H5Handle file(OpenSessionFile(path), H5Fclose);
-  const std::string name =
-      "data/demo_" + std::to_string(demo) + "/obs/" + ResolveObsKey(file.get(), path, demo, options);
-  H5Handle dataset(H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!dataset.ok()) throw InputError(path + ":" + name, "cannot open dataset " + name);
-  hsize_t dims[2];
-  NumericShape(dataset.get(), name, path + ":" + name, options, dims);
-  return static_cast<int>(dims[1]);
-}
-
-SessionLog ReadHdf5Session(const std::string& path, int demo, const IngestOptions& options) {
-  return ReadHdf5Sessions(path, {demo}, options).front();
-}
-
-std::vector<SessionLog> ReadHdf5Sessions(const std::string& path, const std::vector<int>& demos,
-                                         const IngestOptions& options) {
-  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
-  H5Handle file(OpenSessionFile(path), H5Fclose);
-  std::vector<SessionLog> logs;
-  for (int demo : demos) logs.push_back(ReadDemo(file.get(), path, demo, options));
-  return logs;
-}
-
-std::map<int, Hdf5Operator> Hdf5Operators(const std::string& path) {
-  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
-  H5Handle file(OpenSessionFile(path), H5Fclose);
+std::map<int, Hdf5Operator> OperatorsOf(hid_t file, const std::string& path,
+                                        const std::vector<int>& demos) {
   std::map<int, Hdf5Operator> operators;
-  if (!LinkExists(file.get(), "mask")) return operators;
-  const std::vector<int> demos = DemosOf(file.get(), path);
-  H5Handle mask(H5Gopen2(file.get(), "mask", H5P_DEFAULT), H5Gclose);
+  if (!LinkExists(file, "mask")) return operators;
+  H5Handle mask(H5Gopen2(file, "mask", H5P_DEFAULT), H5Gclose);
   if (!mask.ok()) throw InputError(path + ":mask", "is not a group of demo lists");
   for (const auto& name : GroupMembers(mask.get())) {
     const std::size_t at = name.find("_operator_");
     if (at == std::string::npos || at == 0) continue;  // train, valid, better, 20_percent, ...
     const std::string where = path + ":mask/" + name;
-    for (const std::string& entry : ReadStrings(file.get(), "mask/" + name, where, demos.size())) {
+    for (const std::string& entry : ReadStrings(file, "mask/" + name, where, demos.size())) {
       const int demo = DemoIndex(entry);
       if (demo < 0 || !std::binary_search(demos.begin(), demos.end(), demo)) {
         throw InputError(where, "lists '" + Excerpt(entry) + "', which is no demo of data/");
@@ -337,6 +292,32 @@ std::map<int, Hdf5Operator> Hdf5Operators(const std::string& path) {
     }
   }
   return operators;
+}
+
+int ColumnsOf(hid_t file, const std::string& path, int demo, const IngestOptions& options) {
+  const std::string name =
+      "data/demo_" + std::to_string(demo) + "/obs/" + ResolveObsKey(file, path, demo, options);
+  H5Handle dataset(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!dataset.ok()) throw InputError(path + ":" + name, "cannot open dataset " + name);
+  hsize_t dims[2];
+  NumericShape(dataset.get(), name, path + ":" + name, options, dims);
+  return static_cast<int>(dims[1]);
+}
+
+}  // namespace
+
+Hdf5Contents ReadHdf5InProcess(const std::string& path, const Hdf5Request& request,
+                               const IngestOptions& options) {
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
+  H5Handle file(OpenSessionFile(path), H5Fclose);
+  Hdf5Contents out;
+  out.demos = DemosOf(file.get(), path);
+  if (request.operators) out.operators = OperatorsOf(file.get(), path, out.demos);
+  if (request.columns) out.columns = ColumnsOf(file.get(), path, out.demos.front(), options);
+  for (int demo : request.all_logs ? out.demos : request.logs) {
+    out.logs.push_back(ReadDemo(file.get(), path, demo, options));
+  }
+  return out;
 }
 
 }  // namespace demoplan

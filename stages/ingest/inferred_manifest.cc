@@ -14,6 +14,7 @@
 #include "schemas/error.h"
 #include "schemas/file_io.h"
 #include "stages/ingest/ingest.h"
+#include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/input_file.h"
 #include "stages/ingest/manifest.h"
 
@@ -68,7 +69,9 @@ std::vector<std::string> Channels(const std::string& path, const IngestOptions& 
     case ingest::LogFormat::kBag: return BagJointNames(path, "/joint_states", options);
     case ingest::LogFormat::kHdf5: {
       // HDF5 observations are unnamed: q1 .. qN.
-      const int columns = Hdf5Columns(path, Hdf5Demos(path).front(), options);
+      Hdf5Request request;
+      request.columns = true;
+      const int columns = ReadHdf5Isolated(path, request, options).columns;
       std::vector<std::string> names;
       for (int k = 1; k <= columns; ++k) names.push_back("q" + std::to_string(k));
       return names;
@@ -125,8 +128,11 @@ std::string InferredManifestYaml(const std::string& dataset, const IngestOptions
       sessions.push_back(s);
       continue;
     }
-    const std::map<int, Hdf5Operator> operators = Hdf5Operators(path);
-    for (int demo : Hdf5Demos(path)) {
+    Hdf5Request request;
+    request.operators = true;
+    const Hdf5Contents contents = ReadHdf5Isolated(path, request, options);
+    const std::map<int, Hdf5Operator>& operators = contents.operators;
+    for (int demo : contents.demos) {
       YAML::Node s;
       s["file"] = file;
       s["demo"] = demo;

@@ -14,6 +14,7 @@
 #include "schemas/error.h"
 #include "schemas/file_io.h"
 #include "schemas/format.h"
+#include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/input_file.h"
 #include "stages/ingest/manifest.h"
 #include "stages/robot/robot_model.h"
@@ -54,12 +55,26 @@ std::string ChannelPlace(const ReadSession& s, int c) {
 
 // The sessions of one manifest entry: a CSV file or a bag is one, an HDF5
 // file one per demo.
-// A CSV session read ahead of its turn (side by side with others), or the
-// error reading it gave, raised when its turn comes.
+// A CSV session or HDF5 file read ahead of its turn (side by side with
+// others), or the error reading it gave, raised when its turn comes.
 struct ReadAhead {
   std::optional<SessionLog> log;
+  std::optional<Hdf5Contents> hdf5;
   std::exception_ptr error;
 };
+
+// What ingest reads of an HDF5 entry: its demo, or every demo, and the
+// operator masks.
+Hdf5Request Hdf5RequestOf(const Manifest::Entry& entry) {
+  Hdf5Request request;
+  request.operators = true;
+  if (entry.demo >= 0) {
+    request.logs = {entry.demo};
+  } else {
+    request.all_logs = true;
+  }
+  return request;
+}
 
 std::vector<ReadSession> ReadEntry(const Manifest& manifest, const Manifest::Entry& entry,
                                    const std::string& path,
@@ -70,11 +85,15 @@ std::vector<ReadSession> ReadEntry(const Manifest& manifest, const Manifest::Ent
   std::vector<ReadSession> out;
   const ingest::LogFormat format = ingest::FormatOf(path);
   if (format == ingest::LogFormat::kHdf5) {
-    const std::vector<int> demos = entry.demo >= 0 ? std::vector<int>{entry.demo} : Hdf5Demos(path);
+    if (ahead != nullptr && ahead->error) std::rethrow_exception(ahead->error);
+    Hdf5Contents contents = ahead != nullptr && ahead->hdf5
+                                ? std::move(*ahead->hdf5)
+                                : ReadHdf5Isolated(path, Hdf5RequestOf(entry), options);
+    const std::vector<int> demos = entry.demo >= 0 ? std::vector<int>{entry.demo} : contents.demos;
     // robomimic's mask/<level>_operator_<k>: who gave each demo, and how
     // skilled the dataset's authors rated them.
-    const std::map<int, Hdf5Operator> operators = Hdf5Operators(path);
-    std::vector<SessionLog> logs = ReadHdf5Sessions(path, demos, options);
+    const std::map<int, Hdf5Operator>& operators = contents.operators;
+    std::vector<SessionLog>& logs = contents.logs;
     for (std::size_t i = 0; i < demos.size(); ++i) {
       ReadSession s;
       s.format = format;
@@ -192,6 +211,10 @@ const ParamTable<IngestOptions>& IngestParams() {
                   "ingest.hdf5_rate_hz")
           .Double("hdf5_rate_hz", &IngestOptions::hdf5_rate_hz, 1e-3, 1e6,
                   "HDF5 sessions without time stamps: the logging rate (Hz)")
+          .Double("hdf5_read_s", &IngestOptions::hdf5_read_s, 0.05, 1e6,
+                  "HDF5 sessions: how long reading one file may take (s, per 100 MB of it)")
+          .Int("hdf5_read_mb", &IngestOptions::hdf5_read_mb, 64, 1 << 20,
+               "HDF5 sessions: the memory the reading of one file may use (MB)")
           .String("demonstrator_pattern", &IngestOptions::demonstrator_pattern,
                   "datasets without dataset.yaml: a regular expression whose first group (or "
                   "match) in a file name is the demonstrator; empty: one per file")
@@ -273,8 +296,9 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
   std::set<std::string> hdf5_keys;  // file and key, reported once
   std::size_t done = 0;
   long samples = 0;
-  // CSV sessions are parsed on every core, a batch ahead of the loop below,
-  // which takes them (and their errors) in manifest order as before.
+  // CSV sessions and HDF5 files are read on every core (an HDF5 file in a
+  // child process of its own), a batch ahead of the loop below, which takes
+  // them (and their errors) in manifest order as before.
   const std::size_t batch = 64;
   std::vector<ReadAhead> ahead(manifest.sessions.size());
   const auto read_ahead = [&](std::size_t begin) {
@@ -283,7 +307,11 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
       const auto& entry = manifest.sessions[i];
       try {
         const std::string path = SessionPath(folder, entry.file, Place(manifest.path, entry.line));
-        if (ingest::FormatOf(path) == ingest::LogFormat::kCsv) ahead[i].log = ReadCsvSession(path, options);
+        const ingest::LogFormat format = ingest::FormatOf(path);
+        if (format == ingest::LogFormat::kCsv) ahead[i].log = ReadCsvSession(path, options);
+        if (format == ingest::LogFormat::kHdf5) {
+          ahead[i].hdf5 = ReadHdf5Isolated(path, Hdf5RequestOf(entry), options);
+        }
       } catch (...) {
         ahead[i].error = std::current_exception();
       }

@@ -24,6 +24,11 @@ struct IngestOptions {
   // are uniform at hdf5_rate_hz.
   std::string hdf5_time_key = "";
   double hdf5_rate_hz = 20.0;
+  // A session HDF5 file is read in a child process (hdf5_isolation.h): its
+  // wall-clock limit (s, per 100 MB of file, at least once) and its memory
+  // (MB of address space). Exceeding one is an input error.
+  double hdf5_read_s = 30.0;
+  int hdf5_read_mb = 4096;
   // Datasets without dataset.yaml: a regular expression whose first group
   // (or whole match) in a session file's name is its demonstrator; "": one
   // demonstrator per file.

@@ -46,22 +46,12 @@ std::vector<std::string> CsvChannels(const std::string& path, const IngestOption
 
 // --- HDF5 (robot-learning layout, data/demo_<i>/obs/<key>) -----------------
 
-// The demo indices an HDF5 session file holds (data/demo_<i>), ascending.
-std::vector<int> Hdf5Demos(const std::string& path);
-
-// The observation key ingest reads in one demo: ingest.hdf5_key, or for
-// "auto" the first of kHdf5AutoKeys that data/demo_<demo>/obs holds.
-std::string Hdf5ObsKey(const std::string& path, int demo, const IngestOptions& options);
+// HDF5 session files are read in a child process: ReadHdf5Isolated in
+// hdf5_isolation.h lists a file's demos and reads them. A demo's log is
+// data/demo_<i>/obs/<key>, the key ingest.hdf5_key or, for "auto", the first
+// of kHdf5AutoKeys present; HDF5 observations carry no channel names, so a
+// log's `channels` is left empty.
 extern const std::vector<std::string> kHdf5AutoKeys;
-
-// Reads one demonstration (data/demo_<demo>/obs/<key>). HDF5 observations
-// carry no channel names: `channels` is left empty.
-SessionLog ReadHdf5Session(const std::string& path, int demo, const IngestOptions& options);
-// Several demonstrations of one file, opening it once.
-std::vector<SessionLog> ReadHdf5Sessions(const std::string& path, const std::vector<int>& demos,
-                                         const IngestOptions& options);
-// The number of columns of a demo's observation, read from its shape.
-int Hdf5Columns(const std::string& path, int demo, const IngestOptions& options);
 
 // robomimic's operator masks: mask/<level>_operator_<k> lists the demos
 // ("demo_3") one operator gave. Per demo index, the operator
@@ -70,7 +60,6 @@ int Hdf5Columns(const std::string& path, int demo, const IngestOptions& options)
 struct Hdf5Operator {
   std::string name, level;
 };
-std::map<int, Hdf5Operator> Hdf5Operators(const std::string& path);
 // robomimic's levels, lowest first.
 extern const std::vector<std::string> kRobomimicLevels;
 
