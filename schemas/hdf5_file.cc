@@ -136,8 +136,10 @@ void CheckStoredSize(hid_t dataset, const std::string& where) {
     // it, before it decompresses: a corrupt index can ask for gigabytes. A
     // compressed chunk is never much larger than its data (deflate adds at
     // most a few bytes per 16 kB).
+    // The dataset's own space, not H5S_ALL: libhdf5 1.10 refuses H5S_ALL
+    // here, and every chunked dataset would read as corrupt.
     hsize_t chunks = 0;
-    if (H5Dget_num_chunks(dataset, H5S_ALL, &chunks) < 0) {
+    if (H5Dget_num_chunks(dataset, space.get(), &chunks) < 0) {
       throw InputError(where, "unreadable chunk index (corrupt file)");
     }
     const unsigned long long largest = chunk_bytes + chunk_bytes / 8 + 4096;
@@ -146,7 +148,7 @@ void CheckStoredSize(hid_t dataset, const std::string& where) {
       unsigned filter_mask = 0;
       haddr_t address = 0;
       hsize_t size = 0;
-      if (H5Dget_chunk_info(dataset, H5S_ALL, i, offset, &filter_mask, &address, &size) < 0 ||
+      if (H5Dget_chunk_info(dataset, space.get(), i, offset, &filter_mask, &address, &size) < 0 ||
           size > largest) {
         throw InputError(where, "has a chunk whose stored size is larger than its data can be "
                                 "(corrupt file)");

@@ -42,3 +42,5 @@ demoplan_test(ingest hdf5_reader_test SOURCES hdf5_reader_test.cc
   LINK demoplan::ingest demoplan::schemas)
 demoplan_test(ingest inferred_manifest_test SOURCES inferred_manifest_test.cc
   LINK demoplan::ingest demoplan::schemas)
+demoplan_test(ingest hdf5_isolation_test SOURCES hdf5_isolation_test.cc
+  LINK demoplan::ingest demoplan::ingest_hdf5 demoplan::schemas)

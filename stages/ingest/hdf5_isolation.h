@@ -63,7 +63,8 @@ Hdf5Contents ReadHdf5InProcess(const std::string& path, const Hdf5Request& reque
 
 // The child's executable: $DEMOPLAN_READ_HDF5 when set, else
 // demoplan-read-hdf5 next to the running executable, else the one the build
-// tree holds. Throws std::runtime_error when none exists.
+// tree holds. Throws InputError (exit 2) when none exists: reading in this
+// process instead would defeat the isolation.
 std::string Hdf5ReaderExecutable();
 
 // --- the stream and the command line, shared by both sides ------------------

@@ -202,25 +202,25 @@ bool IsExecutable(const fs::path& p) {
 }  // namespace
 
 std::string Hdf5ReaderExecutable() {
+  // A reader that is missing is an installation's fault, reported as the
+  // user's to fix (exit 2), never replaced by reading in this process.
+  const std::string how = std::string(" (demoplan reads HDF5 session files with ") + kReaderName +
+                          "; install it next to demoplan, or name it in DEMOPLAN_READ_HDF5)";
   if (const char* override_path = std::getenv("DEMOPLAN_READ_HDF5");
       override_path != nullptr && *override_path != '\0') {
     if (!IsExecutable(override_path)) {
-      throw std::runtime_error(std::string("DEMOPLAN_READ_HDF5 = ") + override_path +
-                               " is not an executable file");
+      throw InputError(std::string("DEMOPLAN_READ_HDF5 = ") + override_path,
+                       "not an executable file" + how);
     }
     return override_path;
   }
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && IsExecutable(self.parent_path() / kReaderName)) {
-    return (self.parent_path() / kReaderName).string();
-  }
+  const fs::path beside = ec ? fs::path(kReaderName) : self.parent_path() / kReaderName;
+  if (!ec && IsExecutable(beside)) return beside.string();
   const std::string built = DEMOPLAN_READ_HDF5_BUILT;
   if (!built.empty() && IsExecutable(built)) return built;
-  throw std::runtime_error(std::string("cannot find ") + kReaderName +
-                           ", which reads HDF5 session files: it belongs next to " +
-                           (ec ? std::string("demoplan") : self.string()) +
-                           " (or set DEMOPLAN_READ_HDF5)");
+  throw InputError(beside.string(), "not found" + how);
 }
 
 Hdf5Contents ReadHdf5Isolated(const std::string& path, const Hdf5Request& request,
