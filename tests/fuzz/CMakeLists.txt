@@ -21,6 +21,15 @@ if(DEMOPLAN_FUZZ_ONLY)
   return()
 endif()
 
+# The inputs that crash or hang libhdf5 itself, run through `demoplan run`
+# in every build (no clang needed).
+demoplan_test(fuzz hdf5_findings_test SOURCES hdf5_findings_test.cc)
+if(DEMOPLAN_BUILD_TESTS)
+  target_include_directories(fuzz_hdf5_findings_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(fuzz_hdf5_findings_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")
+  add_dependencies(fuzz_hdf5_findings_test demoplan)
+endif()
+
 find_program(DEMOPLAN_CLANGXX NAMES clang++-14 clang++)
 find_program(DEMOPLAN_CLANG NAMES clang-14 clang)
 if(NOT DEMOPLAN_CLANGXX OR NOT DEMOPLAN_CLANG)

@@ -18,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_samples = 100000;
   // Well inside libFuzzer's -timeout (run_fuzzer.sh): a slow walk is the
   // child's timeout, an input error.
-  options.hdf5_read_s = 3;
+  options.hdf5_read_s = 1;
   Hdf5Request request;
   request.operators = true;
   request.all_logs = true;
