@@ -131,6 +131,14 @@ class Hdf5Isolation : public ::testing::Test {
     ::chmod(path.c_str(), 0755);
     ::setenv("DEMOPLAN_READ_HDF5", path.c_str(), 1);
   }
+  // The fake reader that wrote its pid to `pid_file` is no longer running.
+  static void ExpectGone(const std::string& pid_file) {
+    std::ifstream in(pid_file);
+    pid_t pid = 0;
+    in >> pid;
+    ASSERT_GT(pid, 0);
+    EXPECT_NE(::kill(pid, 0), 0) << "the child is still running";
+  }
   // Any small HDF5 file the fake readers are given.
   std::string SomeFile() {
     return WriteFile({1, 2, 20, 3, false, "none", "contiguous", "qpos"}, "some.h5");
@@ -258,11 +266,7 @@ TEST_F(Hdf5Isolation, AHangingChildIsKilledAtTheTimeout) {
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(took, 0.5);
   EXPECT_LT(took, 5.0);
-  std::ifstream in(pid_file);
-  pid_t pid = 0;
-  in >> pid;
-  ASSERT_GT(pid, 0);
-  EXPECT_NE(::kill(pid, 0), 0) << "the child is still running";
+  ExpectGone(pid_file);
 }
 
 TEST_F(Hdf5Isolation, ACrashIsAnInputErrorNamingTheSignal) {
@@ -389,11 +393,7 @@ TEST_F(Hdf5Isolation, AnInterruptKillsTheChildAndCancels) {
   press.join();
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(took, 3.0);
-  std::ifstream in(pid_file);
-  pid_t pid = 0;
-  in >> pid;
-  ASSERT_GT(pid, 0);
-  EXPECT_NE(::kill(pid, 0), 0) << "the child is still running";
+  ExpectGone(pid_file);
 }
 
 TEST_F(Hdf5Isolation, AFifoIsRefusedBeforeAnyChildWaitsOnIt) {
