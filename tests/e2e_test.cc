@@ -129,7 +129,7 @@ TEST_F(EndToEnd, DownstreamChangeReRunsOnlyItsStageAndDependants) {
   const auto before = ByStage(NewestRecord(work));
   const std::string old_waypoint = before.at("regions")["params"]["regions.waypoint"];
   const std::string new_waypoint = old_waypoint == "nearest" ? "centre" : "nearest";
-  const auto r = Demoplan("run --quiet --workdir " + work.string() +
+  const auto r = Demoplan("run --workdir " + work.string() +
                           " --set regions.waypoint=" + new_waypoint);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("regions: re-run (regions.waypoint " + old_waypoint + " -> " +

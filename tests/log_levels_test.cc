@@ -88,7 +88,7 @@ TEST_F(LogLevels, DefaultSaysWhyEachStageRunsAndVerboseAddsTheStagesOwnLines) {
   // The output is the same at every level.
   EXPECT_EQ(TableShape(normal.out), TableShape(quiet.out));
   EXPECT_EQ(TableShape(verbose.out), TableShape(quiet.out));
-  EXPECT_EQ(normal.err, "ingest: first run in this workdir\ndenoise: first run in this workdir\n");
+  EXPECT_EQ(normal.err, "ingest: not run before in this workdir\ndenoise: not run before in this workdir\n");
   // Verbose: every default line, in order, and more.
   const auto more = Lines(verbose.err);
   std::size_t at = 0;

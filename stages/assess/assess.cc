@@ -8,6 +8,7 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <Spectra/MatOp/DenseSymMatProd.h>
 #include <Spectra/SymEigsSolver.h>
@@ -353,7 +354,14 @@ MdsResult TopEigenpairsMds(const GeodesicMatrix& distances, int dims, Reporter& 
   const int ncv = std::min(n, std::max(2 * dims + 1, 20));
   Spectra::SymEigsSolver<Spectra::DenseSymMatProd<double>> eigs(op, dims, ncv);
   eigs.init();
-  eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
+  // Spectra 1.0's restarted Lanczos can throw from its tridiagonal QR on
+  // some finite symmetric matrices (yixuan/spectra#122, #149; seen here on a
+  // single session's geodesics); the dense solver decides then.
+  try {
+    eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-10);
+  } catch (const std::runtime_error&) {
+    return ClassicalMds(distances, dims, reporter);
+  }
   if (eigs.info() != Spectra::CompInfo::Successful) return ClassicalMds(distances, dims, reporter);
   MdsResult result;
   result.eigenvalues = eigs.eigenvalues();
