@@ -434,6 +434,191 @@ std::string ErrorText(const std::exception_ptr& failure) {
   }
 }
 
+// When a run started, by the wall clock (its id and record) and by the
+// steady and CPU clocks (its seconds).
+struct RunStart {
+  std::string run_id = RunId();
+  std::string started = IsoTimestamp();
+  std::chrono::steady_clock::time_point steady = std::chrono::steady_clock::now();
+  double cpu_seconds = ProcessCpuSeconds();
+};
+
+// What the stages of one run share: the graph and its parameters, the
+// store, the previous run's record, and each selected stage's state. Each
+// stage either reuses its stored artifact or computes and stores it.
+class StageRunner {
+ public:
+  StageRunner(const StageGraph& graph, const nlohmann::json& resolved, const RunRequest& request,
+              Store& store, const std::optional<nlohmann::json>& previous, std::string dataset_dir,
+              const std::vector<std::string>& selected, RunObserver& observer,
+              std::mutex& observer_mutex)
+      : graph_(graph),
+        resolved_(resolved),
+        request_(request),
+        store_(store),
+        previous_(previous),
+        dataset_dir_(std::move(dataset_dir)),
+        observer_(observer),
+        observer_mutex_(observer_mutex) {
+    for (const auto& name : selected) {
+      states_[name] = std::make_unique<StageState>();
+      states_[name]->def = &graph.Get(name);
+    }
+  }
+
+  const std::map<std::string, std::unique_ptr<StageState>>& states() const { return states_; }
+
+  // Fills the stage's key and record, from the store or by running it.
+  void Process(StageState& state) {
+    const StageDef& def = *state.def;
+    const nlohmann::json params = StageParams(def, resolved_);
+    std::vector<std::string> input_hashes;
+    StageFileContext file_context;
+    file_context.dataset_dir = dataset_dir_;
+    file_context.params = params;
+    file_context.allow_read = request_.allow_read;
+    for (const auto& input : def.inputs) {
+      input_hashes.push_back(states_.at(input)->content_hash);
+      file_context.input_meta.push_back(states_.at(input)->meta);
+    }
+    const nlohmann::json files = StageFiles(def, file_context);
+    state.key = CacheKey(def, params, input_hashes, files);
+    nlohmann::json record = {{"name", def.name},
+                             {"type", def.output_type},
+                             {"version", def.version},
+                             {"key", state.key},
+                             {"params", params},
+                             {"inputs", input_hashes},
+                             {"files", files}};
+    std::string problem;
+    if (auto stored = store_.Load(def.output_type, state.key, &problem)) {
+      Reuse(state, std::move(*stored), record);
+    } else {
+      Compute(state, params, input_hashes, files, problem, record);
+    }
+    record["content_hash"] = state.content_hash;
+    state.record = record;
+    std::lock_guard<std::mutex> guard(observer_mutex_);
+    observer_.StageFinished(record);
+  }
+
+  // A stage's artifact, loaded from the store the first time it is asked for.
+  std::shared_ptr<const Artifact> ArtifactOf(const std::string& name) {
+    StageState& s = *states_.at(name);
+    std::lock_guard<std::mutex> guard(s.load_mutex);
+    if (!s.artifact) {
+      s.artifact = std::make_shared<const Artifact>(store_.Get(s.def->output_type, s.key));
+    }
+    return s.artifact;
+  }
+
+ private:
+  void Say(const std::string& text) {
+    std::lock_guard<std::mutex> lock(observer_mutex_);
+    observer_.Message(text);
+  }
+
+  static void Reuse(StageState& state, Artifact stored, nlohmann::json& record) {
+    state.content_hash = stored.header().content_hash;
+    state.meta = stored.meta();
+    record["computed"] = false;
+    record["reused"] = true;
+    record["seconds"] = 0.0;
+    record["cpu_seconds"] = 0.0;
+    record["reason"] = "up to date";
+    record["param_diff"] = nlohmann::json::array();
+    record["summary"] = SummaryOf(stored.meta());
+    std::lock_guard<std::mutex> guard(state.load_mutex);
+    state.artifact = std::make_shared<const Artifact>(std::move(stored));
+  }
+
+  void Compute(StageState& state, const nlohmann::json& params,
+               const std::vector<std::string>& input_hashes, const nlohmann::json& files,
+               const std::string& problem, nlohmann::json& record) {
+    const StageDef& def = *state.def;
+    if (!problem.empty()) Say("warning: " + problem);
+    const StaleReason why = WhyStale(graph_, def, previous_, resolved_, state.key, files);
+    const std::string reason = problem.empty() ? why.text : "recomputed: " + problem;
+    record["reason"] = reason;
+    record["param_diff"] = why.param_diff;
+    {
+      std::lock_guard<std::mutex> guard(observer_mutex_);
+      observer_.StageStarted(def.name, reason);
+    }
+    StageInputs inputs;
+    inputs.dataset_dir = dataset_dir_;
+    inputs.allow_read = request_.allow_read;
+    std::vector<std::shared_ptr<const Artifact>> held;
+    for (const auto& input : def.inputs) {
+      held.push_back(ArtifactOf(input));
+      inputs.artifacts.push_back(held.back().get());
+    }
+    StageReporter reporter(def.name, observer_, observer_mutex_);
+    const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = ProcessCpuSeconds();
+    Artifact output = RunStage(def, inputs, params, input_hashes, files, reporter);
+    store_.Put(def.output_type, state.key, output);
+    state.content_hash = output.header().content_hash;
+    state.meta = output.meta();
+    record["computed"] = true;
+    record["reused"] = false;
+    record["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The process's CPU time over the stage: with stages running side by
+    // side (--jobs) it includes theirs too.
+    record["cpu_seconds"] = ProcessCpuSeconds() - cpu0;
+    record["summary"] = SummaryOf(output.meta());
+    record["warnings"] = reporter.warnings();
+    std::lock_guard<std::mutex> guard(state.load_mutex);
+    state.artifact = std::make_shared<const Artifact>(std::move(output));
+  }
+
+  const StageGraph& graph_;
+  const nlohmann::json& resolved_;
+  const RunRequest& request_;
+  Store& store_;
+  const std::optional<nlohmann::json>& previous_;
+  const std::string dataset_dir_;
+  RunObserver& observer_;
+  std::mutex& observer_mutex_;
+  std::map<std::string, std::unique_ptr<StageState>> states_;
+};
+
+// The run record (<workdir>/runs/<run_id>.json) without its failure.
+nlohmann::json RunRecord(const RunStart& start, const RunRequest& request,
+                         const std::string& dataset_dir, const nlohmann::json& resolved,
+                         const nlohmann::json& stage_records, bool failed) {
+  return {{"run_id", start.run_id},
+          {"status", failed ? "failed" : "ok"},
+          {"started", start.started},
+          {"finished", IsoTimestamp()},
+          {"seconds",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start.steady).count()},
+          {"cpu_seconds", ProcessCpuSeconds() - start.cpu_seconds},
+          {"demoplan_version", DemoplanVersion()},
+          {"dataset", dataset_dir},
+          {"workdir", fs::absolute(request.workdir).lexically_normal().string()},
+          {"until", request.until},
+          {"jobs", request.jobs},
+          {"params", resolved},
+          {"set", request.params.sets},
+          {"stages", stage_records}};
+}
+
+// <workdir>/report/ from the report stage's artifact and the run's record
+// (its stages, its parameters), compared with the last earlier run that
+// wrote a report.
+void ExportRunReport(const Store& store, const RunRequest& request, const Artifact& report,
+                     const nlohmann::json& record) {
+  std::optional<RunSnapshot> previous;
+  if (const auto id = PreviousRunWithReport(store, record.at("run_id").get<std::string>())) {
+    previous = LoadRun(store, *id);
+  }
+  ExportReport(report, (fs::path(request.workdir) / "report").string(), record.at("stages"),
+               ComparisonHtml(previous, record.at("params"),
+                              report.meta().value("summary_json", nlohmann::json::object())),
+               record);
+}
+
 }  // namespace
 
 RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, RunObserver& observer) {
@@ -456,145 +641,35 @@ RunResult RunPipeline(const StageGraph& templated, const RunRequest& request, Ru
   }
   Store store(request.workdir);
   const std::optional<nlohmann::json> previous = store.LatestRunRecord();
-
   const std::string dataset_dir = DatasetDirOf(graph, selected, request.dataset_dir);
 
-  const std::string run_id = RunId();
-  const std::string started = IsoTimestamp();
-  const auto t_start = std::chrono::steady_clock::now();
-  const double cpu_start = ProcessCpuSeconds();
-  std::map<std::string, std::unique_ptr<StageState>> states;
-  for (const auto& name : selected) {
-    states[name] = std::make_unique<StageState>();
-    states[name]->def = &graph.Get(name);
-  }
-
-  auto artifact_of = [&](const std::string& name) -> std::shared_ptr<const Artifact> {
-    StageState& s = *states.at(name);
-    std::lock_guard<std::mutex> guard(s.load_mutex);
-    if (!s.artifact) {
-      s.artifact = std::make_shared<const Artifact>(store.Get(s.def->output_type, s.key));
-    }
-    return s.artifact;
-  };
-
-  auto process = [&](StageState& state) {
-    const StageDef& def = *state.def;
-    const nlohmann::json params = StageParams(def, resolved);
-    std::vector<std::string> input_hashes;
-    StageFileContext file_context;
-    file_context.dataset_dir = dataset_dir;
-    file_context.params = params;
-    file_context.allow_read = request.allow_read;
-    for (const auto& input : def.inputs) {
-      input_hashes.push_back(states.at(input)->content_hash);
-      file_context.input_meta.push_back(states.at(input)->meta);
-    }
-    const nlohmann::json files = StageFiles(def, file_context);
-    state.key = CacheKey(def, params, input_hashes, files);
-    nlohmann::json record = {{"name", def.name},
-                             {"type", def.output_type},
-                             {"version", def.version},
-                             {"key", state.key},
-                             {"params", params},
-                             {"inputs", input_hashes},
-                             {"files", files}};
-    std::string problem;
-    if (auto stored = store.Load(def.output_type, state.key, &problem)) {
-      state.content_hash = stored->header().content_hash;
-      state.meta = stored->meta();
-      record["computed"] = false;
-      record["reused"] = true;
-      record["seconds"] = 0.0;
-      record["cpu_seconds"] = 0.0;
-      record["reason"] = "up to date";
-      record["param_diff"] = nlohmann::json::array();
-      record["summary"] = SummaryOf(stored->meta());
-      std::lock_guard<std::mutex> guard(state.load_mutex);
-      state.artifact = std::make_shared<const Artifact>(std::move(*stored));
-    } else {
-      if (!problem.empty()) say("warning: " + problem);
-      const StaleReason why = WhyStale(graph, def, previous, resolved, state.key, files);
-      const std::string reason = problem.empty() ? why.text : "recomputed: " + problem;
-      record["reason"] = reason;
-      record["param_diff"] = why.param_diff;
-      {
-        std::lock_guard<std::mutex> guard(observer_mutex);
-        observer.StageStarted(def.name, reason);
-      }
-      StageInputs inputs;
-      inputs.dataset_dir = dataset_dir;
-      inputs.allow_read = request.allow_read;
-      std::vector<std::shared_ptr<const Artifact>> held;
-      for (const auto& input : def.inputs) {
-        held.push_back(artifact_of(input));
-        inputs.artifacts.push_back(held.back().get());
-      }
-      StageReporter reporter(def.name, observer, observer_mutex);
-      const auto t0 = std::chrono::steady_clock::now();
-      const double cpu0 = ProcessCpuSeconds();
-      Artifact output = RunStage(def, inputs, params, input_hashes, files, reporter);
-      store.Put(def.output_type, state.key, output);
-      state.content_hash = output.header().content_hash;
-      state.meta = output.meta();
-      record["computed"] = true;
-      record["reused"] = false;
-      record["seconds"] =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      // The process's CPU time over the stage: with stages running side by
-      // side (--jobs) it includes theirs too.
-      record["cpu_seconds"] = ProcessCpuSeconds() - cpu0;
-      record["summary"] = SummaryOf(output.meta());
-      record["warnings"] = reporter.warnings();
-      std::lock_guard<std::mutex> guard(state.load_mutex);
-      state.artifact = std::make_shared<const Artifact>(std::move(output));
-    }
-    record["content_hash"] = state.content_hash;
-    state.record = record;
-    std::lock_guard<std::mutex> guard(observer_mutex);
-    observer.StageFinished(record);
-  };
-
+  const RunStart start;
+  StageRunner runner(graph, resolved, request, store, previous, dataset_dir, selected, observer,
+                     observer_mutex);
   std::exception_ptr failure;
   std::string failed_stage;
-  ScheduleStages(selected, states, request.jobs, process, &failure, &failed_stage);
+  ScheduleStages(
+      selected, runner.states(), request.jobs, [&](StageState& s) { runner.Process(s); },
+      &failure, &failed_stage);
 
   nlohmann::json stage_records = nlohmann::json::array();
   for (const auto& name : selected) {
-    if (!states.at(name)->record.is_null()) stage_records.push_back(states.at(name)->record);
+    const nlohmann::json& stage_record = runner.states().at(name)->record;
+    if (!stage_record.is_null()) stage_records.push_back(stage_record);
   }
-  nlohmann::json record = {
-      {"run_id", run_id},
-      {"status", failure ? "failed" : "ok"},
-      {"started", started},
-      {"finished", IsoTimestamp()},
-      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()},
-      {"cpu_seconds", ProcessCpuSeconds() - cpu_start},
-      {"demoplan_version", DemoplanVersion()},
-      {"dataset", dataset_dir},
-      {"workdir", fs::absolute(request.workdir).lexically_normal().string()},
-      {"until", request.until},
-      {"jobs", request.jobs},
-      {"params", resolved},
-      {"set", request.params.sets},
-      {"stages", stage_records}};
+  nlohmann::json record =
+      RunRecord(start, request, dataset_dir, resolved, stage_records, failure != nullptr);
   if (failure) {
     record["failed_stage"] = failed_stage;
     record["error"] = ErrorText(failure);
-    store.WriteRunRecord(run_id, record);
+    store.WriteRunRecord(start.run_id, record);
     std::rethrow_exception(failure);
   }
-  if (states.count("report")) {
-    const Artifact& report = *artifact_of("report");
-    std::optional<RunSnapshot> previous;
-    if (const auto id = PreviousRunWithReport(store, run_id)) previous = LoadRun(store, *id);
-    ExportReport(report, (fs::path(request.workdir) / "report").string(), stage_records,
-                 ComparisonHtml(previous, resolved,
-                                report.meta().value("summary_json", nlohmann::json::object())),
-                 record);
+  if (runner.states().count("report")) {
+    ExportRunReport(store, request, *runner.ArtifactOf("report"), record);
   }
-  store.WriteRunRecord(run_id, record);
-  return {run_id, record};
+  store.WriteRunRecord(start.run_id, record);
+  return {start.run_id, record};
 }
 
 nlohmann::json PipelineStatus(const StageGraph& templated, const RunRequest& request) {
