@@ -1,5 +1,6 @@
 // `demoplan plan`: plan from a start configuration with the newest run's
 // regions and lift map, and write the timed joint-space trajectory.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cerrno>
@@ -121,18 +122,143 @@ std::vector<Eigen::VectorXd> ReadStarts(const std::string& path,
   return starts;
 }
 
+// The run's own plan parameters, then --policy.
+PlanOptions RunPlanOptions(const std::string& workdir, const LiftMap& lift,
+                           const std::string& policy) {
+  nlohmann::json resolved = nlohmann::json::object();
+  if (const auto record = Store(workdir).LatestRunRecord()) {
+    resolved = record->value("params", nlohmann::json::object());
+  }
+  PlanOptions options = PlanParams().Parse(resolved);
+  options.planning_embedding = lift.data().embedding;
+  if (!policy.empty()) options.policy = policy;
+  std::string error;
+  if (!options.Check(&error)) throw InputError("plan parameters", error);
+  return options;
+}
+
+// The trajectory CSV of every plan that succeeded: time and the channels,
+// after the plan's number when `numbered`.
+std::string PlansCsv(const std::vector<Plan>& plans, const std::vector<std::string>& channels,
+                     bool numbered) {
+  std::string csv = numbered ? "plan,time" : "time";
+  for (const auto& name : channels) csv += "," + name;
+  csv += "\n";
+  for (std::size_t p = 0; p < plans.size(); ++p) {
+    const Plan& plan = plans[p];
+    if (!plan.succeeded()) continue;
+    for (int i = 0; i < plan.samples(); ++i) {
+      if (numbered) csv += std::to_string(p + 1) + ",";
+      csv += Significant(plan.time_s(i), 10);
+      for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Significant(plan.q(i, j), 10);
+      csv += "\n";
+    }
+  }
+  return csv;
+}
+
+// Plan `p`'s outcome as JSON, and said in a line on standard error. `lines`
+// are the starts' lines in --from-file (empty for --from).
+nlohmann::json PlanOutcome(const Plan& plan, std::size_t p, const std::vector<long>& lines) {
+  const std::string label =
+      lines.empty() ? "plan" : "plan " + std::to_string(p + 1) + " (line " +
+                                   std::to_string(lines[p]) + ")";
+  nlohmann::json outcome = {{"plan", p + 1},
+                            {"outcome", plan.succeeded() ? "planned" : plan.outcome},
+                            {"policy", plan.policy}};
+  if (!lines.empty()) outcome["line"] = lines[p];
+  if (!plan.reason.empty()) outcome["reason"] = plan.reason;
+  if (!plan.succeeded()) {
+    Log().warn("{}: {}: {}", label, plan.outcome, plan.reason);
+    return outcome;
+  }
+  outcome["samples"] = plan.samples();
+  outcome["duration_s"] = plan.duration_s;
+  outcome["joint_space_length"] = plan.path_length;
+  outcome["regions"] = plan.regions_visited;
+  if (std::isfinite(plan.margin)) outcome["joint_limit_margin"] = plan.margin;
+  std::string route;
+  for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
+  Log().info("{}: {} samples, {} s, joint-space length {}{}, regions {} (policy {}){}", label,
+             plan.samples(), Significant(plan.duration_s, 3), Significant(plan.path_length, 3),
+             std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 3)
+                                        : std::string(", no joint limits"),
+             route, plan.policy, plan.reason.empty() ? "" : "; " + plan.reason);
+  return outcome;
+}
+
+struct PlanArgs {
+  std::string workdir = kDefaultWorkdir;
+  std::string from;
+  std::string from_file;
+  std::string policy;
+  std::string out;
+  bool json = false;
+};
+
+// `demoplan plan` once its arguments are parsed: the exit code.
+int PlanCommand(const PlanArgs& args) {
+  if (args.from.empty() && args.from_file.empty()) {
+    throw InputError("demoplan plan", "give a start with --from Q or --from-file CSV");
+  }
+  const Regions regions = Regions::FromArtifact(LatestStageArtifact(args.workdir, "regions"));
+  const LiftMap lift = LiftMap::FromArtifact(LatestStageArtifact(args.workdir, "lift"));
+  const Trajectories trajectories =
+      Trajectories::FromArtifact(LatestStageArtifact(args.workdir, "denoise"));
+  const PlanOptions options = RunPlanOptions(args.workdir, lift, args.policy);
+
+  std::vector<Eigen::VectorXd> starts;
+  std::vector<long> lines;
+  if (!args.from.empty()) {
+    starts.push_back(ParseStart(args.from, trajectories.channel_names));
+  } else {
+    starts = ReadStarts(args.from_file, trajectories.channel_names, &lines);
+  }
+
+  // Every row is planned, and each row's outcome reported: one refused
+  // start does not hide what the others would do.
+  const RegionMap region_map(regions);
+  const Planner planner(region_map, lift, trajectories, options);
+  std::vector<Plan> plans;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    plans.push_back(planner.FromConfiguration(
+        starts[i], "query", lines.empty() ? "--from" : "line " + std::to_string(lines[i])));
+  }
+  if (args.from_file.empty() && !args.json) ThrowIfNotSucceeded(plans.front());
+
+  const bool numbered = !args.from_file.empty();
+  const auto succeeded = std::count_if(plans.begin(), plans.end(),
+                                       [](const Plan& plan) { return plan.succeeded(); });
+  if (succeeded > 0) {
+    const std::string csv = PlansCsv(plans, trajectories.channel_names, numbered);
+    if (!args.out.empty()) {
+      WriteOutputFile(args.out, csv);
+    } else if (!args.json) {
+      std::cout << csv;
+    }
+  }
+  nlohmann::json outcomes = nlohmann::json::array();
+  for (std::size_t p = 0; p < plans.size(); ++p) outcomes.push_back(PlanOutcome(plans[p], p, lines));
+  if (args.json) std::cout << outcomes.dump(2) << "\n";
+  if (numbered) {
+    const std::string refused =
+        succeeded < static_cast<long>(plans.size())
+            ? fmt::format("; {} refused (see above; an operator must guide the arm from those)",
+                          static_cast<long>(plans.size()) - succeeded)
+            : std::string();
+    Log().log(refused.empty() ? spdlog::level::info : spdlog::level::warn,
+              "{} of {} starts planned{}", succeeded, plans.size(), refused);
+  }
+  if (succeeded > 0 && !args.out.empty()) Log().info("wrote {}", args.out);
+  // Exit 3 when any start was refused: scripts see it, and the plans
+  // that could be made are still written.
+  return succeeded == static_cast<long>(plans.size()) ? 0 : 3;
+}
+
 }  // namespace
 
 std::function<int()> SetupPlan(CLI::App& app) {
-  struct Args {
-    std::string workdir = kDefaultWorkdir;
-    std::string from;
-    std::string from_file;
-    std::string policy;
-    std::string out;
-    bool json = false;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<PlanArgs>();
   app.add_option("--workdir", args->workdir, "the workdir of a finished `demoplan run`")
       ->capture_default_str();
   auto* from = app.add_option("--from", args->from,
@@ -151,113 +277,7 @@ std::function<int()> SetupPlan(CLI::App& app) {
                "print each start's outcome as JSON on standard output (the trajectory CSV then "
                "goes only to --out)");
 
-  return [args]() -> int {
-    if (args->from.empty() && args->from_file.empty()) {
-      throw InputError("demoplan plan", "give a start with --from Q or --from-file CSV");
-    }
-    const Regions regions = Regions::FromArtifact(LatestStageArtifact(args->workdir, "regions"));
-    const LiftMap lift = LiftMap::FromArtifact(LatestStageArtifact(args->workdir, "lift"));
-    const Trajectories trajectories =
-        Trajectories::FromArtifact(LatestStageArtifact(args->workdir, "denoise"));
-
-    // The run's own plan parameters, then --policy.
-    nlohmann::json resolved = nlohmann::json::object();
-    if (const auto record = Store(args->workdir).LatestRunRecord()) {
-      resolved = record->value("params", nlohmann::json::object());
-    }
-    PlanOptions options = PlanParams().Parse(resolved);
-    options.planning_embedding = lift.data().embedding;
-    if (!args->policy.empty()) options.policy = args->policy;
-    std::string error;
-    if (!options.Check(&error)) throw InputError("plan parameters", error);
-
-    std::vector<Eigen::VectorXd> starts;
-    std::vector<long> lines;
-    if (!args->from.empty()) {
-      starts.push_back(ParseStart(args->from, trajectories.channel_names));
-    } else {
-      starts = ReadStarts(args->from_file, trajectories.channel_names, &lines);
-    }
-
-    // Every row is planned, and each row's outcome reported: one refused
-    // start does not hide what the others would do.
-    const RegionMap region_map(regions);
-    const Planner planner(region_map, lift, trajectories, options);
-    std::vector<Plan> plans;
-    for (std::size_t i = 0; i < starts.size(); ++i) {
-      plans.push_back(planner.FromConfiguration(
-          starts[i], "query", lines.empty() ? "--from" : "line " + std::to_string(lines[i])));
-    }
-    if (args->from_file.empty() && !args->json) ThrowIfNotSucceeded(plans.front());
-
-    const bool numbered = !args->from_file.empty();
-    std::string csv = numbered ? "plan,time" : "time";
-    for (const auto& name : trajectories.channel_names) csv += "," + name;
-    csv += "\n";
-    int succeeded = 0;
-    for (std::size_t p = 0; p < plans.size(); ++p) {
-      const Plan& plan = plans[p];
-      if (!plan.succeeded()) continue;
-      ++succeeded;
-      for (int i = 0; i < plan.samples(); ++i) {
-        if (numbered) csv += std::to_string(p + 1) + ",";
-        csv += Significant(plan.time_s(i), 10);
-        for (Eigen::Index j = 0; j < plan.q.cols(); ++j) csv += "," + Significant(plan.q(i, j), 10);
-        csv += "\n";
-      }
-    }
-    if (succeeded > 0) {
-      if (!args->out.empty()) {
-        WriteOutputFile(args->out, csv);
-      } else if (!args->json) {
-        std::cout << csv;
-      }
-    }
-    nlohmann::json outcomes = nlohmann::json::array();
-    for (std::size_t p = 0; p < plans.size(); ++p) {
-      const Plan& plan = plans[p];
-      const std::string label =
-          lines.empty() ? "plan" : "plan " + std::to_string(p + 1) + " (line " +
-                                       std::to_string(lines[p]) + ")";
-      nlohmann::json outcome = {{"plan", p + 1},
-                                {"outcome", plan.succeeded() ? "planned" : plan.outcome},
-                                {"policy", plan.policy}};
-      if (!lines.empty()) outcome["line"] = lines[p];
-      if (!plan.reason.empty()) outcome["reason"] = plan.reason;
-      if (!plan.succeeded()) {
-        Log().warn("{}: {}: {}", label, plan.outcome, plan.reason);
-        outcomes.push_back(outcome);
-        continue;
-      }
-      outcome["samples"] = plan.samples();
-      outcome["duration_s"] = plan.duration_s;
-      outcome["joint_space_length"] = plan.path_length;
-      outcome["regions"] = plan.regions_visited;
-      if (std::isfinite(plan.margin)) outcome["joint_limit_margin"] = plan.margin;
-      outcomes.push_back(outcome);
-      std::string route;
-      for (int r : plan.regions_visited) route += (route.empty() ? "" : " -> ") + std::to_string(r);
-      Log().info("{}: {} samples, {} s, joint-space length {}{}, regions {} (policy {}){}", label,
-                 plan.samples(), Significant(plan.duration_s, 3), Significant(plan.path_length, 3),
-                 std::isfinite(plan.margin) ? ", joint-limit margin " + Significant(plan.margin, 3)
-                                            : std::string(", no joint limits"),
-                 route, plan.policy, plan.reason.empty() ? "" : "; " + plan.reason);
-    }
-    if (args->json) std::cout << outcomes.dump(2) << "\n";
-    if (numbered) {
-      const std::string refused =
-          succeeded < static_cast<int>(plans.size())
-              ? fmt::format("; {} refused (see above; an operator must guide the arm from those)",
-                            plans.size() - succeeded)
-              : std::string();
-      Log().log(refused.empty() ? spdlog::level::info : spdlog::level::warn,
-                "{} of {} starts planned{}", succeeded, plans.size(), refused);
-    }
-    if (succeeded > 0 && !args->out.empty()) Log().info("wrote {}", args->out);
-    // Exit 3 when any start was refused: scripts see it, and the plans
-    // that could be made are still written.
-    return succeeded == static_cast<int>(plans.size()) ? 0 : 3;
-  };
+  return [args] { return PlanCommand(*args); };
 }
 
 }  // namespace demoplan
