@@ -339,17 +339,7 @@ std::vector<double> SessionSpread(const Trajectories& trajectories, const Method
 MdsResult TopEigenpairsMds(const GeodesicMatrix& distances, int dims, Reporter& reporter) {
   const int n = distances.size();
   if (n > kDenseMdsLimit || dims + 2 >= n) return ClassicalMds(distances, dims, reporter);
-  // B = -1/2 J D^2 J, J = I - 11'/n, with the same sums as the dense solver.
-  Eigen::MatrixXd squared(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) squared(i, j) = distances(i, j) * distances(i, j);
-  }
-  const Eigen::VectorXd row_mean = squared.rowwise().mean();
-  const double grand_mean = row_mean.mean();
-  Eigen::MatrixXd b(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) b(i, j) = -0.5 * (squared(i, j) - row_mean[i] - row_mean[j] + grand_mean);
-  }
+  const Eigen::MatrixXd b = CentredGram(distances);
   Spectra::DenseSymMatProd<double> op(b);
   const int ncv = std::min(n, std::max(2 * dims + 1, 20));
   Spectra::SymEigsSolver<Spectra::DenseSymMatProd<double>> eigs(op, dims, ncv);

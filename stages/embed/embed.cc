@@ -360,19 +360,7 @@ MdsResult FromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& v
 }
 
 MdsResult DenseMds(const GeodesicMatrix& distances, int dims) {
-  const int n = distances.size();
-  Eigen::MatrixXd squared(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) squared(i, j) = distances(i, j) * distances(i, j);
-  }
-  const Eigen::VectorXd row_mean = squared.rowwise().mean();
-  const double grand_mean = row_mean.mean();
-  Eigen::MatrixXd b(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      b(i, j) = -0.5 * (squared(i, j) - row_mean[i] - row_mean[j] + grand_mean);
-    }
-  }
+  const Eigen::MatrixXd b = CentredGram(distances);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
   if (eig.info() != Eigen::Success) throw std::runtime_error("dense MDS: eigensolver failed");
   const Eigen::VectorXd values = eig.eigenvalues().reverse();
@@ -386,6 +374,23 @@ std::int32_t CheckedVertex(std::int32_t v, int n) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd CentredGram(const GeodesicMatrix& distances) {
+  const int n = distances.size();
+  Eigen::MatrixXd squared(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) squared(i, j) = distances(i, j) * distances(i, j);
+  }
+  const Eigen::VectorXd row_mean = squared.rowwise().mean();
+  const double grand_mean = row_mean.mean();
+  Eigen::MatrixXd b(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      b(i, j) = -0.5 * (squared(i, j) - row_mean[i] - row_mean[j] + grand_mean);
+    }
+  }
+  return b;
+}
 
 bool EmbedOptions::Check(std::string* error) const {
   const bool landmark_mds = landmarks > 0 && landmarks != kAutoLandmarks;

@@ -229,6 +229,10 @@ constexpr int MdsBlockWidth(int dims) { return (dims + 6 + 7) / 8 * 8; }
 // exists and the matrix is read once per pass for the whole block.
 MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter);
 
+// Classical MDS's doubly centred matrix B = -1/2 J D^2 J, J = I - 11'/n
+// (Torgerson 1952), dense; the solvers below kDenseMdsLimit points start from it.
+Eigen::MatrixXd CentredGram(const GeodesicMatrix& distances);
+
 // Deterministic sign convention: each column's entry of largest absolute
 // value (the first one on ties) is made positive.
 void FixSigns(Eigen::MatrixXd* columns);
