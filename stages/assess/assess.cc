@@ -353,13 +353,8 @@ MdsResult TopEigenpairsMds(const GeodesicMatrix& distances, int dims, Reporter& 
     return ClassicalMds(distances, dims, reporter);
   }
   if (eigs.info() != Spectra::CompInfo::Successful) return ClassicalMds(distances, dims, reporter);
-  MdsResult result;
-  result.eigenvalues = eigs.eigenvalues();
-  result.coords = eigs.eigenvectors();
-  for (int c = 0; c < dims; ++c) result.coords.col(c) *= std::sqrt(std::max(result.eigenvalues[c], 0.0));
-  FixSigns(&result.coords);
-  result.solver = "spectra (top " + std::to_string(dims) + " eigenpairs, dense B)";
-  return result;
+  return MdsFromEigenpairs(eigs.eigenvalues(), eigs.eigenvectors(), dims,
+                           "spectra (top " + std::to_string(dims) + " eigenpairs, dense B)");
 }
 
 ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions& reused, int thin,

@@ -341,10 +341,24 @@ class CentredSquaredDistancesBlock {
   const GeodesicMatrix& d_;
 };
 
-// Coordinates sqrt(max(l, 0)) v of the top `dims` eigenpairs (descending),
-// padded with zero columns where fewer exist.
-MdsResult FromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& vectors, int dims,
-                         std::string solver) {
+MdsResult DenseMds(const GeodesicMatrix& distances, int dims) {
+  const Eigen::MatrixXd b = CentredGram(distances);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
+  if (eig.info() != Eigen::Success) throw std::runtime_error("dense MDS: eigensolver failed");
+  const Eigen::VectorXd values = eig.eigenvalues().reverse();
+  const Eigen::MatrixXd vectors = eig.eigenvectors().rowwise().reverse();
+  return MdsFromEigenpairs(values, vectors, dims, "dense");
+}
+
+std::int32_t CheckedVertex(std::int32_t v, int n) {
+  if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
+  return v;
+}
+
+}  // namespace
+
+MdsResult MdsFromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& vectors, int dims,
+                            std::string solver) {
   MdsResult result;
   const int n = static_cast<int>(vectors.rows());
   result.coords = Eigen::MatrixXd::Zero(n, dims);
@@ -358,22 +372,6 @@ MdsResult FromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& v
   result.solver = std::move(solver);
   return result;
 }
-
-MdsResult DenseMds(const GeodesicMatrix& distances, int dims) {
-  const Eigen::MatrixXd b = CentredGram(distances);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
-  if (eig.info() != Eigen::Success) throw std::runtime_error("dense MDS: eigensolver failed");
-  const Eigen::VectorXd values = eig.eigenvalues().reverse();
-  const Eigen::MatrixXd vectors = eig.eigenvectors().rowwise().reverse();
-  return FromEigenpairs(values, vectors, dims, "dense");
-}
-
-std::int32_t CheckedVertex(std::int32_t v, int n) {
-  if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
-  return v;
-}
-
-}  // namespace
 
 Eigen::MatrixXd CentredGram(const GeodesicMatrix& distances) {
   const int n = distances.size();
@@ -702,7 +700,7 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
   solver << "block Krylov (" << block << " vectors, " << eig.passes
          << " passes over the matrix; largest relative residual " << std::setprecision(2)
          << eig.residual << ")";
-  MdsResult result = FromEigenpairs(eig.values, eig.vectors, dims, solver.str());
+  MdsResult result = MdsFromEigenpairs(eig.values, eig.vectors, dims, solver.str());
   result.residual = eig.residual;
   return result;
 }

@@ -233,6 +233,11 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
 // (Torgerson 1952), dense; the solvers below kDenseMdsLimit points start from it.
 Eigen::MatrixXd CentredGram(const GeodesicMatrix& distances);
 
+// MDS coordinates sqrt(max(l, 0)) v of the top `dims` eigenpairs (values
+// descending), padded with zero columns where fewer exist, signs fixed.
+MdsResult MdsFromEigenpairs(const Eigen::VectorXd& values, const Eigen::MatrixXd& vectors, int dims,
+                            std::string solver);
+
 // Deterministic sign convention: each column's entry of largest absolute
 // value (the first one on ties) is made positive.
 void FixSigns(Eigen::MatrixXd* columns);
