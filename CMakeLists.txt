@@ -31,9 +31,17 @@ if(DEMOPLAN_BUILD_TESTS)
 endif()
 include(DemoplanHelpers)
 
+# The shared core (errors, reporter, parameters, hashing, formatting, time,
+# files), the artifact types on it, the robot model the stages share, the
+# stages, the report, and the worlds and fixtures the tests draw from.
+add_subdirectory(common)
 add_subdirectory(schemas)
+add_subdirectory(robot)
 add_subdirectory(stages)
 add_subdirectory(reports)
+if(DEMOPLAN_BUILD_TESTS)
+  add_subdirectory(testing)
+endif()
 add_subdirectory(datasets)
 add_subdirectory(pipeline)
 if(DEMOPLAN_BUILD_TESTS)

@@ -23,7 +23,7 @@
 
 #include "stages/embed/embed.h"
 #include "stages/neighbours/neighbours.h"
-#include "tests/oracle/manifolds.h"
+#include "testing/manifolds.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan::sim {
 namespace {

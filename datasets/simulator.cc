@@ -17,8 +17,8 @@
 #include "datasets/sim_common.h"
 #include "datasets/skill_traits.h"
 #include "datasets/strokes.h"
-#include "schemas/error.h"
-#include "stages/robot/robot_model.h"
+#include "common/error.h"
+#include "robot/robot_model.h"
 
 namespace demoplan {
 namespace {

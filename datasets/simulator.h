@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "schemas/params.h"
+#include "common/params.h"
 
 namespace demoplan {
 

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 namespace {

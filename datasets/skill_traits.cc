@@ -1,5 +1,5 @@
 #include "datasets/skill_traits.h"
-#include "schemas/format.h"
+#include "common/format.h"
 
 #include <algorithm>
 #include <cmath>

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 namespace {

@@ -7,10 +7,10 @@
 #include <map>
 #include <new>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/interrupt.h"
-#include "schemas/reporter.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/interrupt.h"
+#include "common/reporter.h"
 
 namespace demoplan {
 

@@ -15,7 +15,7 @@
 #include "pipeline/log.h"
 #include "pipeline/store.h"
 #include "schemas/assessment.h"
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/assess/assess.h"
 #include "stages/denoise/denoise.h"
 #include "stages/ingest/ingest.h"

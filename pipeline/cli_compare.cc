@@ -9,8 +9,8 @@
 #include "pipeline/driver.h"
 #include "pipeline/run_compare.h"
 #include "pipeline/store.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 
 namespace demoplan {
 

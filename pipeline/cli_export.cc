@@ -22,10 +22,10 @@
 #include "pipeline/run_compare.h"
 #include "reports/sweep_figure.h"
 #include "schemas/artifact.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/hash.h"
-#include "schemas/params.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/hash.h"
+#include "common/params.h"
 
 namespace demoplan {
 

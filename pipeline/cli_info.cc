@@ -9,8 +9,8 @@
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/store.h"
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 

@@ -10,8 +10,8 @@
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
 #include "pipeline/stage_graph.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 #include "stages/ingest/ingest.h"
 
 namespace demoplan {

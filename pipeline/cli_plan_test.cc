@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/store.h"
-#include "stages/plan/plan_test_world.h"
+#include "testing/plan_test_world.h"
 
 namespace demoplan {
 namespace {

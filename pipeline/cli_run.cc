@@ -11,7 +11,7 @@
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
-#include "schemas/format.h"
+#include "common/format.h"
 
 namespace demoplan {
 

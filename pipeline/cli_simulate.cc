@@ -7,8 +7,8 @@
 
 #include "datasets/simulator.h"
 #include "pipeline/cli.h"
-#include "schemas/error.h"
-#include "schemas/params.h"
+#include "common/error.h"
+#include "common/params.h"
 
 namespace demoplan {
 

@@ -9,10 +9,10 @@
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/interrupt.h"
-#include "schemas/reporter.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/interrupt.h"
+#include "common/reporter.h"
 
 namespace demoplan {
 

@@ -21,11 +21,11 @@
 #include "pipeline/run_compare.h"
 #include "pipeline/run_facts.h"
 #include "pipeline/store.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/hash.h"
-#include "schemas/interrupt.h"
-#include "schemas/time.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/hash.h"
+#include "common/interrupt.h"
+#include "common/time.h"
 
 namespace demoplan {
 

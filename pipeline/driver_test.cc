@@ -13,7 +13,7 @@
 
 #include "pipeline/lock.h"
 #include "pipeline/store.h"
-#include "schemas/error.h"
+#include "common/error.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

@@ -14,11 +14,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/interrupt.h"
-#include "schemas/reporter.h"
-#include "schemas/time.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/interrupt.h"
+#include "common/reporter.h"
+#include "common/time.h"
 
 namespace demoplan {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <spdlog/sinks/stdout_sinks.h>
 
-#include "schemas/interrupt.h"
+#include "common/interrupt.h"
 
 namespace demoplan {
 

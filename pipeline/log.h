@@ -6,7 +6,7 @@
 
 #include <spdlog/logger.h>
 
-#include "schemas/reporter.h"
+#include "common/reporter.h"
 
 namespace demoplan {
 

@@ -3,7 +3,7 @@
 #include "schemas/liftmap.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"
-#include "stages/robot/robot_model.h"
+#include "robot/robot_model.h"
 #include "stages/safeset/robot_safe_area.h"
 #include "stages/safeset/safeset.h"
 

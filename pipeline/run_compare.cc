@@ -7,10 +7,10 @@
 #include <set>
 
 #include "reports/html.h"
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
-#include "schemas/params.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
+#include "common/params.h"
 
 namespace demoplan {
 

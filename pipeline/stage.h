@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "schemas/artifact.h"
-#include "schemas/error.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/error.h"
+#include "common/params.h"
+#include "common/reporter.h"
 
 namespace demoplan {
 

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/hash.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/hash.h"
 
 namespace demoplan {
 

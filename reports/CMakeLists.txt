@@ -5,21 +5,17 @@ demoplan_library(reports
   PUBLIC_LINK demoplan::schemas
   PRIVATE_LINK PLplot::plplot)
 
-if(DEMOPLAN_BUILD_TESTS)
-  # A made-up run the report's tests draw from.
-  demoplan_library(reports_testing SOURCES synthetic_world.cc PUBLIC_LINK demoplan::reports)
-endif()
 demoplan_test(reports plot_test SOURCES plot_test.cc
   LINK demoplan::reports opencv_imgproc opencv_imgcodecs)
 demoplan_test(reports figures_test SOURCES figures_test.cc
-  LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
+  LINK demoplan::testing opencv_imgproc opencv_imgcodecs)
 demoplan_test(reports report_test SOURCES report_test.cc
-  LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
+  LINK demoplan::testing opencv_imgproc opencv_imgcodecs)
 demoplan_test(reports sweep_figure_test SOURCES sweep_figure_test.cc
   LINK demoplan::reports opencv_imgproc opencv_imgcodecs)
 # Headless Chromium opens a report (apt-get install chromium).
 demoplan_test(reports report_browser_test SOURCES report_browser_test.cc
-  LINK demoplan::reports_testing opencv_imgproc opencv_imgcodecs)
+  LINK demoplan::testing opencv_imgproc opencv_imgcodecs)
 # The tests decode the figures' PNGs with OpenCV to count pixels.
 foreach(test plot_test figures_test report_test sweep_figure_test report_browser_test)
   if(TARGET reports_${test})

@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "reports/figure_testing.h"
-#include "reports/synthetic_world.h"
+#include "testing/figure_testing.h"
+#include "testing/synthetic_world.h"
 
 namespace demoplan {
 namespace {

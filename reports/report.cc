@@ -14,8 +14,8 @@
 #include "reports/html.h"
 #include "reports/plot.h"
 #include "reports/report_assessment.h"
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 namespace {

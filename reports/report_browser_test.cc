@@ -13,7 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "reports/report.h"
-#include "reports/synthetic_world.h"
+#include "testing/synthetic_world.h"
 
 namespace demoplan {
 namespace {

@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "reports/synthetic_world.h"
+#include "testing/synthetic_world.h"
 #include "schemas/schema.h"
 
 namespace demoplan {

@@ -6,7 +6,7 @@
 #include <set>
 
 #include "reports/figures.h"
-#include "schemas/params.h"
+#include "common/params.h"
 
 namespace demoplan {
 namespace {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "reports/figure_testing.h"
+#include "testing/figure_testing.h"
 
 namespace demoplan {
 namespace {

@@ -1,12 +1,10 @@
 demoplan_library(schemas
-  SOURCES archive.cc artifact.cc file_io.cc hash.cc hdf5_file.cc interrupt.cc params.cc yaml_strict.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc safeset.cc regions.cc
+  SOURCES archive.cc artifact.cc schema.cc trajectories.cc graph.cc embedding.cc liftmap.cc plans.cc residual.cc safeset.cc regions.cc
           assessment.cc report.cc
-  PUBLIC_LINK Eigen3::Eigen nlohmann_json::nlohmann_json yaml-cpp fmt::fmt
-  PRIVATE_LINK HDF5::C OpenSSL::Crypto)
+  PUBLIC_LINK demoplan::common Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE_LINK HDF5::C)
 target_compile_definitions(demoplan_schemas PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}")
 
 demoplan_test(schemas artifact_test SOURCES artifact_test.cc LINK demoplan::schemas HDF5::C)
 demoplan_test(schemas archive_test SOURCES archive_test.cc LINK demoplan::schemas)
 demoplan_test(schemas schema_defs_test SOURCES schema_defs_test.cc LINK demoplan::schemas)
-demoplan_test(schemas params_test SOURCES params_test.cc LINK demoplan::schemas)
-demoplan_test(schemas format_test SOURCES format_test.cc LINK demoplan::schemas)

@@ -32,7 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "schemas/artifact.h"
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 

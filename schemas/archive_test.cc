@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "schemas/embedding.h"
-#include "schemas/error.h"
+#include "common/error.h"
 #include "schemas/plans.h"
 #include "schemas/schema.h"
 #include "schemas/trajectories.h"

@@ -11,12 +11,12 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/hash.h"
-#include "schemas/hdf5_file.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/hash.h"
+#include "common/hdf5_file.h"
 #include "schemas/schema.h"
-#include "schemas/time.h"
+#include "common/time.h"
 
 namespace demoplan {
 namespace {

@@ -9,8 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
-#include "schemas/hash.h"
+#include "common/error.h"
+#include "common/hash.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

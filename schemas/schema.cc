@@ -11,7 +11,7 @@
 #include "schemas/artifact.h"
 #include "schemas/assessment.h"
 #include "schemas/embedding.h"
-#include "schemas/error.h"
+#include "common/error.h"
 #include "schemas/graph.h"
 #include "schemas/liftmap.h"
 #include "schemas/plans.h"

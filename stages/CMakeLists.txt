@@ -30,8 +30,6 @@ list(REMOVE_DUPLICATES DEMOPLAN_STAGE_FOLDERS)
 set(DEMOPLAN_STAGES ${DEMOPLAN_STAGES} PARENT_SCOPE)
 set(DEMOPLAN_STAGE_FOLDERS ${DEMOPLAN_STAGE_FOLDERS} PARENT_SCOPE)
 
-# robot/ is the library the stages share.
-add_subdirectory(robot)
 foreach(folder IN LISTS DEMOPLAN_STAGE_FOLDERS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/CMakeLists.txt)
     add_subdirectory(${folder})

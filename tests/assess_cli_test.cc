@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "tests/cli_runner.h"
+#include "testing/cli_runner.h"
 
 namespace demoplan {
 namespace {

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/cli_runner.h"
+#include "testing/cli_runner.h"
 
 namespace demoplan {
 namespace {

@@ -31,7 +31,7 @@
 #include "stages/lift/lift.h"
 #include "stages/plan/plan.h"
 #include "stages/regions/regions.h"
-#include "tests/cli_runner.h"
+#include "testing/cli_runner.h"
 
 namespace demoplan {
 namespace {

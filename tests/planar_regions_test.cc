@@ -27,7 +27,7 @@
 #include "schemas/regions.h"
 #include "schemas/safeset.h"
 #include "stages/regions/regions.h"
-#include "tests/cli_runner.h"
+#include "testing/cli_runner.h"
 
 namespace demoplan {
 namespace {

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "schemas/artifact.h"
-#include "tests/cli_runner.h"
+#include "testing/cli_runner.h"
 
 namespace demoplan {
 namespace {

@@ -9,8 +9,8 @@
 
 #include "schemas/assessment.h"
 #include "schemas/embedding.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/trajectories.h"
 #include "stages/assess/features.h"
 #include "stages/assess/statistics.h"

@@ -9,7 +9,7 @@
 
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <nanoflann.hpp>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/assess/assess.h"
 #include "stages/assess/model.h"
 

@@ -14,8 +14,8 @@
 #include <cholmod.h>
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 

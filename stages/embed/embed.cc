@@ -21,8 +21,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_group.h>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 #include "stages/embed/block_krylov.h"
 
 namespace demoplan {

@@ -13,8 +13,8 @@
 
 #include "schemas/embedding.h"
 #include "schemas/graph.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

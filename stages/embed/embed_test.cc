@@ -14,8 +14,8 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
-#include "schemas/error.h"
-#include "tests/fixtures/graphs.h"
+#include "common/error.h"
+#include "testing/graphs.h"
 
 namespace demoplan {
 namespace {

@@ -9,8 +9,8 @@
 #include <ros/serialization.h>
 #include <sensor_msgs/JointState.h>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 #include "stages/ingest/bag_layout.h"
 
 namespace demoplan::ingest {

@@ -12,8 +12,8 @@
 #include <set>
 #include <vector>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 
 namespace demoplan::ingest {
 namespace {

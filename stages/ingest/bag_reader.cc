@@ -7,9 +7,9 @@
 #include <cmath>
 #include <set>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
 #include "stages/ingest/bag_file.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"

@@ -10,9 +10,9 @@
 #include <set>
 #include <string_view>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"
 

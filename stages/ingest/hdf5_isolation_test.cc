@@ -18,8 +18,8 @@
 
 #include <gtest/gtest.h>
 
-#include "schemas/interrupt.h"
-#include "schemas/reporter.h"
+#include "common/interrupt.h"
+#include "common/reporter.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/ingest_test_support.h"

@@ -11,10 +11,10 @@
 
 #include <hdf5.h>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
-#include "schemas/hdf5_file.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
+#include "common/hdf5_file.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 

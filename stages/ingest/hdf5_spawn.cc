@@ -17,11 +17,11 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
-#include "schemas/interrupt.h"
-#include "schemas/reporter.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
+#include "common/interrupt.h"
+#include "common/reporter.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 

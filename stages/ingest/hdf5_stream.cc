@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 

@@ -11,8 +11,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/input_file.h"

@@ -11,13 +11,13 @@
 
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/input_file.h"
 #include "stages/ingest/manifest.h"
-#include "stages/robot/robot_model.h"
+#include "robot/robot_model.h"
 
 namespace demoplan {
 namespace {

@@ -6,8 +6,8 @@
 
 #include <Eigen/Core>
 
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/trajectories.h"
 #include "stages/ingest/session_log.h"
 

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/ingest/ingest_test_support.h"
 
 namespace demoplan {

@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/ingest/ingest.h"
 
 namespace demoplan::testing {

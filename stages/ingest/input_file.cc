@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
+#include "common/error.h"
+#include "common/file_io.h"
 #include "stages/ingest/ingest.h"
 
 namespace demoplan::ingest {

@@ -8,13 +8,13 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "schemas/error.h"
-#include "schemas/file_io.h"
-#include "schemas/format.h"
-#include "schemas/yaml_strict.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
+#include "common/yaml_strict.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"
-#include "stages/robot/robot_model.h"
+#include "robot/robot_model.h"
 
 namespace demoplan {
 namespace {

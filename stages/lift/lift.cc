@@ -16,8 +16,8 @@
 #include <Eigen/Dense>
 #include <nanoflann.hpp>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 

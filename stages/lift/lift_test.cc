@@ -8,7 +8,7 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 namespace {

@@ -16,8 +16,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 #include "stages/neighbours/st_search.h"
 #include "stages/neighbours/window_tree.h"
 

@@ -7,8 +7,8 @@
 #include <Eigen/Core>
 
 #include "schemas/graph.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

@@ -12,8 +12,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
-#include "tests/fixtures/st_brute_force.h"
+#include "common/error.h"
+#include "testing/st_brute_force.h"
 
 namespace demoplan {
 namespace {

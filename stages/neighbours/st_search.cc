@@ -11,7 +11,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan {
 namespace {

@@ -10,8 +10,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
-#include "schemas/reporter.h"
+#include "common/error.h"
+#include "common/reporter.h"
 #include "stages/neighbours/neighbours.h"
 #include "stages/neighbours/window_tree.h"
 

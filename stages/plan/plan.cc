@@ -9,8 +9,8 @@
 #include <stdexcept>
 
 #include "schemas/embedding.h"
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 

@@ -7,10 +7,10 @@
 
 #include <Eigen/Core>
 
-#include "schemas/params.h"
+#include "common/params.h"
 #include "schemas/plans.h"
 #include "schemas/regions.h"
-#include "schemas/reporter.h"
+#include "common/reporter.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"

@@ -9,8 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
-#include "stages/plan/plan_test_world.h"
+#include "common/error.h"
+#include "testing/plan_test_world.h"
 
 namespace demoplan {
 namespace {

@@ -15,8 +15,8 @@
 #include <CGAL/convex_hull_2.h>
 
 #include "schemas/embedding.h"
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 #include "stages/regions/grid_geometry.h"
 #include "stages/regions/region_polygons.h"
 

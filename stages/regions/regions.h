@@ -7,9 +7,9 @@
 
 #include <Eigen/Core>
 
-#include "schemas/params.h"
+#include "common/params.h"
 #include "schemas/regions.h"
-#include "schemas/reporter.h"
+#include "common/reporter.h"
 #include "schemas/safeset.h"
 
 namespace demoplan {

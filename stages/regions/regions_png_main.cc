@@ -12,7 +12,7 @@
 #include <string>
 
 #include "schemas/artifact.h"
-#include "schemas/error.h"
+#include "common/error.h"
 #include "stages/regions/regions.h"
 #include "stages/regions/regions_png.h"
 

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "schemas/schema.h"
 #include "stages/regions/grid_geometry.h"
 #include "stages/regions/regions_png.h"

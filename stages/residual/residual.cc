@@ -13,8 +13,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 
 namespace demoplan {
 namespace {

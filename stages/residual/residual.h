@@ -10,8 +10,8 @@
 
 #include "schemas/embedding.h"
 #include "schemas/graph.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/residual.h"
 #include "schemas/trajectories.h"
 #include "stages/embed/embed.h"

@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "schemas/error.h"
-#include "tests/fixtures/graphs.h"
+#include "common/error.h"
+#include "testing/graphs.h"
 
 namespace demoplan {
 namespace {

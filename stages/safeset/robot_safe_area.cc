@@ -19,8 +19,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 #include "stages/safeset/safeset.h"
 
 namespace demoplan {

@@ -10,11 +10,11 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "schemas/reporter.h"
+#include "common/reporter.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"
-#include "stages/robot/robot_model.h"
+#include "robot/robot_model.h"
 
 namespace octomap {
 class OcTree;

@@ -9,8 +9,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "schemas/error.h"
-#include "schemas/format.h"
+#include "common/error.h"
+#include "common/format.h"
 #include "stages/safeset/robot_safe_area.h"
 
 namespace demoplan {

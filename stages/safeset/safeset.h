@@ -8,8 +8,8 @@
 #include <Eigen/Core>
 
 #include "schemas/embedding.h"
-#include "schemas/params.h"
-#include "schemas/reporter.h"
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"

@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
-#include "schemas/error.h"
+#include "common/error.h"
 #include "schemas/schema.h"
 #include "stages/safeset/robot_safe_area.h"
 

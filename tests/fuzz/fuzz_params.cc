@@ -1,6 +1,6 @@
 // The parameters-file reader on arbitrary bytes, against declarations of
 // every kind.
-#include "schemas/params.h"
+#include "common/params.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {

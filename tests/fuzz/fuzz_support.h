@@ -15,7 +15,7 @@
 #include <fstream>
 #include <string>
 
-#include "schemas/error.h"
+#include "common/error.h"
 
 namespace demoplan::fuzz {
 

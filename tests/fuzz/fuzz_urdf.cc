@@ -1,6 +1,6 @@
 // The URDF loader on arbitrary text, with collision meshes confined to a
 // scratch folder that holds one small STL.
-#include "stages/robot/robot_model.h"
+#include "robot/robot_model.h"
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/reliability/hostile_fixture.h"
+#include "testing/hostile_fixture.h"
 
 namespace demoplan::testing {
 namespace {

@@ -7,7 +7,7 @@
 #include "stages/embed/embed.h"
 #include "stages/neighbours/neighbours.h"
 #include "stages/residual/residual.h"
-#include "tests/oracle/manifolds.h"
+#include "testing/manifolds.h"
 
 namespace demoplan {
 namespace {

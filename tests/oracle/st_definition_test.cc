@@ -20,9 +20,9 @@
 #include "stages/denoise/denoise.h"
 #include "stages/ingest/ingest.h"
 #include "stages/neighbours/neighbours.h"
-#include "schemas/format.h"
-#include "tests/fixtures/recorded.h"
-#include "tests/fixtures/st_brute_force.h"
+#include "common/format.h"
+#include "testing/recorded.h"
+#include "testing/st_brute_force.h"
 
 namespace demoplan {
 namespace {

@@ -3,7 +3,7 @@
 // artifact or a message, and never as a hang.
 #include <sys/stat.h>
 
-#include "tests/reliability/hostile_fixture.h"
+#include "testing/hostile_fixture.h"
 
 namespace demoplan::testing {
 namespace {

@@ -8,9 +8,9 @@
 
 #include <gmock/gmock.h>
 
-#include "schemas/error.h"
-#include "stages/robot/robot_model.h"
-#include "tests/reliability/hostile_fixture.h"
+#include "common/error.h"
+#include "robot/robot_model.h"
+#include "testing/hostile_fixture.h"
 
 namespace demoplan::testing {
 namespace {

@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pipeline/lock.h"
-#include "tests/reliability/hostile_fixture.h"
+#include "testing/hostile_fixture.h"
 
 namespace demoplan::testing {
 namespace {

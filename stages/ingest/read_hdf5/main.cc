@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "schemas/error.h"
-#include "schemas/hdf5_file.h"
+#include "common/error.h"
+#include "common/hdf5_file.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/ingest.h"
 

@@ -1,9 +1,0 @@
-demoplan_library(robot
-  SOURCES robot_model.cc
-  PUBLIC_LINK Eigen3::Eigen fcl
-  PRIVATE_LINK demoplan::schemas urdfdom::urdfdom assimp::assimp)
-
-demoplan_test(robot robot_model_test SOURCES robot_model_test.cc
-  LINK demoplan::robot demoplan::schemas)
-# The project's own robot models (datasets/robots) are always readable.
-target_compile_definitions(demoplan_robot PRIVATE DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
