@@ -9,3 +9,4 @@ demoplan_library(common
 
 demoplan_test(common params_test SOURCES params_test.cc LINK demoplan::common)
 demoplan_test(common format_test SOURCES format_test.cc LINK demoplan::common)
+demoplan_test(common file_io_test SOURCES file_io_test.cc LINK demoplan::common)

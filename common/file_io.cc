@@ -43,6 +43,15 @@ fs::path Resolved(const std::string& path) {
 
 std::string SystemReason(int error_number) { return std::strerror(error_number); }
 
+void OpenClosedStandardDescriptors() {
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
+    // The lowest free descriptor is `fd` itself, since those below it are open.
+    const int opened = ::open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
+    if (opened >= 0 && opened != fd) ::close(opened);
+  }
+}
+
 std::string Excerpt(std::string_view text, std::size_t max_chars) {
   std::string out;
   std::size_t shown = 0;

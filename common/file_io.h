@@ -100,6 +100,12 @@ class TemporaryGuard {
 // The system's reason for the last failed call ("No space left on device").
 std::string SystemReason(int error_number);
 
+// Opens /dev/null on each of the standard descriptors 0, 1 and 2 that is
+// closed. A process started with one of them closed would otherwise get it
+// back from its first open() or pipe(), and write its output, or hand a
+// child its pipe, on the wrong file.
+void OpenClosedStandardDescriptors();
+
 }  // namespace demoplan
 
 #endif  // DEMOPLAN_COMMON_FILE_IO_H_

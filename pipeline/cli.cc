@@ -42,6 +42,7 @@ std::vector<CommandDef> Commands() {
 }
 
 int RunCommandLine(int argc, char** argv) {
+  OpenClosedStandardDescriptors();
   CLI::App app{"demoplan: reaching plans for robot arms from logged kinesthetic demonstrations"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("demoplan ") + DEMOPLAN_VERSION);

@@ -242,6 +242,35 @@ TEST_F(Store, StaleTemporariesAreRemovedByTheNextRun) {
   EXPECT_TRUE(Temporaries(root_ / "w").empty());
 }
 
+TEST_F(Store, ARunStartedWithItsStandardDescriptorsClosedLeavesAWholeStore) {
+  // Left closed, descriptors 1 and 2 would be the first files the run opens
+  // (the lock, then each artifact in turn), and the table and the messages
+  // (-v: one per stage) would go into them. Which message meets which file
+  // depends on timing, so this checks the outcome; common/FileIo's test
+  // checks the descriptors themselves.
+  const Outcome closed = Shell("cd " + std::string(DEMOPLAN_SOURCE_DIR) + " && (exec 0<&- 1>&- 2>&-; " +
+                                   DEMOPLAN_BINARY + " run -v --until embed.isomap --dataset " +
+                                   Quote(root_ / "d") + " --workdir " + Quote(root_ / "w") +
+                                   "); echo \"exit $?\"",
+                               120);
+  ASSERT_NE(closed.output.find("exit 0"), std::string::npos) << closed.output;
+  const Outcome verify = Verify();
+  EXPECT_EQ(verify.exit_code, 0) << verify.output;
+  const Outcome again = Run("embed.isomap");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  const nlohmann::json record = Record();
+  EXPECT_GE(record.at("stages").size(), 4u);
+  for (const auto& stage : record.at("stages")) {
+    EXPECT_FALSE(stage.at("computed").get<bool>()) << stage.at("name") << " was not reused";
+  }
+  // The reason each stage ran is a message, never part of an artifact.
+  for (const auto& entry : fs::recursive_directory_iterator(root_ / "w" / "store")) {
+    if (!entry.is_regular_file()) continue;
+    EXPECT_EQ(ReadText(entry.path()).find("not run before in this workdir"), std::string::npos)
+        << entry.path() << " holds the run's messages";
+  }
+}
+
 TEST_F(Store, InterruptIsExit130AndLeavesTheStoreConsistent) {
   // A dataset big enough that denoise runs for a while.
   std::vector<std::string> files;
