@@ -22,7 +22,11 @@
 //                                         rows x f64 time | rows*cols x f64 value, row-major)
 //   then "END." ; str = u32 length | bytes.
 
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
 #include <map>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,6 +64,52 @@ Hdf5Contents ReadHdf5Isolated(const std::string& path, const Hdf5Request& reques
 // Reads in this process, with libhdf5: what demoplan-read-hdf5 runs.
 Hdf5Contents ReadHdf5InProcess(const std::string& path, const Hdf5Request& request,
                                const IngestOptions& options);
+
+// The memory that session readings in flight may hold, in megabytes. Each
+// child may use up to ingest.hdf5_read_mb, and the parent holds up to as
+// much of its reply, so a reading's share is twice that. Readings side by
+// side (one per TBB thread) could otherwise ask for threads x 2 x
+// hdf5_read_mb on a many-core machine and wake the out-of-memory killer. A
+// reading waits until its share fits; one that exceeds the whole budget
+// runs alone rather than never.
+class ReadingBudget {
+ public:
+  explicit ReadingBudget(std::size_t megabytes) : megabytes_(megabytes) {}
+  ReadingBudget(const ReadingBudget&) = delete;
+  ReadingBudget& operator=(const ReadingBudget&) = delete;
+
+  // The machine's physical memory.
+  static ReadingBudget& ForThisMachine();
+
+  // Blocks until `megabytes` fit beside what is held, or nothing is held.
+  // Throws Cancelled when an interrupt (SIGINT) arrives while waiting.
+  void Acquire(std::size_t megabytes);
+  void Release(std::size_t megabytes);
+
+  std::size_t megabytes() const { return megabytes_; }
+  std::size_t held() const;
+
+ private:
+  const std::size_t megabytes_;
+  mutable std::mutex mutex_;
+  std::condition_variable released_;
+  std::size_t held_ = 0;
+};
+
+// Holds a share of a ReadingBudget for its lifetime.
+class ReadingShare {
+ public:
+  ReadingShare(ReadingBudget& budget, std::size_t megabytes) : budget_(budget), megabytes_(megabytes) {
+    budget_.Acquire(megabytes_);
+  }
+  ~ReadingShare() { budget_.Release(megabytes_); }
+  ReadingShare(const ReadingShare&) = delete;
+  ReadingShare& operator=(const ReadingShare&) = delete;
+
+ private:
+  ReadingBudget& budget_;
+  const std::size_t megabytes_;
+};
 
 // The child's executable: $DEMOPLAN_READ_HDF5 when set, else
 // demoplan-read-hdf5 next to the running executable, else the one the build

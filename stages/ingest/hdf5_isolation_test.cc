@@ -6,6 +6,7 @@
 
 #include <signal.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -401,6 +402,62 @@ TEST_F(Hdf5Isolation, AFifoIsRefusedBeforeAnyChildWaitsOnIt) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
   FakeReader("exit 9");  // never run
   EXPECT_THROW(ReadHdf5Isolated(fifo, Hdf5Request{}, IngestOptions()), InputError);
+}
+
+TEST(ReadingBudget, ReadingsSideBySideNeverHoldMoreThanTheBudget) {
+  ReadingBudget budget(10);
+  std::atomic<int> inside{0}, most{0}, done{0};
+  std::vector<std::thread> readers;
+  for (int t = 0; t < 8; ++t) {
+    readers.emplace_back([&] {
+      const ReadingShare share(budget, 4);
+      const int now = ++inside;
+      int seen = most.load();
+      while (now > seen && !most.compare_exchange_weak(seen, now)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      --inside;
+      ++done;
+    });
+  }
+  for (auto& r : readers) r.join();
+  EXPECT_EQ(done.load(), 8);
+  EXPECT_EQ(most.load(), 2);  // 2 x 4 fit in 10, 3 x 4 do not
+  EXPECT_EQ(budget.held(), 0u);
+}
+
+TEST(ReadingBudget, AReadingLargerThanTheBudgetRunsAloneRatherThanNever) {
+  ReadingBudget budget(10);
+  std::atomic<bool> small_in{false};
+  std::thread small;
+  {
+    const ReadingShare big(budget, 25);
+    EXPECT_EQ(budget.held(), 25u);
+    small = std::thread([&] {
+      const ReadingShare share(budget, 1);
+      small_in = true;
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    EXPECT_FALSE(small_in.load()) << "a reading got in beside one that fills the budget";
+  }
+  small.join();
+  EXPECT_TRUE(small_in.load());
+  EXPECT_EQ(budget.held(), 0u);
+}
+
+TEST(ReadingBudget, AnInterruptWhileWaitingCancels) {
+  ReadingBudget budget(10);
+  const ReadingShare held(budget, 8);
+  SetInterruptRequested(true);
+  EXPECT_THROW(ReadingShare(budget, 4), Cancelled);
+  SetInterruptRequested(false);
+  EXPECT_EQ(budget.held(), 8u);
+}
+
+TEST(ReadingBudget, ThisMachinesBudgetIsItsPhysicalMemory) {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  EXPECT_EQ(ReadingBudget::ForThisMachine().megabytes(),
+            static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) >> 20);
 }
 
 TEST(Hdf5ReaderArguments, RoundTrip) {

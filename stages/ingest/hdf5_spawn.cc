@@ -223,6 +223,38 @@ std::string Hdf5ReaderExecutable() {
   throw InputError(beside.string(), "not found" + how);
 }
 
+ReadingBudget& ReadingBudget::ForThisMachine() {
+  static ReadingBudget budget([] {
+    const long pages = ::sysconf(_SC_PHYS_PAGES);
+    const long page_size = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page_size <= 0) return std::size_t{8192};
+    return static_cast<std::size_t>(pages) * static_cast<std::size_t>(page_size) >> 20;
+  }());
+  return budget;
+}
+
+void ReadingBudget::Acquire(std::size_t megabytes) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (held_ != 0 && held_ + megabytes > megabytes_) {
+    if (InterruptRequested()) throw Cancelled();
+    released_.wait_for(lock, std::chrono::milliseconds(100));
+  }
+  held_ += megabytes;
+}
+
+void ReadingBudget::Release(std::size_t megabytes) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    held_ -= megabytes;
+  }
+  released_.notify_all();
+}
+
+std::size_t ReadingBudget::held() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return held_;
+}
+
 Hdf5Contents ReadHdf5Isolated(const std::string& path, const Hdf5Request& request,
                               const IngestOptions& options) {
   // Checked here too, so that a FIFO is refused before a child waits on it.
@@ -245,6 +277,8 @@ Hdf5Contents ReadHdf5Isolated(const std::string& path, const Hdf5Request& reques
   call.cpu_s = static_cast<long>(std::ceil(limit_s)) + 1;
 
   const std::string executable = Hdf5ReaderExecutable();
+  // The child's memory and its reply, both up to hdf5_read_mb.
+  const ReadingShare share(ReadingBudget::ForThisMachine(), 2 * static_cast<std::size_t>(options.hdf5_read_mb));
   Child child(executable, Hdf5ReaderArguments(call));
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
