@@ -1,14 +1,19 @@
-# Every stage of stages/CMakeLists.txt's DEMOPLAN_STAGES: register_<folder>.cc
-# adapts the stage's typed Run to the driver's StageDef, demoplan::<folder> is
-# its library, and stage_list.h (generated) lists <Folder>[<Variant>]Stage()
-# for stages.h and default_graph.cc.
+# Every stage of stages/CMakeLists.txt's DEMOPLAN_STAGES: the register_<folder>.cc
+# in its folder adapts the stage's typed Run to the driver's StageDef (it is
+# compiled here, into the pipeline: the stage's own library never sees the
+# driver), demoplan::<folder> is its library, and stage_list.h (generated)
+# lists <Folder>[<Variant>]Stage() for stages.h and default_graph.cc.
 if(NOT TARGET demoplan::report)
   add_library(demoplan::report ALIAS demoplan_reports)
 endif()
 set(DEMOPLAN_STAGE_REGISTRATIONS)
 set(DEMOPLAN_STAGE_LIBRARIES)
 foreach(folder IN LISTS DEMOPLAN_STAGE_FOLDERS)
-  list(APPEND DEMOPLAN_STAGE_REGISTRATIONS register_${folder}.cc)
+  if(folder STREQUAL "report")
+    list(APPEND DEMOPLAN_STAGE_REGISTRATIONS ${PROJECT_SOURCE_DIR}/reports/register_report.cc)
+  else()
+    list(APPEND DEMOPLAN_STAGE_REGISTRATIONS ${PROJECT_SOURCE_DIR}/stages/${folder}/register_${folder}.cc)
+  endif()
   list(APPEND DEMOPLAN_STAGE_LIBRARIES demoplan::${folder})
 endforeach()
 set(stage_list "// Generated from DEMOPLAN_STAGES in stages/CMakeLists.txt.\n")

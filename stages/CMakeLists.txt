@@ -2,9 +2,10 @@
 # lists them (it orders them by their inputs). A stage <folder>[.<variant>]
 # is the folder stages/<folder>/ (the report's is reports/), the library
 # demoplan::<folder> that folder builds, and <Folder>[<Variant>]Stage() in
-# pipeline/register_<folder>.cc; variants of one method family (embed.svd,
-# embed.isomap, ...) share their folder and registration file. pipeline/
-# derives its sources, links and the graph's list of stages from this list.
+# the folder's register_<folder>.cc; variants of one method family
+# (embed.svd, embed.isomap, ...) share their folder and registration file.
+# pipeline/ derives its sources, links and the graph's list of stages from
+# this list.
 set(DEMOPLAN_STAGES
   ingest
   denoise
