@@ -291,6 +291,53 @@ std::optional<Planner::Step> Planner::ControlStep(const Eigen::VectorXd& q) cons
   return step;
 }
 
+// Where a plan enters the regions.
+struct Planner::Entry {
+  std::string outside;  // why the start is outside every region ("" when it is not)
+  bool rim_step = false;  // the start is on the safe area's rim and steps in
+  Eigen::Vector2d point;  // the start, the region cell a rim start steps into, or where the policy leads
+};
+
+// The lifted samples of a planning-space path, or why lifting failed.
+struct Planner::Lifted {
+  std::vector<Eigen::Vector2d> points;
+  std::vector<Eigen::VectorXd> configurations;
+  std::vector<std::uint8_t> on_branch;
+  int skips = 0;
+  std::string failure;  // "" when every sample lifted
+};
+
+namespace {
+
+Plan Failed(Plan& plan, int channels, const std::string& outcome, const std::string& reason) {
+  plan.outcome = outcome;
+  plan.reason = reason;
+  plan.planning.resize(0, 2);
+  plan.q.resize(0, channels);
+  plan.time_s.resize(0);
+  plan.margin = plan.margin_fraction = plan.path_length = plan.max_acceleration = kNaN;
+  plan.duration_s = kNaN;
+  return plan;
+}
+
+// On to the nearest demonstrated end point that is safe and visible from
+// where the path enters the goal.
+void AppendVisibleGoal(const RegionMap& regions, std::vector<Eigen::Vector2d>* path) {
+  const Eigen::MatrixX2d& goals = regions.regions().goal_points;
+  int best = -1;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (Eigen::Index g = 0; g < goals.rows(); ++g) {
+    const Eigen::Vector2d target = goals.row(g).transpose();
+    const double d2 = (target - path->back()).squaredNorm();
+    if (d2 < best_d2 && regions.IsSafe(target) && regions.SegmentSafe(path->back(), target)) {
+      best = static_cast<int>(g), best_d2 = d2;
+    }
+  }
+  if (best >= 0 && best_d2 > 0.0) path->push_back(goals.row(best).transpose());
+}
+
+}  // namespace
+
 Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int session,
                    double position, const std::string& kind, const std::string& label,
                    const std::string& far) const {
@@ -302,125 +349,130 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
   if (q0 != nullptr) plan.start_q = *q0;
   const int c = lift_.channels();
 
-  auto fail = [&](const std::string& outcome, const std::string& reason) {
-    plan.outcome = outcome;
-    plan.reason = reason;
-    plan.planning.resize(0, 2);
-    plan.q.resize(0, c);
-    plan.time_s.resize(0);
-    plan.margin = plan.margin_fraction = plan.path_length = plan.max_acceleration = kNaN;
-    plan.duration_s = kNaN;
-    return plan;
-  };
-
-  // Inside: in a region (a configuration was projected onto a demonstrated
-  // path, so its cell is safe). A start on the rim of the safe area steps
-  // into the adjacent region cell.
-  const int start_region = regions_.Locate(x0);
-  std::string outside = far;
-  bool rim_step = false;
-  Eigen::Vector2d entry = x0;
-  if (outside.empty() && start_region < 0) {
-    const auto nearest = regions_.NearestRegionCell(x0);
-    if (nearest && nearest->distance <= kRimCells * regions_.grid().cell) {
-      rim_step = true;
-      entry = nearest->point;
-      plan.reason = "the start lies on the rim of the safe area; first step into region " +
-                    std::to_string(nearest->region) + " " + Significant(nearest->distance, 3) + " away";
-    } else {
-      outside = "planning-space point " + PointText(x0) +
-                (regions_.IsSafe(x0) ? " is safe but not connected to the goal"
-                                     : " is in no region");
-    }
-  }
-  if (!outside.empty()) {
+  Entry entry = EnterRegions(x0, far, &plan);
+  if (!entry.outside.empty()) {
     plan.start_outside = true;
-    if (options_.policy == "refuse") return fail("refused", RefusalText(outside));
+    if (options_.policy == "refuse") return Failed(plan, c, "refused", RefusalText(entry.outside));
   }
   if (q0 != nullptr) {
     int channel = -1;
     if (!WithinLimits(*q0, lower_, upper_, &channel)) {
-      return fail("failed", "the start configuration is outside the limits of channel " +
-                                lift_.data().channel_names[channel]);
+      return Failed(plan, c, "failed", "the start configuration is outside the limits of channel " +
+                                           lift_.data().channel_names[channel]);
     }
   }
   // The demonstration the lifted path follows: the one the start
   // configuration lies on, or (from a planning-space point) the one whose
   // sample is nearest.
   const Eigen::VectorXd start_q = q0 != nullptr ? *q0 : lift_.ConfigurationAt(session, position);
-  if (!outside.empty()) {
-    std::optional<RegionMap::Nearest> nearest = options_.policy == "nearest-region"
-                                                    ? regions_.NearestRegionCell(x0)
-                                                    : regions_.NearestSafeCell(x0);
-    if (!nearest) return fail("failed", outside + "; the safe area is empty");
-    if (options_.policy == "nearest-region") {
-      entry = nearest->point;
-      plan.reason = outside + "; moved toward the nearest region (region " +
-                    std::to_string(nearest->region) + ", " + Significant(nearest->distance, 3) + " away)";
-    } else {
-      if (nearest->region < 0) {
-        return fail("failed", outside + "; the nearest safe point " + PointText(nearest->point) +
-                                  " belongs to no region, so it has no action");
-      }
-      // Execute the nearest safe point's action: head for its waypoint.
-      const auto action = regions_.NextWaypoint(nearest->point);
-      entry = action ? action->point : nearest->point;
-      plan.reason = outside + "; executing the action of the nearest safe point " +
-                    PointText(nearest->point) + " (" + Significant(nearest->distance, 3) + " away)";
-    }
+  if (!entry.outside.empty()) {
+    const std::string failure = FollowPolicy(x0, &entry, &plan);
+    if (!failure.empty()) return Failed(plan, c, "failed", failure);
   }
+  const std::vector<Eigen::Vector2d> samples = PlanningSamples(x0, entry.point);
+  if (samples.empty()) {
+    return Failed(plan, c, "failed", (plan.reason.empty() ? "" : plan.reason + "; ") + "the entry point " +
+                                         PointText(entry.point) + " is in no region");
+  }
+  const Lifted lifted = Lift(samples, x0, q0, start_q, entry, session, position);
+  if (!lifted.failure.empty()) return Failed(plan, c, "failed", lifted.failure);
+  Store(lifted, session, &plan);
+  plan.outcome = "succeeded";
+  Finish(&plan);
+  return plan;
+}
 
-  // The control law region by region, then on to the nearest demonstrated
-  // end point that is visible from where the path enters the goal.
+// Inside: in a region (a configuration was projected onto a demonstrated
+// path, so its cell is safe). A start on the rim of the safe area steps
+// into the adjacent region cell.
+Planner::Entry Planner::EnterRegions(const Eigen::Vector2d& x0, const std::string& far,
+                                     Plan* plan) const {
+  Entry entry;
+  entry.outside = far;
+  entry.point = x0;
+  if (!entry.outside.empty() || regions_.Locate(x0) >= 0) return entry;
+  const auto nearest = regions_.NearestRegionCell(x0);
+  if (nearest && nearest->distance <= kRimCells * regions_.grid().cell) {
+    entry.rim_step = true;
+    entry.point = nearest->point;
+    plan->reason = "the start lies on the rim of the safe area; first step into region " +
+                   std::to_string(nearest->region) + " " + Significant(nearest->distance, 3) + " away";
+  } else {
+    entry.outside = "planning-space point " + PointText(x0) +
+                    (regions_.IsSafe(x0) ? " is safe but not connected to the goal" : " is in no region");
+  }
+  return entry;
+}
+
+// A start outside under the policies that plan anyway: toward the nearest
+// region, or the nearest safe point's action. Returns why that fails ("" when
+// it does not).
+std::string Planner::FollowPolicy(const Eigen::Vector2d& x0, Entry* entry, Plan* plan) const {
+  const std::string& outside = entry->outside;
+  std::optional<RegionMap::Nearest> nearest = options_.policy == "nearest-region"
+                                                  ? regions_.NearestRegionCell(x0)
+                                                  : regions_.NearestSafeCell(x0);
+  if (!nearest) return outside + "; the safe area is empty";
+  if (options_.policy == "nearest-region") {
+    entry->point = nearest->point;
+    plan->reason = outside + "; moved toward the nearest region (region " +
+                   std::to_string(nearest->region) + ", " + Significant(nearest->distance, 3) + " away)";
+    return "";
+  }
+  if (nearest->region < 0) {
+    return outside + "; the nearest safe point " + PointText(nearest->point) +
+           " belongs to no region, so it has no action";
+  }
+  // Execute the nearest safe point's action: head for its waypoint.
+  const auto action = regions_.NextWaypoint(nearest->point);
+  entry->point = action ? action->point : nearest->point;
+  plan->reason = outside + "; executing the action of the nearest safe point " +
+                 PointText(nearest->point) + " (" + Significant(nearest->distance, 3) + " away)";
+  return "";
+}
+
+// The control law region by region from `entry`, then on to a visible
+// demonstrated end point, sampled at the plan's spacing; empty when `entry`
+// is in no region.
+std::vector<Eigen::Vector2d> Planner::PlanningSamples(const Eigen::Vector2d& x0,
+                                                      const Eigen::Vector2d& entry) const {
   std::vector<Eigen::Vector2d> path = regions_.PathToGoal(entry);
-  if (path.empty()) {
-    return fail("failed", (plan.reason.empty() ? "" : plan.reason + "; ") + "the entry point " +
-                              PointText(entry) + " is in no region");
-  }
-  {
-    const Eigen::MatrixX2d& goals = regions_.regions().goal_points;
-    int best = -1;
-    double best_d2 = std::numeric_limits<double>::infinity();
-    for (Eigen::Index g = 0; g < goals.rows(); ++g) {
-      const Eigen::Vector2d target = goals.row(g).transpose();
-      const double d2 = (target - path.back()).squaredNorm();
-      if (d2 < best_d2 && regions_.IsSafe(target) && regions_.SegmentSafe(path.back(), target)) {
-        best = static_cast<int>(g), best_d2 = d2;
-      }
-    }
-    if (best >= 0 && best_d2 > 0.0) path.push_back(goals.row(best).transpose());
-  }
+  if (path.empty()) return path;
+  AppendVisibleGoal(regions_, &path);
   // The approach from outside or from the rim: the planning-space path
   // begins at x0 and its first leg, into the entry point, is outside the
   // regions (it is not checked against the safe area).
   if (entry != x0) path.insert(path.begin(), x0);
-  const std::vector<Eigen::Vector2d> samples = SamplePolyline(path, spacing_);
+  return SamplePolyline(path, spacing_);
+}
 
-  // Lift sample by sample along the demonstration the start lies on (the map
-  // is one-to-many: the branch is that demonstration, known by
-  // correspondence): each sample takes the configuration of the place on
-  // that demonstration's embedded path nearest it, never going back along
-  // the path. The lifted path is thus the demonstration's own joint-space
-  // path, run at the plan's pace, with its detours skipped where the
-  // planning-space path cuts across. Offsets are blended out along the path
-  // so that it stays continuous: the start configuration's own (within the
-  // start tolerance, or an approach from outside), and where the place
-  // skips ahead (the next configuration differs by more than 1.5 times the
-  // demonstrations' largest step at this sampling), the joint-space shortcut
-  // to it. A blend lasts plan.blend_cells, longer for a large offset, so
-  // that it moves no faster than the demonstrations' largest step; samples
-  // at the goal point are added until it is done.
-  std::vector<Eigen::Vector2d> points(samples.begin(), samples.end());
-  std::vector<Eigen::VectorXd> configurations;
-  std::vector<std::uint8_t> on_branch;
+// Lift sample by sample along the demonstration the start lies on (the map
+// is one-to-many: the branch is that demonstration, known by
+// correspondence): each sample takes the configuration of the place on
+// that demonstration's embedded path nearest it, never going back along
+// the path. The lifted path is thus the demonstration's own joint-space
+// path, run at the plan's pace, with its detours skipped where the
+// planning-space path cuts across. Offsets are blended out along the path
+// so that it stays continuous: the start configuration's own (within the
+// start tolerance, or an approach from outside), and where the place
+// skips ahead (the next configuration differs by more than 1.5 times the
+// demonstrations' largest step at this sampling), the joint-space shortcut
+// to it. A blend lasts plan.blend_cells, longer for a large offset, so
+// that it moves no faster than the demonstrations' largest step; samples
+// at the goal point are added until it is done.
+Planner::Lifted Planner::Lift(const std::vector<Eigen::Vector2d>& samples, const Eigen::Vector2d& x0,
+                              const Eigen::VectorXd* q0, const Eigen::VectorXd& start_q,
+                              const Entry& entry, int session, double position) const {
+  Lifted lifted;
+  std::vector<Eigen::Vector2d>& points = lifted.points;
+  points.assign(samples.begin(), samples.end());
   position = lift_.Follow(session, position, points.front());
   Eigen::VectorXd branch = lift_.ConfigurationAt(session, position);
   Eigen::VectorXd offset = start_q - branch;
-  double blend_total = BlendLength(offset.norm(), outside.empty() && !rim_step ? 0.0
-                                                                                : (entry - x0).norm());
+  double blend_total = BlendLength(
+      offset.norm(), entry.outside.empty() && !entry.rim_step ? 0.0 : (entry.point - x0).norm());
   double blend_left = blend_total;
-  bool approach = entry != x0;
-  int skips = 0;
+  bool approach = entry.point != x0;
   const auto blending = [&] {
     return blend_total > 0.0 && blend_left > 0.0 && offset.norm() * blend_left / blend_total > 1e-9;
   };
@@ -439,52 +491,56 @@ Plan Planner::Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int ses
         // A shortcut: blend from where the path is to the place ahead.
         offset = before - next;
         blend_total = blend_left = BlendLength(offset.norm(), 0.0);
-        ++skips;
+        ++lifted.skips;
       }
       branch = next;
     }
-    if (approach && (x - entry).norm() <= 1e-12 * std::max(1.0, entry.norm())) approach = false;
+    if (approach && (x - entry.point).norm() <= 1e-12 * std::max(1.0, entry.point.norm())) approach = false;
     Eigen::VectorXd q = blending() ? Eigen::VectorXd(branch + offset * (blend_left / blend_total))
                                    : branch;
     if (i == 0 && q0 != nullptr) q = *q0;
     const std::string where = "sample " + std::to_string(i) + " at " + PointText(x);
     if ((!approach || i == 0) && i > 0 && !regions_.IsSafe(x)) {
-      return fail("failed", where + " is outside the safe area");
+      lifted.failure = where + " is outside the safe area";
+      return lifted;
     }
     int channel = -1;
     if (!WithinLimits(q, lower_, upper_, &channel)) {
-      return fail("failed", where + " lifts outside the limits of channel " +
-                                lift_.data().channel_names[channel]);
+      lifted.failure = where + " lifts outside the limits of channel " + lift_.data().channel_names[channel];
+      return lifted;
     }
-    configurations.push_back(q);
-    on_branch.push_back(!blending() && !approach ? 1 : 0);
+    lifted.configurations.push_back(q);
+    lifted.on_branch.push_back(!blending() && !approach ? 1 : 0);
   }
-  const Eigen::Index total = static_cast<Eigen::Index>(points.size());
-  plan.planning.resize(total, 2);
-  plan.q.resize(total, c);
-  plan.region.assign(static_cast<std::size_t>(total), -1);
-  plan.lifted = on_branch;
+  return lifted;
+}
+
+// The lifted samples into the plan, with the regions they pass through and
+// the demonstration they follow.
+void Planner::Store(const Lifted& lifted, int session, Plan* plan) const {
+  const Eigen::Index total = static_cast<Eigen::Index>(lifted.points.size());
+  plan->planning.resize(total, 2);
+  plan->q.resize(total, lift_.channels());
+  plan->region.assign(static_cast<std::size_t>(total), -1);
+  plan->lifted = lifted.on_branch;
   for (Eigen::Index i = 0; i < total; ++i) {
-    plan.planning.row(i) = points[i].transpose();
-    plan.q.row(i) = configurations[i].transpose();
-    plan.region[i] = regions_.Locate(points[i]);
+    plan->planning.row(i) = lifted.points[i].transpose();
+    plan->q.row(i) = lifted.configurations[i].transpose();
+    plan->region[i] = regions_.Locate(lifted.points[i]);
   }
-  if (skips > 0) {
-    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "follows " +
-                   lift_.data().session_ids[session] + ", skipping ahead " +
-                   Counted(skips, "time", "times");
+  if (lifted.skips > 0) {
+    plan->reason += std::string(plan->reason.empty() ? "" : "; ") + "follows " +
+                    lift_.data().session_ids[session] + ", skipping ahead " +
+                    Counted(lifted.skips, "time", "times");
   } else {
-    plan.reason += std::string(plan.reason.empty() ? "" : "; ") + "follows " +
-                   lift_.data().session_ids[session];
+    plan->reason += std::string(plan->reason.empty() ? "" : "; ") + "follows " +
+                    lift_.data().session_ids[session];
   }
-  for (std::int32_t r : plan.region) {
-    if (r >= 0 && (plan.regions_visited.empty() || plan.regions_visited.back() != r)) {
-      plan.regions_visited.push_back(r);
+  for (std::int32_t r : plan->region) {
+    if (r >= 0 && (plan->regions_visited.empty() || plan->regions_visited.back() != r)) {
+      plan->regions_visited.push_back(r);
     }
   }
-  plan.outcome = "succeeded";
-  Finish(&plan);
-  return plan;
 }
 
 void Planner::Finish(Plan* plan) const {

@@ -100,6 +100,19 @@ class Planner {
   // (the lifted path follows that demonstration).
   Plan Make(const Eigen::Vector2d& x0, const Eigen::VectorXd* q0, int session, double position,
             const std::string& kind, const std::string& label, const std::string& far) const;
+  struct Entry;
+  struct Lifted;
+  // The steps of Make: where the start enters the regions, the policy for a
+  // start outside them, the planning-space samples to the goal, their lift
+  // along the start's demonstration, and the lifted path into the plan.
+  Entry EnterRegions(const Eigen::Vector2d& x0, const std::string& far, Plan* plan) const;
+  std::string FollowPolicy(const Eigen::Vector2d& x0, Entry* entry, Plan* plan) const;
+  std::vector<Eigen::Vector2d> PlanningSamples(const Eigen::Vector2d& x0,
+                                               const Eigen::Vector2d& entry) const;
+  Lifted Lift(const std::vector<Eigen::Vector2d>& samples, const Eigen::Vector2d& x0,
+              const Eigen::VectorXd* q0, const Eigen::VectorXd& start_q, const Entry& entry,
+              int session, double position) const;
+  void Store(const Lifted& lifted, int session, Plan* plan) const;
   void Finish(Plan* plan) const;
   // The planning-space distance over which a joint-space offset is blended
   // out: plan.blend_cells, or longer so that it moves no faster than the
