@@ -614,23 +614,11 @@ PathMetrics MeasurePath(const Eigen::MatrixXd& q, const Eigen::VectorXd& lower,
   return m;
 }
 
-Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeSet& safe_set,
-               const Trajectories& trajectories, const PlanOptions& options, Reporter& reporter) {
-  const LiftMap lift(lift_data);
-  const RegionMap region_map(regions);
-  const Planner planner(region_map, lift, trajectories, options);
-  if (safe_set.embedding != regions.embedding) {
-    throw InputError("planning.embedding", "the safe set (" + safe_set.embedding +
-                                               ") and the regions (" + regions.embedding +
-                                               ") use different planning spaces");
-  }
+namespace {
 
-  Plans result;
-  result.embedding = options.planning_embedding;
-  result.channel_names = trajectories.channel_names;
-
-  // Starts: every demonstration's first configuration, then seeded random
-  // safe cells (a partial Fisher-Yates shuffle, portable across libraries).
+// Seeded random safe cells (a partial Fisher-Yates shuffle, portable
+// across libraries): `options.random_starts` of them, or every safe cell.
+std::vector<int> RandomStartCells(const SafeSet& safe_set, const PlanOptions& options) {
   std::vector<int> safe_cells;
   for (int i = 0; i < static_cast<int>(safe_set.safe.size()); ++i) {
     if (safe_set.safe[i] != 0) safe_cells.push_back(i);
@@ -641,70 +629,109 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
     const auto span = static_cast<std::uint64_t>(safe_cells.size() - i);
     std::swap(safe_cells[i], safe_cells[i + static_cast<int>(rng() % span)]);
   }
+  safe_cells.resize(random);
+  return safe_cells;
+}
+
+// Plans from every demonstration's first configuration, then from each
+// random cell's centre.
+std::vector<Plan> PlanEveryStart(const Planner& planner, const Trajectories& trajectories,
+                                 const SafeSet& safe_set, const std::vector<int>& random_cells,
+                                 Reporter& reporter) {
+  std::vector<Plan> plans;
   const int demos = static_cast<int>(trajectories.sessions.size());
+  const int random = static_cast<int>(random_cells.size());
   const int total = demos + random;
   for (int s = 0; s < demos; ++s) {
     const Session& session = trajectories.sessions[s];
     if (session.q.rows() == 0) continue;
-    result.plans.push_back(
-        planner.FromConfiguration(session.q.row(0).transpose(), "demonstration", session.id));
+    plans.push_back(planner.FromConfiguration(session.q.row(0).transpose(), "demonstration", session.id));
     reporter.Progress(double(s + 1) / std::max(total, 1), "planning from demonstration starts");
     if (reporter.Cancelled()) throw Cancelled();
   }
   for (int i = 0; i < random; ++i) {
-    const int cell = safe_cells[i];
-    result.plans.push_back(planner.FromPoint(safe_set.grid.Centre(cell), "random-cell",
-                                             "cell " + std::to_string(cell)));
+    const int cell = random_cells[i];
+    plans.push_back(
+        planner.FromPoint(safe_set.grid.Centre(cell), "random-cell", "cell " + std::to_string(cell)));
     reporter.Progress(double(demos + i + 1) / std::max(total, 1), "planning from random safe cells");
     if (reporter.Cancelled()) throw Cancelled();
   }
+  return plans;
+}
 
-  // Summary metrics against the demonstrations' own.
-  std::vector<double> plan_margin, plan_fraction, plan_length, plan_accel;
+// Joint-limit margins, path lengths and accelerations, one entry a path.
+struct PathMeasures {
+  std::vector<double> margin, fraction, length, accel;
+};
+
+// The plans' outcomes, and the measures of those that succeeded.
+struct PlanTally {
+  PathMeasures measures;
   long long succeeded = 0, refused = 0, failed = 0, samples = 0;
   nlohmann::json by_kind = nlohmann::json::object();
-  for (const Plan& plan : result.plans) {
-    if (!by_kind.contains(plan.start_kind)) by_kind[plan.start_kind] = nlohmann::json::object();
-    auto& kind = by_kind[plan.start_kind];
+};
+
+PlanTally TallyPlans(const std::vector<Plan>& plans) {
+  PlanTally tally;
+  for (const Plan& plan : plans) {
+    if (!tally.by_kind.contains(plan.start_kind)) tally.by_kind[plan.start_kind] = nlohmann::json::object();
+    auto& kind = tally.by_kind[plan.start_kind];
     kind["attempted"] = kind.value("attempted", 0) + 1;
     kind["succeeded"] = kind.value("succeeded", 0) + (plan.succeeded() ? 1 : 0);
     if (plan.succeeded()) {
-      ++succeeded;
-      samples += plan.samples();
-      plan_margin.push_back(plan.margin);
-      plan_fraction.push_back(plan.margin_fraction);
-      plan_length.push_back(plan.path_length);
-      plan_accel.push_back(plan.max_acceleration);
+      ++tally.succeeded;
+      tally.samples += plan.samples();
+      tally.measures.margin.push_back(plan.margin);
+      tally.measures.fraction.push_back(plan.margin_fraction);
+      tally.measures.length.push_back(plan.path_length);
+      tally.measures.accel.push_back(plan.max_acceleration);
     } else if (plan.outcome == "refused") {
-      ++refused;
+      ++tally.refused;
     } else {
-      ++failed;
+      ++tally.failed;
     }
   }
-  std::vector<double> demo_margin, demo_fraction, demo_length, demo_accel;
+  return tally;
+}
+
+PathMeasures MeasureDemonstrations(const Trajectories& trajectories) {
   const Eigen::VectorXd lower = trajectories.lower.size() == trajectories.channels()
                                     ? trajectories.lower
                                     : Eigen::VectorXd::Constant(trajectories.channels(), kNaN);
   const Eigen::VectorXd upper = trajectories.upper.size() == trajectories.channels()
                                     ? trajectories.upper
                                     : Eigen::VectorXd::Constant(trajectories.channels(), kNaN);
+  PathMeasures demos;
   for (const Session& session : trajectories.sessions) {
     const PathMetrics m = MeasurePath(session.q, lower, upper);
-    demo_margin.push_back(m.margin);
-    demo_fraction.push_back(m.margin_fraction);
-    demo_length.push_back(m.path_length);
-    demo_accel.push_back(MaxAcceleration(session.q, session.time_s));
+    demos.margin.push_back(m.margin);
+    demos.fraction.push_back(m.margin_fraction);
+    demos.length.push_back(m.path_length);
+    demos.accel.push_back(MaxAcceleration(session.q, session.time_s));
   }
-  // Each demonstration's plan against the demonstration itself (joint-space
-  // length after denoising), and the largest joint-space step between
-  // consecutive samples, of the plans and of the demonstrations' embedded
-  // paths sampled at the plans' planning-space spacing.
-  std::vector<double> ratios;
-  double plan_step = 0.0;
-  for (const Plan& plan : result.plans) {
+  return demos;
+}
+
+// Each demonstration's plan against the demonstration itself (joint-space
+// length after denoising), and the largest joint-space step between
+// consecutive samples of the plans (the demonstrations' is the planner's,
+// with their embedded paths sampled at the plans' planning-space spacing).
+struct OwnDemonstrationComparison {
+  std::vector<double> ratios;  // ascending
+  double ratio_median = kNaN, ratio_max = kNaN;
+  double plan_step = 0.0, demo_step = 0.0;
+};
+
+OwnDemonstrationComparison CompareWithOwnDemonstrations(const std::vector<Plan>& plans,
+                                                        const Trajectories& trajectories,
+                                                        const std::vector<double>& demo_length,
+                                                        const Planner& planner) {
+  OwnDemonstrationComparison cmp;
+  std::vector<double>& ratios = cmp.ratios;
+  for (const Plan& plan : plans) {
     if (!plan.succeeded()) continue;
     for (Eigen::Index i = 1; i < plan.q.rows(); ++i) {
-      plan_step = std::max(plan_step, (plan.q.row(i) - plan.q.row(i - 1)).norm());
+      cmp.plan_step = std::max(cmp.plan_step, (plan.q.row(i) - plan.q.row(i - 1)).norm());
     }
     if (plan.start_kind != "demonstration") continue;
     for (std::size_t s = 0; s < trajectories.sessions.size(); ++s) {
@@ -712,72 +739,112 @@ Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeS
       if (demo_length[s] > 0.0) ratios.push_back(plan.path_length / demo_length[s]);
     }
   }
-  const double demo_step = planner.demonstration_step();
+  cmp.demo_step = planner.demonstration_step();
   std::sort(ratios.begin(), ratios.end());
-  const double ratio_median =
-      ratios.empty() ? kNaN
-                     : 0.5 * (ratios[(ratios.size() - 1) / 2] + ratios[ratios.size() / 2]);
-  const double ratio_max = ratios.empty() ? kNaN : ratios.back();
-  const long long attempted = static_cast<long long>(result.plans.size());
-  nlohmann::json& metrics = result.metrics;
+  if (!ratios.empty()) {
+    cmp.ratio_median = 0.5 * (ratios[(ratios.size() - 1) / 2] + ratios[ratios.size() / 2]);
+    cmp.ratio_max = ratios.back();
+  }
+  return cmp;
+}
+
+nlohmann::json PlanMetrics(const PlanTally& tally, const PathMeasures& demos,
+                           const OwnDemonstrationComparison& cmp, const Planner& planner,
+                           long long attempted) {
+  const PathMeasures& plans = tally.measures;
+  nlohmann::json metrics;
   const auto kind_counts = [&](const char* kind) {
-    const nlohmann::json k = by_kind.value(kind, nlohmann::json::object());
-    return nlohmann::json{{"attempted", k.value("attempted", 0)},
-                          {"succeeded", k.value("succeeded", 0)}};
+    const nlohmann::json k = tally.by_kind.value(kind, nlohmann::json::object());
+    return nlohmann::json{{"attempted", k.value("attempted", 0)}, {"succeeded", k.value("succeeded", 0)}};
   };
   metrics["demonstration_starts"] = kind_counts("demonstration");
   metrics["random_starts"] = kind_counts("random-cell");
-  metrics["length_ratio_to_own_demonstration"] = {{"median", Number(ratio_median)},
-                                                  {"max", Number(ratio_max)},
-                                                  {"plans", static_cast<long long>(ratios.size())}};
-  metrics["max_joint_step"] = {{"plans", plan_step}, {"demonstrations", demo_step}};
-  metrics["joint_limits"] = std::isfinite(Smallest(demo_margin)) ? "from the robot model"
-                                                                  : "no joint limits";
+  metrics["length_ratio_to_own_demonstration"] = {{"median", Number(cmp.ratio_median)},
+                                                  {"max", Number(cmp.ratio_max)},
+                                                  {"plans", static_cast<long long>(cmp.ratios.size())}};
+  metrics["max_joint_step"] = {{"plans", cmp.plan_step}, {"demonstrations", cmp.demo_step}};
+  metrics["joint_limits"] =
+      std::isfinite(Smallest(demos.margin)) ? "from the robot model" : "no joint limits";
   metrics["attempted"] = attempted;
-  metrics["succeeded"] = succeeded;
-  metrics["refused"] = refused;
-  metrics["failed"] = failed;
-  metrics["success_rate"] = Number(attempted > 0 ? double(succeeded) / attempted : kNaN);
-  metrics["by_start_kind"] = by_kind;
-  metrics["policy"] = options.policy;
-  metrics["samples_checked"] = samples;
+  metrics["succeeded"] = tally.succeeded;
+  metrics["refused"] = tally.refused;
+  metrics["failed"] = tally.failed;
+  metrics["success_rate"] = Number(attempted > 0 ? double(tally.succeeded) / attempted : kNaN);
+  metrics["by_start_kind"] = tally.by_kind;
+  metrics["policy"] = planner.options().policy;
+  metrics["samples_checked"] = tally.samples;
   metrics["spacing"] = planner.spacing();
   metrics["start_tolerance"] = planner.start_tolerance();
-  metrics["margin"] = {{"plans_mean", Number(Mean(plan_margin))},
-                       {"plans_min", Number(Smallest(plan_margin))},
-                       {"demonstrations_mean", Number(Mean(demo_margin))},
-                       {"demonstrations_min", Number(Smallest(demo_margin))}};
-  metrics["margin_fraction"] = {{"plans_mean", Number(Mean(plan_fraction))},
-                                {"plans_min", Number(Smallest(plan_fraction))},
-                                {"demonstrations_mean", Number(Mean(demo_fraction))},
-                                {"demonstrations_min", Number(Smallest(demo_fraction))}};
-  metrics["path_length"] = {{"plans_mean", Number(Mean(plan_length))},
-                            {"demonstrations_mean", Number(Mean(demo_length))}};
-  metrics["max_acceleration"] = {{"plans_max", Number(Largest(plan_accel))},
-                                 {"plans_mean", Number(Mean(plan_accel))},
-                                 {"demonstrations_mean", Number(Mean(demo_accel))}};
+  metrics["margin"] = {{"plans_mean", Number(Mean(plans.margin))},
+                       {"plans_min", Number(Smallest(plans.margin))},
+                       {"demonstrations_mean", Number(Mean(demos.margin))},
+                       {"demonstrations_min", Number(Smallest(demos.margin))}};
+  metrics["margin_fraction"] = {{"plans_mean", Number(Mean(plans.fraction))},
+                                {"plans_min", Number(Smallest(plans.fraction))},
+                                {"demonstrations_mean", Number(Mean(demos.fraction))},
+                                {"demonstrations_min", Number(Smallest(demos.fraction))}};
+  metrics["path_length"] = {{"plans_mean", Number(Mean(plans.length))},
+                            {"demonstrations_mean", Number(Mean(demos.length))}};
+  metrics["max_acceleration"] = {{"plans_max", Number(Largest(plans.accel))},
+                                 {"plans_mean", Number(Mean(plans.accel))},
+                                 {"demonstrations_mean", Number(Mean(demos.accel))}};
+  return metrics;
+}
 
-  std::string summary = "planned " + WithThousands(succeeded) + " of " +
+std::string PlanSummary(const PlanTally& tally, const PathMeasures& demos,
+                        const OwnDemonstrationComparison& cmp, long long attempted, int demo_count,
+                        int random) {
+  const PathMeasures& plans = tally.measures;
+  std::string summary = "planned " + WithThousands(tally.succeeded) + " of " +
                         Counted(attempted, "start", "starts") + " (" +
-                        Counted(demos, "demonstration", "demonstrations") + ", " +
+                        Counted(demo_count, "demonstration", "demonstrations") + ", " +
                         Counted(random, "random safe cell", "random safe cells") + ")";
-  if (refused > 0) summary += ", " + WithThousands(refused) + " refused";
-  if (failed > 0) summary += ", " + WithThousands(failed) + " failed";
-  if (succeeded > 0) {
-    const double margin = Mean(plan_margin);
+  if (tally.refused > 0) summary += ", " + WithThousands(tally.refused) + " refused";
+  if (tally.failed > 0) summary += ", " + WithThousands(tally.failed) + " failed";
+  if (tally.succeeded > 0) {
+    const double margin = Mean(plans.margin);
     summary += std::isfinite(margin) ? "; joint-limit margin mean " + Significant(margin, 3) +
-                                           " (demonstrations " + Significant(Mean(demo_margin), 3) + ")"
+                                           " (demonstrations " + Significant(Mean(demos.margin), 3) + ")"
                                      : "; no joint limits";
-    summary += ", path length mean " + Significant(Mean(plan_length), 3) + " (demonstrations " +
-               Significant(Mean(demo_length), 3) + ")";
-    if (!ratios.empty()) {
-      summary += ", length against the own demonstration median " + Significant(ratio_median, 3) +
-                 ", max " + Significant(ratio_max, 3);
+    summary += ", path length mean " + Significant(Mean(plans.length), 3) + " (demonstrations " +
+               Significant(Mean(demos.length), 3) + ")";
+    if (!cmp.ratios.empty()) {
+      summary += ", length against the own demonstration median " + Significant(cmp.ratio_median, 3) +
+                 ", max " + Significant(cmp.ratio_max, 3);
     }
-    summary += ", largest joint step " + Significant(plan_step, 3) + " (demonstrations " + Significant(demo_step, 3) +
-               ")";
+    summary += ", largest joint step " + Significant(cmp.plan_step, 3) + " (demonstrations " +
+               Significant(cmp.demo_step, 3) + ")";
   }
-  result.summary = summary;
+  return summary;
+}
+
+}  // namespace
+
+Plans RunPlans(const Regions& regions, const LiftMapData& lift_data, const SafeSet& safe_set,
+               const Trajectories& trajectories, const PlanOptions& options, Reporter& reporter) {
+  const LiftMap lift(lift_data);
+  const RegionMap region_map(regions);
+  const Planner planner(region_map, lift, trajectories, options);
+  if (safe_set.embedding != regions.embedding) {
+    throw InputError("planning.embedding", "the safe set (" + safe_set.embedding +
+                                               ") and the regions (" + regions.embedding +
+                                               ") use different planning spaces");
+  }
+  Plans result;
+  result.embedding = options.planning_embedding;
+  result.channel_names = trajectories.channel_names;
+  const std::vector<int> random_cells = RandomStartCells(safe_set, options);
+  result.plans = PlanEveryStart(planner, trajectories, safe_set, random_cells, reporter);
+
+  // Summary metrics against the demonstrations' own.
+  const PlanTally tally = TallyPlans(result.plans);
+  const PathMeasures demos = MeasureDemonstrations(trajectories);
+  const OwnDemonstrationComparison cmp =
+      CompareWithOwnDemonstrations(result.plans, trajectories, demos.length, planner);
+  const long long attempted = static_cast<long long>(result.plans.size());
+  result.metrics = PlanMetrics(tally, demos, cmp, planner, attempted);
+  result.summary = PlanSummary(tally, demos, cmp, attempted, static_cast<int>(trajectories.sessions.size()),
+                               static_cast<int>(random_cells.size()));
   reporter.Progress(1.0, "plans done");
   return result;
 }
