@@ -789,66 +789,84 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   return regions;
 }
 
-nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe_set) {
-  const PlanningGrid& grid = regions.grid;
+namespace {
+
+// Each region's exit cells and successors, from the offset lists.
+struct RegionLinks {
+  std::vector<std::vector<int>> exits;
+  std::vector<std::set<int>> successors;
+};
+
+RegionLinks LinksOf(const Regions& regions) {
   const int count = regions.count();
-  const auto& labels = regions.labels;
-  std::vector<std::uint8_t> safe(grid.cells(), 0);
-  for (int c = 0; c < grid.cells(); ++c) safe[c] = labels[c] != Regions::kUnsafe;
-
-  long long safe_cells = 0, in_region = 0, unreachable = 0, mask_mismatch = 0;
-  for (int c = 0; c < grid.cells(); ++c) {
-    safe_cells += safe[c];
-    in_region += labels[c] >= 0;
-    unreachable += labels[c] == Regions::kUnreachable;
-    if (safe_set != nullptr && safe_set->Safe(c) != (safe[c] != 0)) ++mask_mismatch;
-  }
-  // Unreachable cells must really be cut off from the goal.
-  long long wrongly_unreachable = 0;
-  {
-    std::vector<int> goal;
-    for (int c = 0; c < grid.cells(); ++c) {
-      if (labels[c] == 0) goal.push_back(c);
-    }
-    std::vector<double> d;
-    std::vector<int> parent;
-    GridDijkstra(grid, safe, goal, &d, &parent);
-    for (int c = 0; c < grid.cells(); ++c) {
-      if (labels[c] == Regions::kUnreachable && std::isfinite(d[c])) ++wrongly_unreachable;
-      if (labels[c] >= 0 && !std::isfinite(d[c])) ++wrongly_unreachable;
-    }
-  }
-
-  // Exit boundaries: non-empty (but for the goal), in regions with smaller
-  // ids that are listed as successors, touching the region.
-  long long missing_exit = 0, exit_not_nearer = 0, exit_not_adjacent = 0;
-  std::vector<std::vector<int>> exits(count);
-  std::vector<std::set<int>> successors(count);
+  RegionLinks links;
+  links.exits.resize(count);
+  links.successors.resize(count);
   for (int r = 0; r < count; ++r) {
     for (auto k = regions.exit_offsets[r]; k < regions.exit_offsets[r + 1]; ++k) {
-      exits[r].push_back(static_cast<int>(regions.exit_cells[k]));
+      links.exits[r].push_back(static_cast<int>(regions.exit_cells[k]));
     }
     for (auto k = regions.successor_offsets[r]; k < regions.successor_offsets[r + 1]; ++k) {
-      successors[r].insert(static_cast<int>(regions.successors[k]));
+      links.successors[r].insert(static_cast<int>(regions.successors[k]));
     }
-    if (r > 0 && exits[r].empty()) ++missing_exit;
-    if (r == 0 && !exits[r].empty()) ++exit_not_nearer;
-    for (int e : exits[r]) {
+  }
+  return links;
+}
+
+// Unreachable cells must really be cut off from the goal, and cells in
+// regions connected to it.
+long long WronglyUnreachable(const PlanningGrid& grid, const std::vector<std::uint8_t>& safe,
+                             const std::vector<std::int32_t>& labels) {
+  long long wrongly_unreachable = 0;
+  std::vector<int> goal;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (labels[c] == 0) goal.push_back(c);
+  }
+  std::vector<double> d;
+  std::vector<int> parent;
+  GridDijkstra(grid, safe, goal, &d, &parent);
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (labels[c] == Regions::kUnreachable && std::isfinite(d[c])) ++wrongly_unreachable;
+    if (labels[c] >= 0 && !std::isfinite(d[c])) ++wrongly_unreachable;
+  }
+  return wrongly_unreachable;
+}
+
+struct ExitViolations {
+  long long missing = 0, not_nearer = 0, not_adjacent = 0;
+};
+
+// Exit boundaries: non-empty (but for the goal), in regions with smaller
+// ids that are listed as successors, touching the region.
+ExitViolations CheckExits(const PlanningGrid& grid, const std::vector<std::uint8_t>& safe,
+                          const std::vector<std::int32_t>& labels, const RegionLinks& links) {
+  const int count = static_cast<int>(links.exits.size());
+  ExitViolations v;
+  for (int r = 0; r < count; ++r) {
+    if (r > 0 && links.exits[r].empty()) ++v.missing;
+    if (r == 0 && !links.exits[r].empty()) ++v.not_nearer;
+    for (int e : links.exits[r]) {
       const int owner = labels[e];
-      if (owner < 0 || owner >= r || !successors[r].count(owner)) ++exit_not_nearer;
+      if (owner < 0 || owner >= r || !links.successors[r].count(owner)) ++v.not_nearer;
     }
   }
   std::vector<std::uint8_t> touches(count, 0);
   for (int c = 0; c < grid.cells(); ++c) {
     const int r = labels[c];
     if (r <= 0) continue;
+    const std::vector<int>& exit = links.exits[r];
     ForEachMove(grid, c, [&](int n) { return safe[n] != 0; }, [&](int n, double) {
-      if (!touches[r] && std::binary_search(exits[r].begin(), exits[r].end(), n)) touches[r] = 1;
+      if (!touches[r] && std::binary_search(exit.begin(), exit.end(), n)) touches[r] = 1;
     });
   }
-  for (int r = 1; r < count; ++r) exit_not_adjacent += !exits[r].empty() && !touches[r];
+  for (int r = 1; r < count; ++r) v.not_adjacent += !links.exits[r].empty() && !touches[r];
+  return v;
+}
 
-  // Visibility: every cell of a region sees a cell of its exit boundary.
+// Visibility: every cell of a region sees a cell of its exit boundary.
+long long CellsNotSeeingExit(const PlanningGrid& grid, const std::vector<std::uint8_t>& safe,
+                             const std::vector<std::int32_t>& labels,
+                             const std::vector<std::vector<int>>& exits) {
   long long not_visible = 0;
   for (int c = 0; c < grid.cells(); ++c) {
     const int r = labels[c];
@@ -863,60 +881,89 @@ nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe
     }
     not_visible += !seen;
   }
+  return not_visible;
+}
 
-  // Acyclicity of the successor graph, by depth-first search (independent
-  // of the id order the sweep produces).
+// Acyclicity of the successor graph, by depth-first search (independent
+// of the id order the sweep produces): the back edges found.
+long long CountCycles(const std::vector<std::set<int>>& successors) {
+  const int count = static_cast<int>(successors.size());
   long long cycles = 0;
-  {
-    std::vector<int> state(count, 0);
-    std::vector<std::pair<int, std::set<int>::const_iterator>> stack;
-    for (int start = 0; start < count; ++start) {
-      if (state[start]) continue;
-      state[start] = 1;
-      stack.push_back({start, successors[start].begin()});
-      while (!stack.empty()) {
-        auto& [r, it] = stack.back();
-        if (it == successors[r].end()) {
-          state[r] = 2;
-          stack.pop_back();
-          continue;
-        }
-        const int s = *it++;
-        if (s < 0 || s >= count) continue;
-        if (state[s] == 1) {
-          ++cycles;
-        } else if (state[s] == 0) {
-          state[s] = 1;
-          stack.push_back({s, successors[s].begin()});
-        }
+  std::vector<int> state(count, 0);
+  std::vector<std::pair<int, std::set<int>::const_iterator>> stack;
+  for (int start = 0; start < count; ++start) {
+    if (state[start]) continue;
+    state[start] = 1;
+    stack.push_back({start, successors[start].begin()});
+    while (!stack.empty()) {
+      auto& [r, it] = stack.back();
+      if (it == successors[r].end()) {
+        state[r] = 2;
+        stack.pop_back();
+        continue;
+      }
+      const int s = *it++;
+      if (s < 0 || s >= count) continue;
+      if (state[s] == 1) {
+        ++cycles;
+      } else if (state[s] == 0) {
+        state[s] = 1;
+        stack.push_back({s, successors[s].begin()});
       }
     }
   }
-  // Every region reaches the goal through its successors.
-  long long not_reaching_goal = 0;
-  {
-    std::vector<std::uint8_t> reaches(count, 0);
-    reaches[0] = 1;
-    for (int pass = 0; pass < count; ++pass) {
-      bool changed = false;
-      for (int r = 1; r < count; ++r) {
-        if (reaches[r]) continue;
-        for (int s : successors[r]) {
-          if (s >= 0 && s < count && reaches[s]) {
-            reaches[r] = 1;
-            changed = true;
-            break;
-          }
-        }
-      }
-      if (!changed) break;
-    }
-    for (int r = 0; r < count; ++r) not_reaching_goal += !reaches[r];
-  }
+  return cycles;
+}
 
-  const long long violations = mask_mismatch + wrongly_unreachable + missing_exit +
-                               exit_not_nearer + exit_not_adjacent + not_visible + cycles +
-                               not_reaching_goal;
+// Every region reaches the goal through its successors: those that do not.
+long long RegionsNotReachingGoal(const std::vector<std::set<int>>& successors) {
+  const int count = static_cast<int>(successors.size());
+  std::vector<std::uint8_t> reaches(count, 0);
+  reaches[0] = 1;
+  for (int pass = 0; pass < count; ++pass) {
+    bool changed = false;
+    for (int r = 1; r < count; ++r) {
+      if (reaches[r]) continue;
+      for (int s : successors[r]) {
+        if (s >= 0 && s < count && reaches[s]) {
+          reaches[r] = 1;
+          changed = true;
+          break;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  long long not_reaching_goal = 0;
+  for (int r = 0; r < count; ++r) not_reaching_goal += !reaches[r];
+  return not_reaching_goal;
+}
+
+}  // namespace
+
+nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe_set) {
+  const PlanningGrid& grid = regions.grid;
+  const int count = regions.count();
+  const auto& labels = regions.labels;
+  std::vector<std::uint8_t> safe(grid.cells(), 0);
+  for (int c = 0; c < grid.cells(); ++c) safe[c] = labels[c] != Regions::kUnsafe;
+
+  long long safe_cells = 0, in_region = 0, unreachable = 0, mask_mismatch = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    safe_cells += safe[c];
+    in_region += labels[c] >= 0;
+    unreachable += labels[c] == Regions::kUnreachable;
+    if (safe_set != nullptr && safe_set->Safe(c) != (safe[c] != 0)) ++mask_mismatch;
+  }
+  const long long wrongly_unreachable = WronglyUnreachable(grid, safe, labels);
+  const RegionLinks links = LinksOf(regions);
+  const ExitViolations exit = CheckExits(grid, safe, labels, links);
+  const long long not_visible = CellsNotSeeingExit(grid, safe, labels, links.exits);
+  const long long cycles = CountCycles(links.successors);
+  const long long not_reaching_goal = RegionsNotReachingGoal(links.successors);
+
+  const long long violations = mask_mismatch + wrongly_unreachable + exit.missing + exit.not_nearer +
+                               exit.not_adjacent + not_visible + cycles + not_reaching_goal;
   const long long reachable = safe_cells - unreachable;
   nlohmann::json j = {
       {"regions", count},
@@ -928,9 +975,9 @@ nlohmann::json CheckRegionInvariants(const Regions& regions, const SafeSet* safe
       {"coverage", safe_cells > 0 ? static_cast<double>(in_region) / safe_cells : 1.0},
       {"reachable_cells", reachable},
       {"cells_not_visible", not_visible},
-      {"exits_missing", missing_exit},
-      {"exit_cells_not_nearer_goal", exit_not_nearer},
-      {"exits_not_touching_region", exit_not_adjacent},
+      {"exits_missing", exit.missing},
+      {"exit_cells_not_nearer_goal", exit.not_nearer},
+      {"exits_not_touching_region", exit.not_adjacent},
       {"cycles", cycles},
       {"regions_not_reaching_goal", not_reaching_goal},
       {"unreachable_mislabelled", wrongly_unreachable},
