@@ -626,6 +626,171 @@ int MergeSmallRegions(const PlanningGrid& grid, const std::vector<std::uint8_t>&
   return merged;
 }
 
+// The regions' fields the decomposition does not compute: the planning
+// space, the options it was made with and the demonstrations' end points.
+Regions RegionsFrame(const SafeSet& safe_set, const RegionsOptions& options, double compromise_width) {
+  Regions regions;
+  regions.embedding = safe_set.embedding;
+  regions.model = safe_set.model;
+  regions.grid = safe_set.grid;
+  regions.waypoint_policy = options.waypoint;
+  regions.compromise_width = compromise_width;
+  regions.goal_points.resize(safe_set.demos.demos(), 2);
+  for (int s = 0; s < safe_set.demos.demos(); ++s) {
+    regions.goal_points.row(s) = safe_set.demos.End(s).transpose();
+  }
+  return regions;
+}
+
+// The safe cells the goal can be reached from are unassigned, the others
+// unreachable, the goal's region 0. Returns the number unreachable.
+long long LabelReachableCells(const SafeSet& safe_set, const std::vector<double>& dist,
+                              const std::vector<int>& goal_cells, std::vector<std::int32_t>* labels) {
+  const PlanningGrid& grid = safe_set.grid;
+  labels->assign(grid.cells(), Regions::kUnsafe);
+  long long unreachable = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (!safe_set.Safe(c)) continue;
+    if (std::isfinite(dist[c])) {
+      (*labels)[c] = kUnassigned;
+    } else {
+      (*labels)[c] = Regions::kUnreachable;
+      ++unreachable;
+    }
+  }
+  for (int c : goal_cells) (*labels)[c] = 0;
+  return unreachable;
+}
+
+// The regions the sweep and the sliver merge leave, by their exit cells.
+struct SweptRegions {
+  std::vector<std::vector<int>> exits;
+  int swept = 0, merged = 0;
+  long long visibility_tests = 0;
+};
+
+SweptRegions SweepAndMerge(const SafeSet& safe_set, const RegionsOptions& options,
+                           const std::vector<double>& dist, const std::vector<int>& parent,
+                           std::vector<std::int32_t>* labels, Reporter& reporter) {
+  Sweep sweep(safe_set, options, dist, parent, labels);
+  sweep.AddGoal();
+  sweep.Run(reporter);
+  SweptRegions swept;
+  swept.exits = sweep.exits();
+  swept.swept = static_cast<int>(swept.exits.size());
+  swept.visibility_tests = sweep.visibility_tests();
+  if (options.merge_fraction > 0) {
+    reporter.Progress(0.8, "merging slivers");
+    long long reachable = 0;
+    for (auto label : *labels) reachable += label >= 0;
+    const int min_cells = static_cast<int>(std::ceil(options.merge_fraction * reachable));
+    long long merge_tests = 0;
+    swept.merged = MergeSmallRegions(safe_set.grid, safe_set.safe, min_cells, labels, &swept.exits,
+                                     &merge_tests);
+    swept.visibility_tests += merge_tests;
+  }
+  return swept;
+}
+
+// Each cell's distance to the goal, each region's cell count and the
+// distance at which it is entered.
+void MeasureRegionCells(const std::vector<double>& dist, int count, Regions* regions) {
+  const PlanningGrid& grid = regions->grid;
+  const std::vector<std::int32_t>& labels = regions->labels;
+  regions->distance.assign(grid.cells(), std::numeric_limits<double>::quiet_NaN());
+  regions->cell_count.assign(count, 0);
+  regions->entry_distance.assign(count, std::numeric_limits<double>::infinity());
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (labels[c] == kUnassigned) throw std::logic_error("region sweep left a cell unassigned");
+    if (labels[c] < 0) continue;
+    regions->distance[c] = dist[c];
+    ++regions->cell_count[labels[c]];
+    regions->entry_distance[labels[c]] = std::min(regions->entry_distance[labels[c]], dist[c]);
+  }
+}
+
+// Clearance: distance to the nearest unsafe cell (or the grid's edge).
+std::vector<double> Clearance(const SafeSet& safe_set) {
+  const PlanningGrid& grid = safe_set.grid;
+  std::vector<double> clearance;
+  std::vector<std::uint8_t> everywhere(grid.cells(), 1);
+  std::vector<int> sources;
+  for (int c = 0; c < grid.cells(); ++c) {
+    const int x = grid.Column(c), y = grid.Row(c);
+    if (!safe_set.Safe(c) || x == 0 || y == 0 || x == grid.nx - 1 || y == grid.ny - 1) {
+      sources.push_back(c);
+    }
+  }
+  std::vector<int> unused;
+  GridDijkstra(grid, everywhere, sources, &clearance, &unused);
+  return clearance;
+}
+
+// The safest point of an exit boundary: largest clearance; among nearly
+// equal ones (within half a cell) the one nearest the boundary's mean.
+int SafestExitCell(const PlanningGrid& grid, const std::vector<int>& exit,
+                   const std::vector<double>& clearance) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (int e : exit) mean += grid.Centre(e);
+  mean /= static_cast<double>(exit.size());
+  double best_clearance = 0.0;
+  for (int e : exit) best_clearance = std::max(best_clearance, clearance[e]);
+  int best = exit.front();
+  double best_offset = std::numeric_limits<double>::infinity();
+  for (int e : exit) {
+    if (clearance[e] < best_clearance - 0.5 * grid.cell) continue;
+    const double offset = (grid.Centre(e) - mean).norm();
+    if (offset < best_offset) best = e, best_offset = offset;
+  }
+  return best;
+}
+
+// Each region's exit cells, successors (the regions its exit cells are in),
+// and its exit boundary's width and safest point; the goal's centre is the
+// end points' mean.
+void StoreExits(const std::vector<std::vector<int>>& exits, const std::vector<double>& clearance,
+                Regions* regions) {
+  const PlanningGrid& grid = regions->grid;
+  const int count = static_cast<int>(exits.size());
+  regions->boundary_centre.setZero(count, 2);
+  regions->boundary_width.assign(count, 0.0);
+  regions->boundary_centre.row(0) = regions->goal_points.colwise().mean();
+  for (int r = 0; r < count; ++r) {
+    const auto& exit = exits[r];
+    std::set<std::int64_t> successors;
+    for (int e : exit) {
+      regions->exit_cells.push_back(e);
+      successors.insert(regions->labels[e]);
+    }
+    regions->exit_offsets.push_back(static_cast<std::int64_t>(regions->exit_cells.size()));
+    regions->successors.insert(regions->successors.end(), successors.begin(), successors.end());
+    regions->successor_offsets.push_back(static_cast<std::int64_t>(regions->successors.size()));
+    if (exit.empty()) continue;
+    double diameter = 0.0;
+    for (std::size_t i = 0; i < exit.size(); ++i) {
+      for (std::size_t j = i + 1; j < exit.size(); ++j) {
+        diameter = std::max(diameter, (grid.Centre(exit[i]) - grid.Centre(exit[j])).norm());
+      }
+    }
+    regions->boundary_width[r] = diameter + grid.cell;
+    regions->boundary_centre.row(r) = grid.Centre(SafestExitCell(grid, exit, clearance)).transpose();
+  }
+}
+
+std::string RegionsSummary(const Regions& regions, long long unreachable, int merged, int end_points) {
+  const long long in_regions = std::accumulate(regions.cell_count.begin(), regions.cell_count.end(), 0LL);
+  std::ostringstream summary;
+  summary << regions.count() << " regions (goal included) over " << WithThousands(in_regions) << " of "
+          << WithThousands(in_regions + unreachable) << " safe cells";
+  if (unreachable > 0) summary << " (" << WithThousands(unreachable) << " not connected to the goal)";
+  if (merged > 0) summary << "; " << Counted(merged, "sliver", "slivers") << " merged into neighbours";
+  summary << "; goal of " << Counted(regions.cell_count[0], "cell", "cells") << " around "
+          << Counted(end_points, "end point", "end points") << "; "
+          << Counted(regions.invariants.value("violations", 0LL), "invariant violation",
+                     "invariant violations");
+  return summary.str();
+}
+
 }  // namespace
 
 Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
@@ -643,17 +808,7 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   const double goal_margin = options.goal_margin > 0 ? options.goal_margin : 2.0 * grid.cell;
   const double compromise_width =
       options.compromise_width > 0 ? options.compromise_width : 10.0 * grid.cell;
-
-  Regions regions;
-  regions.embedding = safe_set.embedding;
-  regions.model = safe_set.model;
-  regions.grid = grid;
-  regions.waypoint_policy = options.waypoint;
-  regions.compromise_width = compromise_width;
-  regions.goal_points.resize(safe_set.demos.demos(), 2);
-  for (int s = 0; s < safe_set.demos.demos(); ++s) {
-    regions.goal_points.row(s) = safe_set.demos.End(s).transpose();
-  }
+  Regions regions = RegionsFrame(safe_set, options, compromise_width);
 
   reporter.Progress(0.0, "forming the goal region");
   // How far an end point in an unsafe cell may stand in a safe cell.
@@ -667,100 +822,10 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   std::vector<double> dist;
   std::vector<int> parent;
   GridDijkstra(grid, safe_set.safe, goal.cells, &dist, &parent);
-  std::vector<std::int32_t>& labels = regions.labels;
-  labels.assign(grid.cells(), Regions::kUnsafe);
-  long long unreachable = 0;
-  for (int c = 0; c < grid.cells(); ++c) {
-    if (!safe_set.Safe(c)) continue;
-    if (std::isfinite(dist[c])) {
-      labels[c] = kUnassigned;
-    } else {
-      labels[c] = Regions::kUnreachable;
-      ++unreachable;
-    }
-  }
-  for (int c : goal.cells) labels[c] = 0;
-
-  Sweep sweep(safe_set, options, dist, parent, &labels);
-  sweep.AddGoal();
-  sweep.Run(reporter);
-  std::vector<std::vector<int>> exits = sweep.exits();
-  const int swept_count = static_cast<int>(exits.size());
-  long long merge_tests = 0;
-  int merged = 0;
-  if (options.merge_fraction > 0) {
-    reporter.Progress(0.8, "merging slivers");
-    long long reachable = 0;
-    for (auto label : labels) reachable += label >= 0;
-    const int min_cells = static_cast<int>(std::ceil(options.merge_fraction * reachable));
-    merged = MergeSmallRegions(grid, safe_set.safe, min_cells, &labels, &exits, &merge_tests);
-  }
-  const int count = static_cast<int>(exits.size());
-
-  regions.distance.assign(grid.cells(), std::numeric_limits<double>::quiet_NaN());
-  regions.cell_count.assign(count, 0);
-  regions.entry_distance.assign(count, std::numeric_limits<double>::infinity());
-  for (int c = 0; c < grid.cells(); ++c) {
-    if (labels[c] == kUnassigned) throw std::logic_error("region sweep left a cell unassigned");
-    if (labels[c] < 0) continue;
-    regions.distance[c] = dist[c];
-    ++regions.cell_count[labels[c]];
-    regions.entry_distance[labels[c]] = std::min(regions.entry_distance[labels[c]], dist[c]);
-  }
-
-  // Clearance: distance to the nearest unsafe cell (or the grid's edge),
-  // for the safest point of each exit boundary.
-  std::vector<double> clearance;
-  {
-    std::vector<std::uint8_t> everywhere(grid.cells(), 1);
-    std::vector<int> sources;
-    for (int c = 0; c < grid.cells(); ++c) {
-      const int x = grid.Column(c), y = grid.Row(c);
-      if (!safe_set.Safe(c) || x == 0 || y == 0 || x == grid.nx - 1 || y == grid.ny - 1) {
-        sources.push_back(c);
-      }
-    }
-    std::vector<int> unused;
-    GridDijkstra(grid, everywhere, sources, &clearance, &unused);
-  }
-
-  regions.boundary_centre.setZero(count, 2);
-  regions.boundary_width.assign(count, 0.0);
-  regions.boundary_centre.row(0) = regions.goal_points.colwise().mean();
-  for (int r = 0; r < count; ++r) {
-    const auto& exit = exits[r];
-    std::set<std::int64_t> successors;
-    for (int e : exit) {
-      regions.exit_cells.push_back(e);
-      successors.insert(labels[e]);
-    }
-    regions.exit_offsets.push_back(static_cast<std::int64_t>(regions.exit_cells.size()));
-    regions.successors.insert(regions.successors.end(), successors.begin(), successors.end());
-    regions.successor_offsets.push_back(static_cast<std::int64_t>(regions.successors.size()));
-    if (exit.empty()) continue;
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (int e : exit) mean += grid.Centre(e);
-    mean /= static_cast<double>(exit.size());
-    double diameter = 0.0;
-    for (std::size_t i = 0; i < exit.size(); ++i) {
-      for (std::size_t j = i + 1; j < exit.size(); ++j) {
-        diameter = std::max(diameter, (grid.Centre(exit[i]) - grid.Centre(exit[j])).norm());
-      }
-    }
-    regions.boundary_width[r] = diameter + grid.cell;
-    // The safest point: largest clearance; among nearly equal ones (within
-    // half a cell) the one nearest the boundary's mean.
-    double best_clearance = 0.0;
-    for (int e : exit) best_clearance = std::max(best_clearance, clearance[e]);
-    int best = exit.front();
-    double best_offset = std::numeric_limits<double>::infinity();
-    for (int e : exit) {
-      if (clearance[e] < best_clearance - 0.5 * grid.cell) continue;
-      const double offset = (grid.Centre(e) - mean).norm();
-      if (offset < best_offset) best = e, best_offset = offset;
-    }
-    regions.boundary_centre.row(r) = grid.Centre(best).transpose();
-  }
+  const long long unreachable = LabelReachableCells(safe_set, dist, goal.cells, &regions.labels);
+  const SweptRegions swept = SweepAndMerge(safe_set, options, dist, parent, &regions.labels, reporter);
+  MeasureRegionCells(dist, static_cast<int>(swept.exits.size()), &regions);
+  StoreExits(swept.exits, Clearance(safe_set), &regions);
 
   reporter.Progress(0.9, "outlining the regions");
   TraceRegionPolygons(&regions);
@@ -769,22 +834,11 @@ Regions DecomposeRegions(const SafeSet& safe_set, const RegionsOptions& options,
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   reporter.Info("decomposed in " + Significant(seconds, 3) + " s");
-  regions.cost = {{"visibility_tests", sweep.visibility_tests() + merge_tests},
-                  {"regions_swept", swept_count},
-                  {"regions_merged", merged},
+  regions.cost = {{"visibility_tests", swept.visibility_tests},
+                  {"regions_swept", swept.swept},
+                  {"regions_merged", swept.merged},
                   {"cells", grid.cells()}};
-  const long long in_regions = std::accumulate(regions.cell_count.begin(),
-                                               regions.cell_count.end(), 0LL);
-  std::ostringstream summary;
-  summary << count << " regions (goal included) over " << WithThousands(in_regions) << " of "
-          << WithThousands(in_regions + unreachable) << " safe cells";
-  if (unreachable > 0) summary << " (" << WithThousands(unreachable) << " not connected to the goal)";
-  if (merged > 0) summary << "; " << Counted(merged, "sliver", "slivers") << " merged into neighbours";
-  summary << "; goal of " << Counted(regions.cell_count[0], "cell", "cells") << " around "
-          << Counted(safe_set.demos.demos(), "end point", "end points") << "; "
-          << Counted(regions.invariants.value("violations", 0LL), "invariant violation",
-                     "invariant violations");
-  regions.summary = summary.str();
+  regions.summary = RegionsSummary(regions, unreachable, swept.merged, safe_set.demos.demos());
   reporter.Progress(1.0, "regions done");
   return regions;
 }
