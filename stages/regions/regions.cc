@@ -238,6 +238,36 @@ class Sweep {
   // One frontier step: splits the pending cells into connected pieces and
   // assigns each to a region; returns the cells deferred to the next step.
   std::vector<int> Step(const std::vector<int>& pending) {
+    const std::vector<Piece> pieces = JoinedAcrossSmallIslands(FrontierPieces(pending));
+    std::map<int, std::vector<int>> by_parent;  // open region -> its pieces
+    std::vector<int> opening;                    // pieces that open new regions
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const Piece& p = pieces[i];
+      if (p.parents.empty()) throw std::logic_error("frontier piece touches no region");
+      const int r = *p.parents.begin();
+      if (p.parents.size() == 1 && open_[r]) {
+        by_parent[r].push_back(static_cast<int>(i));
+      } else {
+        opening.push_back(static_cast<int>(i));
+      }
+    }
+    GrowOpenRegions(pieces, by_parent, &opening);
+    // A piece that touches several regions joins the open one it borders
+    // most of, if all its cells see that region's exit boundary; opening a
+    // new region instead would cut a thin band each step where two regions
+    // meet along the frontier.
+    std::vector<int> still_opening;
+    for (int i : opening) {
+      const Piece& p = pieces[i];
+      if (p.parents.size() >= 2 && JoinOpenParent(p)) continue;
+      still_opening.push_back(i);
+    }
+    return OpenRegions(pieces, still_opening);
+  }
+
+  // The pending cells' connected pieces, each with the labelled cells it
+  // touches and their regions, its cells nearest the goal first.
+  std::vector<Piece> FrontierPieces(const std::vector<int>& pending) {
     std::vector<Piece> pieces;
     for (int c : pending) component_[c] = -2;
     for (int seed : pending) {
@@ -269,20 +299,14 @@ class Sweep {
       pieces.push_back(std::move(piece));
     }
     for (int c : pending) component_[c] = -1;
-    pieces = JoinedAcrossSmallIslands(std::move(pieces));
+    return pieces;
+  }
 
-    std::map<int, std::vector<int>> by_parent;  // open region -> its pieces
-    std::vector<int> opening;                    // pieces that open new regions
-    for (std::size_t i = 0; i < pieces.size(); ++i) {
-      const Piece& p = pieces[i];
-      if (p.parents.empty()) throw std::logic_error("frontier piece touches no region");
-      const int r = *p.parents.begin();
-      if (p.parents.size() == 1 && open_[r]) {
-        by_parent[r].push_back(static_cast<int>(i));
-      } else {
-        opening.push_back(static_cast<int>(i));
-      }
-    }
+  // Each open region takes its pieces whose cells all see its exit; a region
+  // whose frontier splits around a hole, or that a piece cannot join, closes,
+  // and those pieces go to `opening`.
+  void GrowOpenRegions(const std::vector<Piece>& pieces,
+                       const std::map<int, std::vector<int>>& by_parent, std::vector<int>* opening) {
     // Components of the unassigned cells, before this step assigns any.
     bool labelled = false;
     for (const auto& [r, ids] : by_parent) {
@@ -297,7 +321,7 @@ class Sweep {
         // region. (Pieces that part for good, at branches or in corners,
         // stay in the region while they see its exit.)
         open_[r] = false;
-        opening.insert(opening.end(), ids.begin(), ids.end());
+        opening->insert(opening->end(), ids.begin(), ids.end());
         continue;
       }
       bool failed = false;
@@ -306,23 +330,18 @@ class Sweep {
           for (int c : pieces[i].cells) labels_[c] = r;
         } else {
           failed = true;
-          opening.push_back(i);
+          opening->push_back(i);
         }
       }
       if (failed) open_[r] = false;
     }
-    // A piece that touches several regions joins the open one it borders
-    // most of, if all its cells see that region's exit boundary; opening a
-    // new region instead would cut a thin band each step where two regions
-    // meet along the frontier.
-    std::vector<int> still_opening;
-    for (int i : opening) {
-      const Piece& p = pieces[i];
-      if (p.parents.size() >= 2 && JoinOpenParent(p)) continue;
-      still_opening.push_back(i);
-    }
+  }
+
+  // A new region for each of the pieces, its exit the labelled cells the
+  // piece touches; the cells that do not see that exit are returned.
+  std::vector<int> OpenRegions(const std::vector<Piece>& pieces, const std::vector<int>& opening) {
     std::vector<int> deferred;
-    for (int i : still_opening) {
+    for (int i : opening) {
       const Piece& p = pieces[i];
       const int r = static_cast<int>(exits_.size());
       exits_.push_back(p.adjacent);
