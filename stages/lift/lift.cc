@@ -225,15 +225,116 @@ LiftMap::~LiftMap() = default;
 LiftMap::LiftMap(LiftMap&&) noexcept = default;
 LiftMap& LiftMap::operator=(LiftMap&&) noexcept = default;
 
+namespace {
+
+// A point outside the convex hull but on a hull edge up to rounding (a
+// place on a demonstration's path along the hull, interpolated) lies on that
+// edge: interpolating between its two demonstrated configurations is no
+// extrapolation. Searches the hull edges at `start`, the nearest vertex.
+std::optional<Location> LocateOnHullEdge(const Delaunay& dt, Delaunay::Vertex_handle start,
+                                         const Eigen::MatrixXd& coords, double extent,
+                                         const Eigen::Vector2d& point) {
+  if (dt.dimension() != 2) return std::nullopt;
+  const double slack2 = std::pow(1e-9 * extent, 2);
+  std::optional<Location> best;
+  double best2 = slack2;
+  auto face = dt.incident_faces(start);
+  const auto done = face;
+  do {
+    if (!dt.is_infinite(face)) continue;
+    const int inf = face->index(dt.infinite_vertex());
+    const int a = face->vertex((inf + 1) % 3)->info();
+    const int b = face->vertex((inf + 2) % 3)->info();
+    const Eigen::Vector2d pa = coords.row(a).transpose();
+    const Eigen::Vector2d pb = coords.row(b).transpose();
+    const auto sw = SegmentWeights(pa, pb, point);
+    const double d2 = (sw[0] * pa + sw[1] * pb - point).squaredNorm();
+    if (d2 <= best2) {
+      best2 = d2;
+      Location at;
+      at.triangle = face->neighbor(inf)->info();
+      at.vertices = {a, b, -1};
+      at.weights = {sw[0], sw[1], 0.0};
+      best = at;
+    }
+  } while (++face != done);
+  return best;
+}
+
+// A point on vertex `v`: that vertex alone, in one of its finite triangles.
+Location LocateAtVertex(const Delaunay& dt, Delaunay::Vertex_handle v) {
+  Location location;
+  location.vertices = {v->info(), -1, -1};
+  location.weights = {1.0, 0.0, 0.0};
+  if (dt.dimension() == 2) {
+    auto face = dt.incident_faces(v);
+    const auto done = face;
+    do {
+      if (!dt.is_infinite(face)) {
+        location.triangle = face->info();
+        break;
+      }
+    } while (++face != done);
+  }
+  return location;
+}
+
+// A sliver whose area rounds to zero: weights along its longest edge.
+std::array<double, 3> SliverWeights(const std::array<Eigen::Vector2d, 3>& corners,
+                                    const Eigen::Vector2d& point) {
+  int longest = 0;
+  double longest2 = -1.0;
+  for (int i = 0; i < 3; ++i) {
+    const double len2 = (corners[(i + 1) % 3] - corners[(i + 2) % 3]).squaredNorm();
+    if (len2 > longest2) {
+      longest2 = len2;
+      longest = i;
+    }
+  }
+  const auto sw = SegmentWeights(corners[(longest + 1) % 3], corners[(longest + 2) % 3], point);
+  std::array<double, 3> w = {0.0, 0.0, 0.0};
+  w[(longest + 1) % 3] = sw[0];
+  w[(longest + 2) % 3] = sw[1];
+  return w;
+}
+
+// A point in (or on) finite face `f`: its barycentric weights.
+Location LocateInTriangle(Delaunay::Face_handle f, const Eigen::MatrixXd& coords,
+                          const Eigen::Vector2d& point) {
+  Location location;
+  std::array<int, 3> v = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+  const Eigen::Vector2d a = coords.row(v[0]).transpose();
+  const Eigen::Vector2d b = coords.row(v[1]).transpose();
+  const Eigen::Vector2d c = coords.row(v[2]).transpose();
+  const double area = Cross(b - a, c - a);
+  std::array<double, 3> w = {Cross(b - point, c - point) / area,
+                             Cross(c - point, a - point) / area,
+                             Cross(a - point, b - point) / area};
+  location.triangle = f->info();
+  location.vertices = v;
+  if (!(area > 0.0) || !std::isfinite(w[0] + w[1] + w[2])) w = SliverWeights({a, b, c}, point);
+  // The exact locate put the point inside or on the triangle; clear the
+  // rounding noise so the weights are a convex combination.
+  double sum = 0.0;
+  for (double& x : w) {
+    x = std::max(x, 0.0);
+    sum += x;
+  }
+  for (double& x : w) x /= sum;
+  location.weights = w;
+  return location;
+}
+
+}  // namespace
+
 std::optional<Location> LiftMap::Locate(const Eigen::Vector2d& point) const {
   if (!point.allFinite()) return std::nullopt;
   const Delaunay& dt = index_->dt;
-  Location location;
+  const Eigen::MatrixXd& coords = data_.vertex_coords;
   if (dt.dimension() == 0) {
     // One vertex: only the point itself lifts.
-    if (point.x() != data_.vertex_coords(0, 0) || point.y() != data_.vertex_coords(0, 1)) {
-      return std::nullopt;
-    }
+    if (point.x() != coords(0, 0) || point.y() != coords(0, 1)) return std::nullopt;
+    Location location;
     location.vertices = {0, -1, -1};
     location.weights = {1.0, 0.0, 0.0};
     return location;
@@ -250,103 +351,22 @@ std::optional<Location> LiftMap::Locate(const Eigen::Vector2d& point) const {
   Delaunay::Face_handle f = dt.locate(p, type, li, start->face());
   if (type == Delaunay::OUTSIDE_AFFINE_HULL) return std::nullopt;
   if (type == Delaunay::OUTSIDE_CONVEX_HULL) {
-    // A point on a hull edge up to rounding (a place on a demonstration's
-    // path along the hull, interpolated) lies on that edge: interpolating
-    // between its two demonstrated configurations is no extrapolation.
-    if (dt.dimension() != 2) return std::nullopt;
-    const double slack2 = std::pow(1e-9 * index_->extent, 2);
-    std::optional<Location> best;
-    double best2 = slack2;
-    auto face = dt.incident_faces(start);
-    const auto done = face;
-    do {
-      if (!dt.is_infinite(face)) continue;
-      const int inf = face->index(dt.infinite_vertex());
-      const int a = face->vertex((inf + 1) % 3)->info();
-      const int b = face->vertex((inf + 2) % 3)->info();
-      const Eigen::Vector2d pa = data_.vertex_coords.row(a).transpose();
-      const Eigen::Vector2d pb = data_.vertex_coords.row(b).transpose();
-      const auto sw = SegmentWeights(pa, pb, point);
-      const double d2 = (sw[0] * pa + sw[1] * pb - point).squaredNorm();
-      if (d2 <= best2) {
-        best2 = d2;
-        Location at;
-        at.triangle = face->neighbor(inf)->info();
-        at.vertices = {a, b, -1};
-        at.weights = {sw[0], sw[1], 0.0};
-        best = at;
-      }
-    } while (++face != done);
-    return best;
+    return LocateOnHullEdge(dt, start, coords, index_->extent, point);
   }
-  if (type == Delaunay::VERTEX) {
-    const Delaunay::Vertex_handle v = f->vertex(li);
-    location.vertices = {v->info(), -1, -1};
-    location.weights = {1.0, 0.0, 0.0};
-    if (dt.dimension() == 2) {
-      auto face = dt.incident_faces(v);
-      const auto done = face;
-      do {
-        if (!dt.is_infinite(face)) {
-          location.triangle = face->info();
-          break;
-        }
-      } while (++face != done);
-    }
-    return location;
-  }
+  if (type == Delaunay::VERTEX) return LocateAtVertex(dt, f->vertex(li));
   if (dt.dimension() == 1) {
     // Collinear vertices: f is an edge of the line.
     const int a = f->vertex(0)->info();
     const int b = f->vertex(1)->info();
-    const auto w = SegmentWeights(data_.vertex_coords.row(a).transpose(),
-                                  data_.vertex_coords.row(b).transpose(), point);
+    const auto w = SegmentWeights(coords.row(a).transpose(), coords.row(b).transpose(), point);
+    Location location;
     location.vertices = {a, b, -1};
     location.weights = {w[0], w[1], 0.0};
     return location;
   }
-  if (type == Delaunay::EDGE && dt.is_infinite(f)) {
-    const Delaunay::Face_handle mirror = f->neighbor(li);
-    li = mirror->index(f);
-    f = mirror;
-  }
-  std::array<int, 3> v = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-  const Eigen::Vector2d a = data_.vertex_coords.row(v[0]).transpose();
-  const Eigen::Vector2d b = data_.vertex_coords.row(v[1]).transpose();
-  const Eigen::Vector2d c = data_.vertex_coords.row(v[2]).transpose();
-  const double area = Cross(b - a, c - a);
-  std::array<double, 3> w = {Cross(b - point, c - point) / area,
-                             Cross(c - point, a - point) / area,
-                             Cross(a - point, b - point) / area};
-  location.triangle = f->info();
-  location.vertices = v;
-  if (!(area > 0.0) || !std::isfinite(w[0] + w[1] + w[2])) {
-    // A sliver whose area rounds to zero: interpolate along its longest edge.
-    int longest = 0;
-    double longest2 = -1.0;
-    const std::array<Eigen::Vector2d, 3> corners = {a, b, c};
-    for (int i = 0; i < 3; ++i) {
-      const double len2 = (corners[(i + 1) % 3] - corners[(i + 2) % 3]).squaredNorm();
-      if (len2 > longest2) {
-        longest2 = len2;
-        longest = i;
-      }
-    }
-    const auto sw = SegmentWeights(corners[(longest + 1) % 3], corners[(longest + 2) % 3], point);
-    w = {0.0, 0.0, 0.0};
-    w[(longest + 1) % 3] = sw[0];
-    w[(longest + 2) % 3] = sw[1];
-  }
-  // The exact locate put the point inside or on the triangle; clear the
-  // rounding noise so the weights are a convex combination.
-  double sum = 0.0;
-  for (double& x : w) {
-    x = std::max(x, 0.0);
-    sum += x;
-  }
-  for (double& x : w) x /= sum;
-  location.weights = w;
-  return location;
+  // On a hull edge: the edge's finite face.
+  if (type == Delaunay::EDGE && dt.is_infinite(f)) f = f->neighbor(li);
+  return LocateInTriangle(f, coords, point);
 }
 
 std::optional<Eigen::VectorXd> LiftMap::Lift(const Eigen::Vector2d& point) const {
