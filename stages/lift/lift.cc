@@ -712,20 +712,15 @@ void MeasureLoggedDistances(const Trajectories& denoised, const Trajectories& lo
   }
 }
 
-}  // namespace
-
-LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& trajectories,
-                         const Trajectories* logged, const LiftOptions& options,
-                         Reporter& reporter) {
-  const MethodEmbedding& method = [&]() -> const MethodEmbedding& {
-    auto it = embeddings.methods.find(options.planning_embedding);
-    if (it == embeddings.methods.end()) {
-      throw InputError("planning.embedding",
-                       "the embedding artifact has no '" + options.planning_embedding +
-                           "' embedding");
-    }
-    return it->second;
-  }();
+// The embedding the plans are made in; InputError unless it has finite
+// 2-D coordinates for every point.
+const MethodEmbedding& PlanningEmbedding(const Embeddings& embeddings, const LiftOptions& options) {
+  auto it = embeddings.methods.find(options.planning_embedding);
+  if (it == embeddings.methods.end()) {
+    throw InputError("planning.embedding",
+                     "the embedding artifact has no '" + options.planning_embedding + "' embedding");
+  }
+  const MethodEmbedding& method = it->second;
   if (method.coords.cols() < 2) {
     throw InputError("planning.embedding", "the '" + options.planning_embedding +
                                                "' embedding has " +
@@ -741,6 +736,14 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
     throw InputError("planning.embedding", "the '" + options.planning_embedding +
                                                "' embedding has non-finite coordinates");
   }
+  return method;
+}
+
+// Each embedded point's planning-space place and the configuration of the
+// trajectory sample it embeds.
+LiftMapData EmbeddedPoints(const MethodEmbedding& method, const Trajectories& trajectories,
+                           const LiftOptions& options) {
+  const Eigen::Index n = method.coords.rows();
   const Eigen::MatrixXd stacked = trajectories.Stacked();
   LiftMapData d;
   d.embedding = options.planning_embedding;
@@ -760,57 +763,67 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
     }
     d.point_configurations.row(i) = stacked.row(row);
   }
-  reporter.Progress(0.1, "merging duplicate planning-space points");
+  return d;
+}
 
-  // Merge points within the tolerance, greedily in point order: each vertex
-  // sits at its first point, so vertices stay more than the tolerance apart.
+// Merge points within the tolerance, greedily in point order: each vertex
+// sits at its first point, so vertices stay more than the tolerance apart.
+// Sets the merge distance and each point's vertex; returns each vertex's
+// first point.
+std::vector<std::int64_t> MergeNearbyPoints(const LiftOptions& options, LiftMapData* d) {
+  const Eigen::Index n = d->point_coords.rows();
   const Eigen::Vector2d extent =
-      d.point_coords.colwise().maxCoeff() - d.point_coords.colwise().minCoeff();
-  d.merge_distance = options.merge_tolerance * extent.norm();
-  const double radius2 = d.merge_distance * d.merge_distance;
-  PointCloud cloud = CloudOf(d.point_coords);
+      d->point_coords.colwise().maxCoeff() - d->point_coords.colwise().minCoeff();
+  d->merge_distance = options.merge_tolerance * extent.norm();
+  const double radius2 = d->merge_distance * d->merge_distance;
+  PointCloud cloud = CloudOf(d->point_coords);
   KdTree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-  d.vertex_of_point.assign(static_cast<std::size_t>(n), -1);
+  d->vertex_of_point.assign(static_cast<std::size_t>(n), -1);
   std::vector<std::int64_t> representative;
   std::vector<std::pair<std::uint32_t, double>> near;
   nanoflann::SearchParams search;
   search.sorted = false;
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (d.vertex_of_point[static_cast<std::size_t>(i)] >= 0) continue;
+    if (d->vertex_of_point[static_cast<std::size_t>(i)] >= 0) continue;
     const auto v = static_cast<std::int64_t>(representative.size());
     representative.push_back(i);
-    d.vertex_of_point[static_cast<std::size_t>(i)] = v;
-    const double query[2] = {d.point_coords(i, 0), d.point_coords(i, 1)};
+    d->vertex_of_point[static_cast<std::size_t>(i)] = v;
+    const double query[2] = {d->point_coords(i, 0), d->point_coords(i, 1)};
     // nanoflann keeps strictly smaller distances; a zero tolerance still
     // merges exact duplicates.
     tree.radiusSearch(query, std::max(radius2, std::numeric_limits<double>::min()), near, search);
     for (const auto& [j, dist2] : near) {
-      if (dist2 <= radius2 && d.vertex_of_point[j] < 0) d.vertex_of_point[j] = v;
+      if (dist2 <= radius2 && d->vertex_of_point[j] < 0) d->vertex_of_point[j] = v;
     }
   }
+  return representative;
+}
+
+// The vertices: at their first point, with the mean configuration of the
+// points merged into them.
+void PlaceVertices(const std::vector<std::int64_t>& representative, LiftMapData* d) {
+  const Eigen::Index n = d->point_coords.rows();
   const auto vertex_count = static_cast<Eigen::Index>(representative.size());
-  d.vertex_coords.resize(vertex_count, 2);
-  d.vertex_configurations = Eigen::MatrixXd::Zero(vertex_count, stacked.cols());
-  d.vertex_members.assign(static_cast<std::size_t>(vertex_count), 0);
+  d->vertex_coords.resize(vertex_count, 2);
+  d->vertex_configurations = Eigen::MatrixXd::Zero(vertex_count, d->point_configurations.cols());
+  d->vertex_members.assign(static_cast<std::size_t>(vertex_count), 0);
   for (Eigen::Index v = 0; v < vertex_count; ++v) {
-    d.vertex_coords.row(v) = d.point_coords.row(representative[static_cast<std::size_t>(v)]);
+    d->vertex_coords.row(v) = d->point_coords.row(representative[static_cast<std::size_t>(v)]);
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto v = d.vertex_of_point[static_cast<std::size_t>(i)];
-    d.vertex_configurations.row(v) += d.point_configurations.row(i);
-    ++d.vertex_members[static_cast<std::size_t>(v)];
+    const auto v = d->vertex_of_point[static_cast<std::size_t>(i)];
+    d->vertex_configurations.row(v) += d->point_configurations.row(i);
+    ++d->vertex_members[static_cast<std::size_t>(v)];
   }
   for (Eigen::Index v = 0; v < vertex_count; ++v) {
-    d.vertex_configurations.row(v) /= static_cast<double>(d.vertex_members[static_cast<std::size_t>(v)]);
+    d->vertex_configurations.row(v) /= static_cast<double>(d->vertex_members[static_cast<std::size_t>(v)]);
   }
-  reporter.Progress(0.4, "triangulating the planning space");
+}
 
-  Delaunay dt;
-  std::vector<Delaunay::Vertex_handle> handles;
-  Triangulate(d.vertex_coords, &dt, &handles);
-  d.dimension = dt.dimension();
-  d.triangles = CanonicalTriangles(&dt);
-
+// What the triangulation made of the points; warns when it is degenerate.
+std::string TriangulationSummary(const LiftMapData& d, const LiftOptions& options, Reporter& reporter) {
+  const Eigen::Index n = d.point_coords.rows();
+  const Eigen::Index vertex_count = d.vertex_coords.rows();
   const long long merged = static_cast<long long>(n - vertex_count);
   std::string summary = "triangulated " + WithThousands(vertex_count) + " vertices from " + WithThousands(n) +
                         " " + options.planning_embedding + " points (" + WithThousands(merged) +
@@ -823,6 +836,67 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
     summary += "; all points coincide: only that point lifts";
     reporter.Warn("lift: every planning-space point coincides; only that point lifts");
   }
+  return summary;
+}
+
+// The start tolerance and the logged samples kept as demonstrated
+// configurations of their own, from the logged samples' distances to the
+// demonstrated paths (`measured`: there were logged samples to measure).
+// The tolerance comes from their bulk (99th percentile); the few that
+// denoising moved farther (a fast excursion smoothed away, a replaced
+// glitch) are kept. Returns the tolerances' part of the summary.
+std::string SetStartTolerance(const LiftOptions& options, const std::vector<double>& distances,
+                              const std::vector<Eigen::VectorXd>& logged_samples, bool measured,
+                              LiftMapData* d) {
+  double logged_typical = 0.0;
+  if (!distances.empty()) {
+    std::vector<double> sorted = distances;
+    auto at = sorted.begin() + static_cast<std::ptrdiff_t>(0.99 * (sorted.size() - 1));
+    std::nth_element(sorted.begin(), at, sorted.end());
+    logged_typical = *at;
+  }
+  d->start_tolerance = options.start_tolerance_factor * std::max(logged_typical, d->sample_spacing);
+  if (!(d->start_tolerance > 0.0)) d->start_tolerance = std::numeric_limits<double>::min();
+  std::vector<Eigen::VectorXd> off_path;
+  for (std::size_t i = 0; i < distances.size(); ++i) {
+    if (distances[i] > d->start_tolerance) off_path.push_back(logged_samples[i]);
+  }
+  d->off_path_configurations.resize(static_cast<Eigen::Index>(off_path.size()), d->channels());
+  for (std::size_t i = 0; i < off_path.size(); ++i) {
+    d->off_path_configurations.row(static_cast<Eigen::Index>(i)) = off_path[i].transpose();
+  }
+  std::ostringstream rule;
+  rule.precision(4);
+  rule << options.start_tolerance_factor << " x max(99th percentile of the logged samples' "
+       << "distance to the demonstrated paths " << logged_typical
+       << (measured ? "" : " (not measured)") << ", median step between samples "
+       << d->sample_spacing << "), of the paths or of one of the "
+       << d->off_path_configurations.rows() << " logged samples denoising moved farther";
+  d->tolerance_rule = rule.str();
+  std::ostringstream text;
+  text.precision(3);
+  text << "; start tolerance " << d->start_tolerance << ", branch width " << d->branch_width;
+  return text.str();
+}
+
+}  // namespace
+
+LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& trajectories,
+                         const Trajectories* logged, const LiftOptions& options,
+                         Reporter& reporter) {
+  const MethodEmbedding& method = PlanningEmbedding(embeddings, options);
+  LiftMapData d = EmbeddedPoints(method, trajectories, options);
+  reporter.Progress(0.1, "merging duplicate planning-space points");
+  PlaceVertices(MergeNearbyPoints(options, &d), &d);
+  reporter.Progress(0.4, "triangulating the planning space");
+
+  Delaunay dt;
+  std::vector<Delaunay::Vertex_handle> handles;
+  Triangulate(d.vertex_coords, &dt, &handles);
+  d.dimension = dt.dimension();
+  d.triangles = CanonicalTriangles(&dt);
+  std::string summary = TriangulationSummary(d, options, reporter);
+
   reporter.Progress(0.7, "measuring the logged samples against the demonstrated paths");
   RecordSessionPaths(trajectories, &d);
   d.logged_distance.assign(static_cast<std::size_t>(d.sessions()), 0.0);
@@ -832,42 +906,7 @@ LiftMapData BuildLiftMap(const Embeddings& embeddings, const Trajectories& traje
     MeasureLoggedDistances(trajectories, *logged, &d, &distances, &logged_samples);
   }
   d.branch_width = options.branch_width > 0.0 ? options.branch_width : 2.0 * d.sample_spacing;
-  // The tolerance: from the bulk of the logged samples (99th percentile of
-  // their distance to the demonstrated paths); the few that denoising moved
-  // farther (a fast excursion smoothed away, a replaced glitch) are kept
-  // as demonstrated configurations of their own.
-  double logged_typical = 0.0;
-  if (!distances.empty()) {
-    std::vector<double> sorted = distances;
-    auto at = sorted.begin() + static_cast<std::ptrdiff_t>(0.99 * (sorted.size() - 1));
-    std::nth_element(sorted.begin(), at, sorted.end());
-    logged_typical = *at;
-  }
-  d.start_tolerance = options.start_tolerance_factor * std::max(logged_typical, d.sample_spacing);
-  if (!(d.start_tolerance > 0.0)) d.start_tolerance = std::numeric_limits<double>::min();
-  std::vector<Eigen::VectorXd> off_path;
-  for (std::size_t i = 0; i < distances.size(); ++i) {
-    if (distances[i] > d.start_tolerance) off_path.push_back(logged_samples[i]);
-  }
-  d.off_path_configurations.resize(static_cast<Eigen::Index>(off_path.size()), d.channels());
-  for (std::size_t i = 0; i < off_path.size(); ++i) {
-    d.off_path_configurations.row(static_cast<Eigen::Index>(i)) = off_path[i].transpose();
-  }
-  const double logged_largest = logged_typical;
-  {
-    std::ostringstream rule;
-    rule.precision(4);
-    rule << options.start_tolerance_factor << " x max(99th percentile of the logged samples' "
-         << "distance to the demonstrated paths " << logged_largest
-         << (logged == nullptr ? " (not measured)" : "") << ", median step between samples "
-         << d.sample_spacing << "), of the paths or of one of the "
-         << d.off_path_configurations.rows() << " logged samples denoising moved farther";
-    d.tolerance_rule = rule.str();
-    std::ostringstream text;
-    text.precision(3);
-    text << "; start tolerance " << d.start_tolerance << ", branch width " << d.branch_width;
-    summary += text.str();
-  }
+  summary += SetStartTolerance(options, distances, logged_samples, logged != nullptr, &d);
   d.summary = summary;
   reporter.Progress(1.0, "lift map built");
   return d;
