@@ -120,17 +120,173 @@ std::string CurrentExecutable() {
   return ec ? "demoplan" : self.string();
 }
 
+struct ExportArgs {
+  std::vector<std::string> datasets;
+  std::vector<std::string> grid;
+  std::string out;
+  std::vector<std::string> allow_read;
+  ParamSources params;
+};
+
+// The --grid axes; InputError for a parameter swept twice.
+std::vector<GridAxis> ParseGridAxes(const std::vector<std::string>& grid) {
+  std::vector<GridAxis> axes;
+  std::set<std::string> swept;
+  for (const auto& g : grid) {
+    axes.push_back(ParseGrid(g));
+    if (!swept.insert(axes.back().name).second) {
+      throw InputError("--grid " + Excerpt(g), axes.back().name + " is swept twice");
+    }
+  }
+  return axes;
+}
+
+// The workflow so far: its points (workflow.json) and one rule per distinct
+// stage output, in the order they were first needed.
+struct Workflow {
+  nlohmann::json json = {{"points", nlohmann::json::array()}};
+  std::map<std::string, Rule> rules;  // by output
+  std::vector<std::string> rule_order;
+};
+
+// The `demoplan stage` call that computes one stage's output: its inputs,
+// the dataset, the readable folders and the parameters that differ from
+// the defaults.
+std::string StageCommand(const StageDef& def, const fs::path& dataset, bool needs_dataset,
+                         const nlohmann::json& params, const nlohmann::json& defaults,
+                         const ExportArgs& args) {
+  std::string command = "{DEMOPLAN} stage " + def.name;
+  for (const auto& i : def.inputs) command += " --in " + i + "={input." + PythonName(i) + ":q}";
+  if (needs_dataset) command += " --dataset " + ShellWord(dataset.string());
+  for (const auto& dir : args.allow_read) command += " --allow-read " + ShellWord(fs::absolute(dir).string());
+  for (const auto& [name, value] : params.items()) {
+    if (defaults.contains(name) && defaults.at(name) == value) continue;
+    command += " --set " + ShellWord(name + "=" + FormatParamValue(value));
+  }
+  return command + " --out {output:q}";
+}
+
+// One grid point on one dataset: each stage's key and output, and a rule
+// for each output no earlier point made. Returns the stages' output files.
+nlohmann::json AddPointRules(const StageGraph& graph, const nlohmann::json& resolved,
+                             const fs::path& dataset, const nlohmann::json& defaults,
+                             const ExportArgs& args, Workflow* workflow) {
+  std::map<std::string, std::string> key_of;
+  nlohmann::json stage_files = nlohmann::json::object();
+  for (const auto& def : graph.stages()) {
+    const nlohmann::json params = StageParams(def, resolved);
+    nlohmann::json what = {{"stage", def.name}, {"version", def.version}, {"params", params}};
+    const bool needs_dataset = def.reads_dataset || static_cast<bool>(def.files);
+    if (needs_dataset) what["dataset"] = dataset.string();
+    nlohmann::json inputs = nlohmann::json::array();
+    for (const auto& i : def.inputs) inputs.push_back(key_of.at(i));
+    what["inputs"] = inputs;
+    const std::string key = Sha256Hex(what.dump()).substr(0, 16);
+    key_of[def.name] = key;
+    const std::string output = "store/" + def.name + "/" + key + ".h5";
+    stage_files[def.name] = output;
+    if (workflow->rules.count(output)) continue;
+    Rule rule{PythonName(def.name) + "_" + key, def.name, output, {}, ""};
+    for (const auto& i : def.inputs) {
+      rule.inputs.emplace_back(PythonName(i), "store/" + i + "/" + key_of.at(i) + ".h5");
+    }
+    rule.command = StageCommand(def, dataset, needs_dataset, params, defaults, args);
+    workflow->rules.emplace(output, rule);
+    workflow->rule_order.push_back(output);
+  }
+  return stage_files;
+}
+
+// Every dataset at every grid point.
+Workflow PlanWorkflow(const ExportArgs& args) {
+  const StageGraph templated = DefaultStageGraph();
+  const std::vector<GridAxis> axes = ParseGridAxes(args.grid);
+  const nlohmann::json defaults = ResolveParams(templated, {});
+  Workflow workflow;
+  for (const auto& dataset_given : args.datasets) {
+    const fs::path dataset = fs::absolute(dataset_given).lexically_normal();
+    if (!fs::is_directory(dataset)) throw InputError(dataset_given, "is not a dataset folder");
+    for (const auto& point : GridPoints(axes)) {
+      ParamSources sources = args.params;
+      sources.sets.insert(sources.sets.end(), point.begin(), point.end());
+      const nlohmann::json resolved = ResolveParams(templated, sources);  // checks every value
+      // Each point reads the embeddings its own planning.embedding names.
+      const StageGraph graph = templated.Bind(resolved);
+      const nlohmann::json stage_files = AddPointRules(graph, resolved, dataset, defaults, args, &workflow);
+      nlohmann::json grid = nlohmann::json::object();
+      for (const auto& axis : axes) grid[axis.name] = resolved.at(axis.name);
+      workflow.json["points"].push_back({{"dataset", dataset.string()},
+                                         {"dataset_name", dataset.filename().string()},
+                                         {"grid", grid},
+                                         {"stages", stage_files}});
+    }
+  }
+  return workflow;
+}
+
+// The Snakefile: `all`, the `sweep` rule over every point's report, then
+// the stage rules.
+std::string Snakefile(const Workflow& workflow) {
+  std::string snakefile =
+      "# Written by `demoplan export snakemake`: one rule per stage run, outputs named by\n"
+      "# what determines them, so a stage that grid points share runs once.\n"
+      "#   snakemake --cores 2            (here)\n"
+      "#   snakemake --profile PROFILE    (a cluster, e.g. SLURM, through Snakemake's profiles)\n"
+      "configfile: \"config.yaml\"\n"
+      "DEMOPLAN = config[\"demoplan\"]\n\n"
+      "rule all:\n    input: \"sweep.csv\", " +
+      PythonString(SweepFigureStem("sweep.csv") + ".png") + ", " +
+      PythonString(SweepFigureStem("sweep.csv") + ".svg") + "\n\n";
+  std::vector<std::string> reports;
+  for (const auto& p : workflow.json["points"]) reports.push_back(p["stages"]["report"]);
+  snakefile += "rule sweep:\n    input:\n";
+  for (const auto& r : std::set<std::string>(reports.begin(), reports.end())) {
+    snakefile += "        " + PythonString(r) + ",\n";
+  }
+  snakefile += "        \"workflow.json\",\n";
+  // The figure `sweep-table` writes beside the table is an output too, so
+  // that Snakemake knows, checks and removes it.
+  snakefile += "    output:\n        table=\"sweep.csv\",\n        png=" +
+               PythonString(SweepFigureStem("sweep.csv") + ".png") + ",\n        svg=" +
+               PythonString(SweepFigureStem("sweep.csv") + ".svg") + ",\n";
+  snakefile +=
+      "    shell: \"{DEMOPLAN} sweep-table --workflow workflow.json --out {output.table:q}\"\n\n";
+  for (const auto& output : workflow.rule_order) {
+    const Rule& rule = workflow.rules.at(output);
+    snakefile += "rule " + rule.name + ":\n";
+    if (!rule.inputs.empty()) {
+      snakefile += "    input:\n";
+      for (const auto& [role, file] : rule.inputs) {
+        snakefile += "        " + role + "=" + PythonString(file) + ",\n";
+      }
+    }
+    snakefile += "    output: " + PythonString(rule.output) + "\n";
+    snakefile += "    shell: " + PythonString(rule.command) + "\n\n";
+  }
+  return snakefile;
+}
+
+int ExportSnakemake(const ExportArgs& args) {
+  const Workflow workflow = PlanWorkflow(args);
+  const fs::path out(args.out);
+  fs::create_directories(out);
+  WriteOutputFile((out / "Snakefile").string(), Snakefile(workflow));
+  WriteOutputFile((out / "config.yaml").string(),
+                  "# The demoplan binary every rule calls.\ndemoplan: " +
+                      nlohmann::json(CurrentExecutable()).dump() + "\n");
+  WriteOutputFile((out / "workflow.json").string(), workflow.json.dump(2) + "\n");
+  const std::size_t points = workflow.json["points"].size();
+  std::cout << "wrote " << (out / "Snakefile").string() << ": " << points << " points ("
+            << args.datasets.size() << " datasets x " << points / args.datasets.size()
+            << " grid points), " << workflow.rules.size()
+            << " stage rules; run it with `snakemake --cores 2` in " << out.string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 std::function<int()> SetupExport(CLI::App& app) {
-  struct Args {
-    std::vector<std::string> datasets;
-    std::vector<std::string> grid;
-    std::string out;
-    std::vector<std::string> allow_read;
-    ParamSources params;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<ExportArgs>();
   app.require_subcommand(1);
   CLI::App* snakemake = app.add_subcommand(
       "snakemake", "a Snakefile whose rules are `demoplan stage` calls, over datasets x grid");
@@ -144,122 +300,7 @@ std::function<int()> SetupExport(CLI::App& app) {
                         "a folder robot models may also be read from (as for `run`)");
   snakemake->add_option("--params", args->params.params_file, "YAML file of parameters");
   snakemake->add_option("--set", args->params.sets, "a fixed override STAGE.PARAM=VALUE");
-
-  return [args]() -> int {
-    const StageGraph templated = DefaultStageGraph();
-    std::vector<GridAxis> axes;
-    std::set<std::string> swept;
-    for (const auto& g : args->grid) {
-      axes.push_back(ParseGrid(g));
-      if (!swept.insert(axes.back().name).second) {
-        throw InputError("--grid " + Excerpt(g), axes.back().name + " is swept twice");
-      }
-    }
-    const nlohmann::json defaults = ResolveParams(templated, {});
-    nlohmann::json workflow = {{"points", nlohmann::json::array()}};
-    std::map<std::string, Rule> rules;  // by output
-    std::vector<std::string> rule_order;
-    for (const auto& dataset_given : args->datasets) {
-      const fs::path dataset = fs::absolute(dataset_given).lexically_normal();
-      if (!fs::is_directory(dataset)) throw InputError(dataset_given, "is not a dataset folder");
-      for (const auto& point : GridPoints(axes)) {
-        ParamSources sources = args->params;
-        sources.sets.insert(sources.sets.end(), point.begin(), point.end());
-        const nlohmann::json resolved = ResolveParams(templated, sources);  // checks every value
-        // Each point reads the embeddings its own planning.embedding names.
-        const StageGraph graph = templated.Bind(resolved);
-        std::map<std::string, std::string> key_of;
-        nlohmann::json stage_files = nlohmann::json::object();
-        for (const auto& def : graph.stages()) {
-          const nlohmann::json params = StageParams(def, resolved);
-          nlohmann::json what = {{"stage", def.name}, {"version", def.version}, {"params", params}};
-          const bool needs_dataset = def.reads_dataset || static_cast<bool>(def.files);
-          if (needs_dataset) what["dataset"] = dataset.string();
-          nlohmann::json inputs = nlohmann::json::array();
-          for (const auto& i : def.inputs) inputs.push_back(key_of.at(i));
-          what["inputs"] = inputs;
-          const std::string key = Sha256Hex(what.dump()).substr(0, 16);
-          key_of[def.name] = key;
-          const std::string output = "store/" + def.name + "/" + key + ".h5";
-          stage_files[def.name] = output;
-          if (rules.count(output)) continue;
-          Rule rule{PythonName(def.name) + "_" + key, def.name, output, {}, ""};
-          std::string command = "{DEMOPLAN} stage " + def.name;
-          for (const auto& i : def.inputs) {
-            rule.inputs.emplace_back(PythonName(i), "store/" + i + "/" + key_of.at(i) + ".h5");
-            command += " --in " + i + "={input." + PythonName(i) + ":q}";
-          }
-          if (needs_dataset) command += " --dataset " + ShellWord(dataset.string());
-          for (const auto& dir : args->allow_read) {
-            command += " --allow-read " + ShellWord(fs::absolute(dir).string());
-          }
-          for (const auto& [name, value] : params.items()) {
-            if (defaults.contains(name) && defaults.at(name) == value) continue;
-            command += " --set " + ShellWord(name + "=" + FormatParamValue(value));
-          }
-          rule.command = command + " --out {output:q}";
-          rules.emplace(output, rule);
-          rule_order.push_back(output);
-        }
-        nlohmann::json grid = nlohmann::json::object();
-        for (const auto& axis : axes) grid[axis.name] = resolved.at(axis.name);
-        workflow["points"].push_back({{"dataset", dataset.string()},
-                                      {"dataset_name", dataset.filename().string()},
-                                      {"grid", grid},
-                                      {"stages", stage_files}});
-      }
-    }
-
-    const fs::path out(args->out);
-    fs::create_directories(out);
-    std::string snakefile =
-        "# Written by `demoplan export snakemake`: one rule per stage run, outputs named by\n"
-        "# what determines them, so a stage that grid points share runs once.\n"
-        "#   snakemake --cores 2            (here)\n"
-        "#   snakemake --profile PROFILE    (a cluster, e.g. SLURM, through Snakemake's profiles)\n"
-        "configfile: \"config.yaml\"\n"
-        "DEMOPLAN = config[\"demoplan\"]\n\n"
-        "rule all:\n    input: \"sweep.csv\", " +
-        PythonString(SweepFigureStem("sweep.csv") + ".png") + ", " +
-        PythonString(SweepFigureStem("sweep.csv") + ".svg") + "\n\n";
-    std::vector<std::string> reports;
-    for (const auto& p : workflow["points"]) reports.push_back(p["stages"]["report"]);
-    snakefile += "rule sweep:\n    input:\n";
-    for (const auto& r : std::set<std::string>(reports.begin(), reports.end())) {
-      snakefile += "        " + PythonString(r) + ",\n";
-    }
-    snakefile += "        \"workflow.json\",\n";
-    // The figure `sweep-table` writes beside the table is an output too, so
-    // that Snakemake knows, checks and removes it.
-    snakefile += "    output:\n        table=\"sweep.csv\",\n        png=" +
-                 PythonString(SweepFigureStem("sweep.csv") + ".png") + ",\n        svg=" +
-                 PythonString(SweepFigureStem("sweep.csv") + ".svg") + ",\n";
-    snakefile +=
-        "    shell: \"{DEMOPLAN} sweep-table --workflow workflow.json --out {output.table:q}\"\n\n";
-    for (const auto& output : rule_order) {
-      const Rule& rule = rules.at(output);
-      snakefile += "rule " + rule.name + ":\n";
-      if (!rule.inputs.empty()) {
-        snakefile += "    input:\n";
-        for (const auto& [role, file] : rule.inputs) {
-          snakefile += "        " + role + "=" + PythonString(file) + ",\n";
-        }
-      }
-      snakefile += "    output: " + PythonString(rule.output) + "\n";
-      snakefile += "    shell: " + PythonString(rule.command) + "\n\n";
-    }
-    WriteOutputFile((out / "Snakefile").string(), snakefile);
-    WriteOutputFile((out / "config.yaml").string(),
-                    "# The demoplan binary every rule calls.\ndemoplan: " +
-                        nlohmann::json(CurrentExecutable()).dump() + "\n");
-    WriteOutputFile((out / "workflow.json").string(), workflow.dump(2) + "\n");
-    std::cout << "wrote " << (out / "Snakefile").string() << ": " << workflow["points"].size()
-              << " points (" << args->datasets.size() << " datasets x "
-              << workflow["points"].size() / args->datasets.size() << " grid points), "
-              << rules.size() << " stage rules; run it with `snakemake --cores 2` in "
-              << out.string() << "\n";
-    return 0;
-  };
+  return [args]() -> int { return ExportSnakemake(*args); };
 }
 
 std::function<int()> SetupSweepTable(CLI::App& app) {
