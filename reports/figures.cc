@@ -569,85 +569,120 @@ void AddLiftedPlanLegend(Figure& figure, const LiftedPlanFigureData& data, bool 
   figure.AddSharedLegendEntry({"beyond the joint limit", band, true});
 }
 
+// One joint's panel: the value range of the paths, widened to show a limit
+// when it is near, and the limits themselves.
+struct ChannelView {
+  double lo = 0, hi = 1;              // the y range shown
+  double t_end = 0;                   // the longest path's duration
+  double lower = kNaN, upper = kNaN;  // the joint's limits (NaN: none)
+};
+
+ChannelView ChannelViewOf(const LiftedPlanFigureData& data, int c) {
+  ChannelView view;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  auto extend = [&](const TimedPath& p) {
+    if (p.q.cols() <= c) return;
+    lo = std::min(lo, p.q.col(c).minCoeff());
+    hi = std::max(hi, p.q.col(c).maxCoeff());
+    if (p.time_s.size() > 0) view.t_end = std::max(view.t_end, p.time_s(p.time_s.size() - 1));
+  };
+  for (const auto& p : data.demonstrations) extend(p);
+  for (const auto& p : data.plans) extend(p);
+  if (!(hi >= lo)) lo = 0, hi = 1;
+  const double span = std::max(hi - lo, 1e-6);
+  view.lo = lo - 0.08 * span, view.hi = hi + 0.08 * span;
+  view.lower = c < data.lower.size() ? data.lower(c) : kNaN;
+  view.upper = c < data.upper.size() ? data.upper(c) : kNaN;
+  if (std::isfinite(view.lower) && view.lower > lo - 0.6 * span) {
+    view.lo = std::min(view.lo, view.lower - 0.1 * span);
+  }
+  if (std::isfinite(view.upper) && view.upper < hi + 0.6 * span) {
+    view.hi = std::max(view.hi, view.upper + 0.1 * span);
+  }
+  return view;
+}
+
+void DrawJointLimits(Axes& ax, const ChannelView& view) {
+  const Color limit_colour{220, 50, 50};
+  if (std::isfinite(view.upper)) {
+    ax.HorizontalBand(view.upper, std::numeric_limits<double>::infinity(), limit_colour, 0.18,
+                      "beyond the joint limit");
+  }
+  if (std::isfinite(view.lower)) {
+    ax.HorizontalBand(-std::numeric_limits<double>::infinity(), view.lower, limit_colour, 0.18,
+                      "beyond the joint limit");
+  }
+}
+
+void PlotChannel(Axes& ax, const TimedPath& p, int c, const Style& line) {
+  ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
+          std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
+}
+
+// The demonstrations (`own[s]`: a plan starts from demonstration s; the
+// plans' own are drawn last, over the others), then the plans.
+void DrawChannelPaths(Axes& ax, const LiftedPlanFigureData& data, int c, const std::vector<bool>& own,
+                      bool any_own) {
+  std::vector<std::size_t> order;
+  for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+    if (!own[s]) order.push_back(s);
+  }
+  for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+    if (own[s]) order.push_back(s);
+  }
+  for (const std::size_t s : order) {
+    const TimedPath& p = data.demonstrations[s];
+    if (p.q.cols() <= c) continue;
+    // Lightened rather than translucent: one opaque stroke per session.
+    const Style line =
+        !any_own ? plot::LineStyle(plot::Mix(plot::Palette(static_cast<int>(s)), plot::kWhite, 0.25), 1.0)
+        : own[s] ? plot::LineStyle(plot::Palette(static_cast<int>(s)), 2.0)
+                 : plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0);
+    PlotChannel(ax, p, c, line);
+  }
+  for (std::size_t i = 0; i < data.plans.size(); ++i) {
+    const TimedPath& p = data.plans[i];
+    if (p.q.cols() <= c) continue;
+    PlotChannel(ax, p, c, PlanLine(static_cast<int>(i)));
+  }
+}
+
+// The panel's title (the joint, with its limits when it has both) and its
+// y label (the unit, or the joint without one).
+void LabelChannel(Axes& ax, const LiftedPlanFigureData& data, int c, const ChannelView& view) {
+  std::string title = data.channel_names[c];
+  const std::string unit = c < static_cast<int>(data.channel_units.size()) ? data.channel_units[c] : "";
+  if (std::isfinite(view.lower) && std::isfinite(view.upper)) {
+    title += "  (limits " + Format("%.2f", view.lower) + " .. " + Format("%.2f", view.upper) +
+             (unit.empty() ? "" : " " + unit) + ")";
+  }
+  ax.SetTitle(title);
+  ax.SetYLabel(unit.empty() ? data.channel_names[c] : unit);
+}
+
 }  // namespace
 
 plot::Rendered LiftedPlanFigure(const LiftedPlanFigureData& data) {
   const int channels = static_cast<int>(data.channel_names.size());
-  const auto is_own = [&](std::size_t s) {
-    return std::find(data.own_demonstration.begin(), data.own_demonstration.end(),
-                     static_cast<int>(s)) != data.own_demonstration.end();
-  };
+  std::vector<bool> own(data.demonstrations.size(), false);
   bool any_own = false;
-  for (std::size_t s = 0; s < data.demonstrations.size(); ++s) any_own = any_own || is_own(s);
+  for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
+    own[s] = std::find(data.own_demonstration.begin(), data.own_demonstration.end(),
+                       static_cast<int>(s)) != data.own_demonstration.end();
+    any_own = any_own || own[s];
+  }
   const int cols = channels > 3 ? 2 : 1;
   const int rows = std::max(1, (channels + cols - 1) / cols);
   Figure figure(cols == 2 ? 1100 : 720, 60 + 235 * rows, rows, cols);
   figure.SetTitle(data.title);
   for (int c = 0; c < channels; ++c) {
     Axes& ax = figure.At(c / cols, c % cols);
-    // The value range of the paths; a limit is shown when it is near.
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    double t_end = 0;
-    auto extend = [&](const TimedPath& p) {
-      if (p.q.cols() <= c) return;
-      lo = std::min(lo, p.q.col(c).minCoeff());
-      hi = std::max(hi, p.q.col(c).maxCoeff());
-      if (p.time_s.size() > 0) t_end = std::max(t_end, p.time_s(p.time_s.size() - 1));
-    };
-    for (const auto& p : data.demonstrations) extend(p);
-    for (const auto& p : data.plans) extend(p);
-    if (!(hi >= lo)) lo = 0, hi = 1;
-    const double span = std::max(hi - lo, 1e-6);
-    double view_lo = lo - 0.08 * span, view_hi = hi + 0.08 * span;
-    const double lower = c < data.lower.size() ? data.lower(c) : kNaN;
-    const double upper = c < data.upper.size() ? data.upper(c) : kNaN;
-    if (std::isfinite(lower) && lower > lo - 0.6 * span) view_lo = std::min(view_lo, lower - 0.1 * span);
-    if (std::isfinite(upper) && upper < hi + 0.6 * span) view_hi = std::max(view_hi, upper + 0.1 * span);
-    const Color limit_colour{220, 50, 50};
-    if (std::isfinite(upper)) {
-      ax.HorizontalBand(upper, std::numeric_limits<double>::infinity(), limit_colour, 0.18,
-                        "beyond the joint limit");
-    }
-    if (std::isfinite(lower)) {
-      ax.HorizontalBand(-std::numeric_limits<double>::infinity(), lower, limit_colour, 0.18,
-                        "beyond the joint limit");
-    }
-    // The plans' own demonstrations are drawn last, over the others.
-    std::vector<std::size_t> order;
-    for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
-      if (!is_own(s)) order.push_back(s);
-    }
-    for (std::size_t s = 0; s < data.demonstrations.size(); ++s) {
-      if (is_own(s)) order.push_back(s);
-    }
-    for (const std::size_t s : order) {
-      const TimedPath& p = data.demonstrations[s];
-      if (p.q.cols() <= c) continue;
-      // Lightened rather than translucent: one opaque stroke per session.
-      const Style line =
-          !any_own ? plot::LineStyle(plot::Mix(plot::Palette(static_cast<int>(s)), plot::kWhite, 0.25), 1.0)
-          : is_own(s) ? plot::LineStyle(plot::Palette(static_cast<int>(s)), 2.0)
-                      : plot::LineStyle(plot::Mix(plot::kGrey, plot::kWhite, 0.55), 1.0);
-      ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
-              std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
-    }
-    for (std::size_t i = 0; i < data.plans.size(); ++i) {
-      const TimedPath& p = data.plans[i];
-      if (p.q.cols() <= c) continue;
-      const Style line = PlanLine(static_cast<int>(i));
-      ax.Plot(std::vector<double>(p.time_s.data(), p.time_s.data() + p.time_s.size()),
-              std::vector<double>(p.q.col(c).data(), p.q.col(c).data() + p.q.rows()), line);
-    }
-    ax.SetYLimits(view_lo, view_hi);
-    ax.SetXLimits(0, t_end > 0 ? t_end : 1);
-    std::string title = data.channel_names[c];
-    const std::string unit = c < static_cast<int>(data.channel_units.size()) ? data.channel_units[c] : "";
-    if (std::isfinite(lower) && std::isfinite(upper)) {
-      title += "  (limits " + Format("%.2f", lower) + " .. " + Format("%.2f", upper) +
-               (unit.empty() ? "" : " " + unit) + ")";
-    }
-    ax.SetTitle(title);
-    ax.SetYLabel(unit.empty() ? data.channel_names[c] : unit);
+    const ChannelView view = ChannelViewOf(data, c);
+    DrawJointLimits(ax, view);
+    DrawChannelPaths(ax, data, c, own, any_own);
+    ax.SetYLimits(view.lo, view.hi);
+    ax.SetXLimits(0, view.t_end > 0 ? view.t_end : 1);
+    LabelChannel(ax, data, c, view);
     if (c / cols == rows - 1 || c + cols >= channels) ax.SetXLabel("time from start (s)");
     ax.HideLegend();
   }
