@@ -24,6 +24,7 @@
 #include "common/error.h"
 #include "common/format.h"
 #include "stages/embed/block_krylov.h"
+#include "stages/embed/packed_paths.h"
 
 namespace demoplan {
 namespace {
@@ -496,7 +497,7 @@ void ShortestPaths::From(int source, double* dist) {
   }
 }
 
-NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* order) {
+std::vector<int> LocalityOrder(const NeighbourGraph& graph) {
   const int n = graph.vertices();
   // Breadth-first order; each component started from its lowest vertex,
   // the first from the vertex a breadth-first search from 0 reaches last.
@@ -515,19 +516,26 @@ NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* or
       }
     }
   };
-  std::vector<int> rank(n, -1), probe;
+  std::vector<int> rank(n, -1), probe, order;
   int start = 0;
   if (n > 0) {
     bfs(0, probe, rank);
     start = probe.back();
     std::fill(rank.begin(), rank.end(), -1);
   }
-  order->clear();
-  order->reserve(n);
-  if (n > 0) bfs(start, *order, rank);
+  order.reserve(n);
+  if (n > 0) bfs(start, order, rank);
   for (int v = 0; v < n; ++v) {
-    if (rank[v] < 0) bfs(v, *order, rank);
+    if (rank[v] < 0) bfs(v, order, rank);
   }
+  return order;
+}
+
+NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* order) {
+  const int n = graph.vertices();
+  *order = LocalityOrder(graph);
+  std::vector<int> rank(n);
+  for (int i = 0; i < n; ++i) rank[(*order)[i]] = i;
   NeighbourGraph out;
   out.indptr.reserve(n + 1);
   out.indices.reserve(graph.indices.size());
@@ -705,6 +713,22 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
   return result;
 }
 
+namespace {
+
+// A graph's vertices in the locality order (LocalityOrdered) and the packed
+// graph over them, for the landmark searches.
+struct LandmarkSearchGraph {
+  explicit LandmarkSearchGraph(const NeighbourGraph& graph)
+      : order(LocalityOrder(graph)), rank(order.size()), packed(graph, order) {
+    for (std::size_t i = 0; i < order.size(); ++i) rank[order[i]] = static_cast<int>(i);
+  }
+  std::vector<int> order;  // order[local] = vertex
+  std::vector<int> rank;   // rank[vertex] = local
+  PackedGraph packed;
+};
+
+}  // namespace
+
 Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter) {
   RequireConnected(graph, "landmarks");
   const int n = graph.vertices();
@@ -712,21 +736,19 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
   Landmarks result;
   result.distances.resize(count, n);
   // Work in the locality order; ties are broken by the original index.
-  std::vector<int> order;
-  const NeighbourGraph local = LocalityOrdered(graph, &order);
-  std::vector<int> rank(n);
-  for (int i = 0; i < n; ++i) rank[order[i]] = i;
-  std::vector<double> row(n);
-  std::vector<double> nearest(n, kInf);
-  ShortestPaths paths(local);
-  auto farthest = [&order, n](const std::vector<double>& d) {
+  const LandmarkSearchGraph local(graph);
+  const std::vector<int>& order = local.order;
+  std::vector<float> row(n);
+  std::vector<float> nearest(n, std::numeric_limits<float>::infinity());
+  PackedShortestPaths paths(local.packed);
+  auto farthest = [&order, n](const std::vector<float>& d) {
     int best = 0;
     for (int i = 1; i < n; ++i) {
       if (d[i] > d[best] || (d[i] == d[best] && order[i] < order[best])) best = i;
     }
     return best;
   };
-  paths.From(rank[0], row.data());
+  paths.From(local.rank[0], row.data());
   int next = farthest(row);
   for (int k = 0; k < count; ++k) {
     ThrowIfCancelled(reporter);
@@ -734,7 +756,7 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
     paths.From(next, row.data());
     float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
     for (int j = 0; j < n; ++j) {
-      out[order[j]] = static_cast<float>(row[j]);
+      out[order[j]] = row[j];
       nearest[j] = std::min(nearest[j], row[j]);
     }
     next = farthest(nearest);
@@ -753,21 +775,22 @@ Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t 
   Landmarks result;
   result.vertices = SeededSample(n, count, seed);
   result.distances.resize(count, n);
-  std::vector<int> order;
-  const NeighbourGraph local = LocalityOrdered(graph, &order);
-  std::vector<int> rank(n);
-  for (int i = 0; i < n; ++i) rank[order[i]] = i;
-  tbb::enumerable_thread_specific<ShortestPaths> paths([&local] { return ShortestPaths(local); });
-  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  const LandmarkSearchGraph local(graph);
+  tbb::enumerable_thread_specific<PackedShortestPaths> paths(
+      [&local] { return PackedShortestPaths(local.packed); });
+  tbb::enumerable_thread_specific<std::vector<float>> rows([n] { return std::vector<float>(n); });
   const int chunk = std::max(16, count / 20);
   for (int begin = 0; begin < count; begin += chunk) {
     ThrowIfCancelled(reporter);
     const int end = std::min(count, begin + chunk);
-    tbb::parallel_for(begin, end, [&](int k) {
-      std::vector<double>& row = rows.local();
-      paths.local().From(rank[result.vertices[k]], row.data());
-      float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
-      for (int j = 0; j < n; ++j) out[order[j]] = static_cast<float>(row[j]);
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+      std::vector<float>& row = rows.local();
+      PackedShortestPaths& search = paths.local();
+      for (int k = r.begin(); k < r.end(); ++k) {
+        search.From(local.rank[result.vertices[k]], row.data());
+        float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
+        for (int j = 0; j < n; ++j) out[local.order[j]] = row[j];
+      }
     });
     reporter.Progress(static_cast<double>(end) / count, "random landmarks");
   }

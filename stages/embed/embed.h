@@ -19,7 +19,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 3;
+constexpr int kEmbedStageVersion = 4;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
@@ -104,9 +104,13 @@ class ShortestPaths {
   RadixHeap heap_;
 };
 
-// The graph with its vertices renumbered in breadth-first order from a
-// peripheral vertex, so that neighbours are near each other in memory;
-// order[new] = old. Shortest paths over it are several times faster.
+// The vertices in breadth-first order from a peripheral vertex (each further
+// component from its lowest vertex), so that neighbours are near each other
+// in memory: order[new] = old.
+std::vector<int> LocalityOrder(const NeighbourGraph& graph);
+
+// The graph with its vertices renumbered by LocalityOrder; order[new] = old.
+// Shortest paths over it are several times faster.
 NeighbourGraph LocalityOrdered(const NeighbourGraph& graph, std::vector<int>* order);
 
 // Throws InputError naming the method and the first unreachable vertex (and
