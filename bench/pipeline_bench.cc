@@ -19,7 +19,9 @@
 //           denoising keeps all 1,000,000 points; `demoplan run --until
 //           neighbours`, then `demoplan run --until embed` (landmark mode) in
 //           a second process, whose CPU time over wall time is the embed
-//           stage's use of the cores; target < 30 s for the embed stage.
+//           stages' use of the cores; target < 30 s wall for that process,
+//           both cores busy. Its stages run side by side, so their seconds
+//           overlap and are not summed into the ratio.
 // --dataset uses an existing dataset for the lab run instead of simulating.
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -302,13 +304,17 @@ void Million(const fs::path& root) {
               upstream.peak_mib);
   PrintStages(first, "");
   std::printf("  embed (run record %s):\n", record.value("run_id", "").c_str());
-  const double embed = PrintStages(record, "embed").value("seconds", 0.0);
-  std::printf("  embed process: %.2f s wall, %.2f s CPU, CPU utilisation %.2f of %u cores, peak "
-              "%.0f MiB (DESIGN.md: < 4096 MiB: %s)\n",
-              run.seconds, run.cpu_seconds, run.cpu_seconds / run.seconds,
-              std::thread::hardware_concurrency(), run.peak_mib, Met(run.peak_mib < 4096));
-  std::printf("  embed stage: %.2f s (target < 30 s: %s, ratio %.2f)\n", embed, Met(embed < 30),
-              embed / 30);
+  PrintStages(record, "embed");
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  std::printf("  embed process: %.2f s wall, %.2f s CPU, %.2f of %u cores busy, peak %.0f MiB "
+              "(DESIGN.md: < 4096 MiB: %s)\n",
+              run.seconds, run.cpu_seconds, run.cpu_seconds / run.seconds, cores, run.peak_mib,
+              Met(run.peak_mib < 4096));
+  std::printf("  landmark embedding, the embed process's wall time: %.2f s (target < 30 s: %s, ratio "
+              "%.2f)\n",
+              run.seconds, Met(run.seconds < 30), run.seconds / 30);
+  std::printf("  CPU / cores = %.1f s: the wall time's floor on this machine when it is quiet\n",
+              run.cpu_seconds / cores);
 }
 
 }  // namespace
