@@ -6,6 +6,7 @@
 #include <atomic>
 #include <functional>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -715,6 +716,21 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
 
 namespace {
 
+// Asks for transparent huge pages over the whole 2 MiB pages inside a new,
+// untouched block (advice only): the landmark rows of a million points take
+// over a gigabyte, which is otherwise a page fault per 4 KiB.
+void AdviseHugePages(void* block, std::size_t bytes) {
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(block) + kHugePage - 1) & ~(kHugePage - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(block) + bytes) & ~(kHugePage - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+void ResizeLandmarkRows(Landmarks* landmarks, int count, int n) {
+  landmarks->distances.resize(count, n);
+  AdviseHugePages(landmarks->distances.data(), landmarks->distances.size() * sizeof(float));
+}
+
 // A graph's vertices in the locality order (LocalityOrdered) and the packed
 // graph over them, for the landmark searches.
 struct LandmarkSearchGraph {
@@ -734,7 +750,7 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
   const int n = graph.vertices();
   count = std::min(count, n);
   Landmarks result;
-  result.distances.resize(count, n);
+  ResizeLandmarkRows(&result, count, n);
   // Work in the locality order; ties are broken by the original index.
   const LandmarkSearchGraph local(graph);
   const std::vector<int>& order = local.order;
@@ -774,7 +790,7 @@ Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t 
   count = std::min(count, n);
   Landmarks result;
   result.vertices = SeededSample(n, count, seed);
-  result.distances.resize(count, n);
+  ResizeLandmarkRows(&result, count, n);
   const LandmarkSearchGraph local(graph);
   tbb::enumerable_thread_specific<PackedShortestPaths> paths(
       [&local] { return PackedShortestPaths(local.packed); });
@@ -826,20 +842,31 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter) 
   for (int i = 0; i < std::min(dims, m); ++i) {
     if (values[i] > 0) pinv.row(i) = vectors.col(i).transpose() / std::sqrt(values[i]);
   }
-  // Distance-based triangulation: y_x = -1/2 pinv (delta_x - delta_mean).
-  Eigen::MatrixXd y = Eigen::MatrixXd::Zero(dims, n);
+  // Distance-based triangulation: y_x = -1/2 pinv (delta_x - delta_mean),
+  // one matrix product per block of points. The blocks are fixed, so the
+  // sums do not depend on the thread count.
+  Eigen::MatrixXd y(dims, n);
+  const Eigen::MatrixXd half_pinv = -0.5 * pinv;
+  constexpr Eigen::Index kBlock = 512;
+  const Eigen::Index blocks = (n + kBlock - 1) / kBlock;
   reporter.Progress(0.0, "landmark triangulation");
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 4096),
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, blocks, 1),
                     [&](const tbb::blocked_range<Eigen::Index>& r) {
-                      for (int k = 0; k < m; ++k) {
-                        const Eigen::VectorXd a = -0.5 * pinv.col(k);
-                        const float* row = landmarks.distances.data() + static_cast<std::size_t>(k) * n;
-                        for (Eigen::Index j = r.begin(); j < r.end(); ++j) {
-                          const double d = row[j];
-                          y.col(j).noalias() += a * (d * d - delta_mean[k]);
+                      Eigen::MatrixXd centred(m, kBlock);
+                      for (Eigen::Index block = r.begin(); block < r.end(); ++block) {
+                        const Eigen::Index begin = block * kBlock;
+                        const Eigen::Index width = std::min(kBlock, n - begin);
+                        for (int k = 0; k < m; ++k) {
+                          const float* row = landmarks.distances.data() + static_cast<std::size_t>(k) * n + begin;
+                          for (Eigen::Index j = 0; j < width; ++j) {
+                            const double d = row[j];
+                            centred(k, j) = d * d - delta_mean[k];
+                          }
                         }
+                        y.middleCols(begin, width).noalias() = half_pinv * centred.leftCols(width);
                       }
-                    });
+                    },
+                    tbb::simple_partitioner());
   // PCA alignment: centred, axes by decreasing variance.
   const Eigen::VectorXd centre = y.rowwise().mean();
   y.colwise() -= centre;
