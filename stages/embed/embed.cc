@@ -752,7 +752,7 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
   Landmarks result;
   ResizeLandmarkRows(&result, count, n);
   // Work in the locality order; ties are broken by the original index.
-  const LandmarkSearchGraph local(graph);
+  LandmarkSearchGraph local(graph);
   const std::vector<int>& order = local.order;
   std::vector<float> row(n);
   std::vector<float> nearest(n, std::numeric_limits<float>::infinity());
@@ -769,17 +769,16 @@ Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporte
   for (int k = 0; k < count; ++k) {
     ThrowIfCancelled(reporter);
     result.vertices.push_back(order[next]);
-    paths.From(next, row.data());
     float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
-    for (int j = 0; j < n; ++j) {
-      out[order[j]] = row[j];
-      nearest[j] = std::min(nearest[j], row[j]);
-    }
+    paths.From(next, out);
+    for (int j = 0; j < n; ++j) nearest[j] = std::min(nearest[j], out[j]);
     next = farthest(nearest);
     if ((k + 1) % 16 == 0 || k + 1 == count) {
       reporter.Progress(static_cast<double>(k + 1) / count, "farthest-point landmarks");
     }
   }
+  result.order = std::move(local.order);
+  result.column = std::move(local.rank);
   return result;
 }
 
@@ -791,25 +790,24 @@ Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t 
   Landmarks result;
   result.vertices = SeededSample(n, count, seed);
   ResizeLandmarkRows(&result, count, n);
-  const LandmarkSearchGraph local(graph);
+  LandmarkSearchGraph local(graph);
   tbb::enumerable_thread_specific<PackedShortestPaths> paths(
       [&local] { return PackedShortestPaths(local.packed); });
-  tbb::enumerable_thread_specific<std::vector<float>> rows([n] { return std::vector<float>(n); });
   const int chunk = std::max(16, count / 20);
   for (int begin = 0; begin < count; begin += chunk) {
     ThrowIfCancelled(reporter);
     const int end = std::min(count, begin + chunk);
     tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
-      std::vector<float>& row = rows.local();
       PackedShortestPaths& search = paths.local();
       for (int k = r.begin(); k < r.end(); ++k) {
-        search.From(local.rank[result.vertices[k]], row.data());
-        float* out = result.distances.data() + static_cast<std::size_t>(k) * n;
-        for (int j = 0; j < n; ++j) out[local.order[j]] = row[j];
+        search.From(local.rank[result.vertices[k]],
+                    result.distances.data() + static_cast<std::size_t>(k) * n);
       }
     });
     reporter.Progress(static_cast<double>(end) / count, "random landmarks");
   }
+  result.order = std::move(local.order);
+  result.column = std::move(local.rank);
   return result;
 }
 
@@ -820,8 +818,8 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter) 
   Eigen::MatrixXd delta(m, m);
   for (int a = 0; a < m; ++a) {
     for (int b = 0; b < m; ++b) {
-      const double d = 0.5 * (static_cast<double>(landmarks.distances(a, landmarks.vertices[b])) +
-                              landmarks.distances(b, landmarks.vertices[a]));
+      const double d = 0.5 * (static_cast<double>(landmarks.Distance(a, landmarks.vertices[b])) +
+                              landmarks.Distance(b, landmarks.vertices[a]));
       delta(a, b) = d * d;
     }
   }
@@ -874,7 +872,13 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter) 
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pca(scatter);
   const Eigen::MatrixXd axes = pca.eigenvectors().rowwise().reverse();
   MdsResult result;
-  result.coords = (axes.transpose() * y).transpose();
+  const Eigen::MatrixXd aligned = (axes.transpose() * y).transpose();
+  if (landmarks.order.empty()) {
+    result.coords = aligned;
+  } else {
+    result.coords.resize(n, dims);
+    for (Eigen::Index j = 0; j < n; ++j) result.coords.row(landmarks.order[j]) = aligned.row(j);
+  }
   FixSigns(&result.coords);
   result.eigenvalues = result.coords.colwise().squaredNorm().transpose();
   result.solver = "landmark (" + std::to_string(m) + " landmarks, dense)";
@@ -925,7 +929,7 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
       embedding.landmark_partners.assign(sample.begin(), sample.end());
       embedding.landmark_distances.resize(static_cast<Eigen::Index>(chosen.vertices.size()), partners);
       for (Eigen::Index k = 0; k < embedding.landmark_distances.rows(); ++k) {
-        for (int p = 0; p < partners; ++p) embedding.landmark_distances(k, p) = chosen.distances(k, sample[p]);
+        for (int p = 0; p < partners; ++p) embedding.landmark_distances(k, p) = chosen.Distance(static_cast<int>(k), sample[p]);
       }
       info["landmark_partners"] = partners;
     }

@@ -252,8 +252,15 @@ void FixSigns(Eigen::MatrixXd* columns);
 // geodesic rows (count x V, float32) computed on the way.
 struct Landmarks {
   std::vector<int> vertices;
-  // Row k: geodesics from vertices[k] (row-major, count x V).
+  // Row k: geodesics from vertices[k] (row-major, count x V), column j
+  // holding vertex order[j]: the order the searches ran in (LocalityOrder),
+  // so that no row is permuted; the identity when `order` is empty.
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> distances;
+  std::vector<int> order;
+  std::vector<int> column;  // column[v]: where vertex v is (empty: v)
+
+  // The geodesic from vertices[k] to vertex v.
+  float Distance(int k, int v) const { return distances(k, column.empty() ? v : column[v]); }
 };
 Landmarks FarthestPointLandmarks(const NeighbourGraph& graph, int count, Reporter& reporter);
 
@@ -266,7 +273,8 @@ Landmarks RandomLandmarks(const NeighbourGraph& graph, int count, std::uint64_t 
 // Landmark MDS (de Silva & Tenenbaum 2004): classical MDS of the landmarks'
 // mutual distances, distance-based triangulation of every other point, then
 // a PCA alignment of the result (centred, axes by decreasing variance).
-// Eigenvalues are the column sums of squares, as in exact MDS.
+// Eigenvalues are the column sums of squares, as in exact MDS. Coordinates
+// are by vertex (row v: vertex v), whatever the landmarks' column order.
 MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
 
 // ---------------------------------------------------------------------------

@@ -264,7 +264,7 @@ TEST(Embed, RandomLandmarksAndTheirKeptPartnersAreGeodesicRows) {
   for (int k = 0; k < 50; ++k) {
     paths.From(a.vertices[k], row.data());
     for (int j = 0; j < 700; ++j) {
-      ASSERT_NEAR(a.distances(k, j), row[j], 1e-6 * (1 + row[j]));
+      ASSERT_NEAR(a.Distance(k, j), row[j], 1e-6 * (1 + row[j]));
     }
   }
   EmbedOptions o;
@@ -379,8 +379,8 @@ TEST(Embed, FarthestPointLandmarksOnAPathTakeTheEndsThenTheMiddle) {
   const NeighbourGraph g = FromEdges(11, edges);
   const Landmarks l = FarthestPointLandmarks(g, 3, SilentReporter());
   EXPECT_EQ(l.vertices, (std::vector<int>{10, 0, 5}));
-  EXPECT_FLOAT_EQ(l.distances(0, 0), 10);
-  EXPECT_FLOAT_EQ(l.distances(2, 7), 2);
+  EXPECT_FLOAT_EQ(l.Distance(0, 0), 10);
+  EXPECT_FLOAT_EQ(l.Distance(2, 7), 2);
 }
 
 TEST(Embed, LandmarkMdsIsExactForEuclideanDistances) {
