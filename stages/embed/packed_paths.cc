@@ -170,15 +170,6 @@ void FloatBucketQueue::clear() {
   size_ = 0;
 }
 
-void FloatBucketQueue::push(float key, std::int32_t vertex) {
-  std::uint64_t bucket = static_cast<std::uint64_t>(static_cast<double>(key) * inverse_width_);
-  bucket = std::max(bucket, current_);
-  const std::uint64_t slot = bucket & mask_;
-  ring_[slot].push_back({key, vertex});
-  occupied_[slot >> 6] |= std::uint64_t{1} << (slot & 63);
-  ++size_;
-}
-
 void FloatBucketQueue::Advance() {
   // Every entry lies within one turn of the ring from current_, so the
   // first occupied slot at or after current_'s (cyclically) is the lowest.
@@ -192,20 +183,6 @@ void FloatBucketQueue::Advance() {
   }
   const std::uint64_t slot = w * 64 + __builtin_ctzll(bits);
   current_ += (slot - start) & mask_;
-}
-
-FloatBucketQueue::Entry FloatBucketQueue::pop() {
-  std::uint64_t slot = current_ & mask_;
-  if (ring_[slot].empty()) {
-    Advance();
-    slot = current_ & mask_;
-  }
-  std::vector<Entry>& bucket = ring_[slot];
-  const Entry top = bucket.back();
-  bucket.pop_back();
-  if (bucket.empty()) occupied_[slot >> 6] &= ~(std::uint64_t{1} << (slot & 63));
-  --size_;
-  return top;
 }
 
 // ---------------------------------------------------------------------------

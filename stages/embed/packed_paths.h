@@ -117,10 +117,30 @@ class FloatBucketQueue {
 
   bool empty() const { return size_ == 0; }
   void clear();
-  void push(float key, std::int32_t vertex);
+  // Inline, as a search's every relaxation calls them.
+  void push(float key, std::int32_t vertex) {
+    std::uint64_t bucket = static_cast<std::uint64_t>(static_cast<double>(key) * inverse_width_);
+    bucket = bucket < current_ ? current_ : bucket;
+    const std::uint64_t slot = bucket & mask_;
+    ring_[slot].push_back({key, vertex});
+    occupied_[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+    ++size_;
+  }
   // Removes and returns the entry last pushed into the lowest non-empty
   // bucket.
-  Entry pop();
+  Entry pop() {
+    std::uint64_t slot = current_ & mask_;
+    if (ring_[slot].empty()) {
+      Advance();
+      slot = current_ & mask_;
+    }
+    std::vector<Entry>& bucket = ring_[slot];
+    const Entry top = bucket.back();
+    bucket.pop_back();
+    if (bucket.empty()) occupied_[slot >> 6] &= ~(std::uint64_t{1} << (slot & 63));
+    --size_;
+    return top;
+  }
 
  private:
   // Moves current_ to the lowest non-empty bucket (one exists).
