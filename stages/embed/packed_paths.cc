@@ -223,11 +223,11 @@ void PackedShortestPaths::Search(Queue& queue, int source, float* dist) {
     if (du != dist[u]) continue;
     for (const PackedGraph::Arc *a = graph_.ArcsBegin(u), *end = graph_.ArcsEnd(u); a != end; ++a) {
       const float candidate = du + a->length;
-      const float old = dist[a->head];
-      if (candidate < old) {
-        // First reached: its arcs are read when it is taken from the
-        // queue, a while from now; start loading them.
-        if (old == kInfinity) __builtin_prefetch(graph_.ArcsBegin(a->head));
+      if (candidate < dist[a->head]) {
+        // Its arcs are read when it is taken from the queue, a while from
+        // now: start loading them (a vertex lowered again finds them in
+        // cache; testing for that costs more than the prefetch).
+        __builtin_prefetch(graph_.ArcsBegin(a->head));
         dist[a->head] = candidate;
         queue.push(candidate, a->head);
       }
