@@ -417,41 +417,50 @@ ResidualCurve OwnResidualCurve(const Trajectories& sessions, const ReusedOptions
   return curve;
 }
 
-Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddings,
-                     const ReusedOptions& reused, const AssessOptions& options, Reporter& reporter,
-                     const Trajectories* raw) {
-  if (trajectories.sessions.empty()) throw InputError("trajectories", "has no sessions to assess");
-  std::string check;
-  if (!options.Check(&check)) throw InputError("assess parameters", check);
-  Assessment result;
-  result.dmax = reused.embed.dims;
-  result.embedding = options.embedding;
-  nlohmann::json notes = nlohmann::json::array();
-  auto note = [&](const std::string& text) {
-    if (!text.empty() && std::find(notes.begin(), notes.end(), text) == notes.end()) notes.push_back(text);
-  };
+namespace {
 
-  // Demonstrators in order of first appearance, with their sessions.
+// The run's notes in the order they arose, each once.
+class RunNotes {
+ public:
+  void Add(const std::string& text) {
+    if (!text.empty() && std::find(notes_.begin(), notes_.end(), text) == notes_.end()) notes_.push_back(text);
+  }
+  const nlohmann::json& json() const { return notes_; }
+
+ private:
+  nlohmann::json notes_ = nlohmann::json::array();
+};
+
+// The demonstrators in order of first appearance, with their sessions.
+struct Cohort {
   std::vector<std::string> names;
-  std::vector<std::vector<int>> members;
+  std::vector<std::vector<int>> members;  // session indices per demonstrator
+  std::vector<int> demonstrator_of;       // per session
+  int size() const { return static_cast<int>(names.size()); }
+};
+
+Cohort GroupByDemonstrator(const Trajectories& trajectories) {
+  Cohort cohort;
   std::map<std::string, int> index_of;
-  std::vector<int> demonstrator_of;
   for (int s = 0; s < static_cast<int>(trajectories.sessions.size()); ++s) {
     const std::string& who = trajectories.sessions[s].demonstrator;
     auto it = index_of.find(who);
     if (it == index_of.end()) {
-      it = index_of.emplace(who, static_cast<int>(names.size())).first;
-      names.push_back(who);
-      members.emplace_back();
+      it = index_of.emplace(who, cohort.size()).first;
+      cohort.names.push_back(who);
+      cohort.members.emplace_back();
     }
-    members[it->second].push_back(s);
-    demonstrator_of.push_back(it->second);
+    cohort.members[it->second].push_back(s);
+    cohort.demonstrator_of.push_back(it->second);
   }
-  const int m = static_cast<int>(names.size());
+  return cohort;
+}
 
-  // The model's references and every feature.
-  const std::vector<EmbeddedPath> paths =
-      EmbeddedPaths(trajectories, embeddings.Method(options.embedding), options.dims);
+// The model's options, references and features, and the thinning that
+// keeps every demonstrator's own embedding within assess.max_points.
+SkillModel MakeSkillModel(const Trajectories& trajectories, const Trajectories* raw,
+                          const std::vector<EmbeddedPath>& paths, const Cohort& cohort,
+                          const AssessOptions& options) {
   SkillModel model;
   model.kinematics = options.Kinematics();
   model.samples = options.samples;
@@ -463,20 +472,27 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
   SetReferences(trajectories, raw, paths, &model);
   model.features = Features(model.groups);
   int most_points = 0;
-  for (const auto& own : members) {
+  for (const auto& own : cohort.members) {
     int points = 0;
     for (int s : own) points += static_cast<int>(trajectories.sessions[s].q.rows());
     most_points = std::max(most_points, points);
   }
   model.thin = options.max_points > 0 ? std::max(1, (most_points + options.max_points - 1) / options.max_points) : 1;
-  const FeatureMatrix fm = MeasureFeatures(model, trajectories, raw, paths, members, reused, reporter);
-  if (raw == nullptr) note("no logged sessions given: tremor not measured");
-  for (const auto& n : fm.notes) note(n);
-  const int f = static_cast<int>(model.features.size());
-  std::vector<std::string> feature_names;
-  for (const auto& def : model.features) feature_names.push_back(def.name);
+  return model;
+}
 
-  // The score: standardised, signed, weighted by reliability.
+std::vector<std::string> FeatureNames(const SkillModel& model) {
+  std::vector<std::string> names;
+  for (const auto& def : model.features) names.push_back(def.name);
+  return names;
+}
+
+// Which features assess.score_features puts in the score; a name that is
+// not a feature of this dataset (a path length of an absent group) is an
+// input error.
+std::vector<bool> ScoreColumns(const SkillModel& model, const std::vector<std::string>& feature_names,
+                               const AssessOptions& options) {
+  const int f = static_cast<int>(feature_names.size());
   std::vector<bool> in_score(f, false);
   for (const auto& name : options.ScoreFeatures()) {
     const int j = static_cast<int>(std::find(feature_names.begin(), feature_names.end(), name) -
@@ -489,82 +505,101 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
     }
     in_score[j] = true;
   }
-  model.scale.resize(f);
-  model.reliability.assign(f, kNaN);
-  model.weight.assign(f, 0.0);
+  return in_score;
+}
+
+// The score's standardisation and reliability weights: each feature's
+// robust scale over the demonstrators, its reliability across their
+// sessions, and w = sqrt(r) / (1 - r) for the score features.
+void WeighFeatures(const FeatureMatrix& fm, const Cohort& cohort, const std::vector<bool>& in_score,
+                   const AssessOptions& options, SkillModel* model, RunNotes* notes) {
+  const int f = static_cast<int>(model->features.size());
+  const int m = cohort.size();
+  model->scale.resize(f);
+  model->reliability.assign(f, kNaN);
+  model->weight.assign(f, 0.0);
   bool prior_used = false;
   for (int j = 0; j < f; ++j) {
     std::vector<double> values;
-    for (int d = 0; d < m; ++d) values.push_back(model.Transformed(j, fm.demonstrator(d, j)));
-    model.scale[j] = RobustLocationScale(values);
-    if (model.features[j].per_session && model.features[j].replicated) {
+    for (int d = 0; d < m; ++d) values.push_back(model->Transformed(j, fm.demonstrator(d, j)));
+    model->scale[j] = RobustLocationScale(values);
+    if (model->features[j].per_session && model->features[j].replicated) {
       std::vector<double> session_values;
       for (Eigen::Index s = 0; s < fm.session.rows(); ++s) {
-        session_values.push_back(model.Transformed(j, fm.session(s, j)));
+        session_values.push_back(model->Transformed(j, fm.session(s, j)));
       }
-      model.reliability[j] = MeanReliability(session_values, demonstrator_of, m);
+      model->reliability[j] = MeanReliability(session_values, cohort.demonstrator_of, m);
     }
     if (!in_score[j]) continue;
-    double r = model.reliability[j];
+    double r = model->reliability[j];
     if (!std::isfinite(r)) {
       r = options.prior_reliability;
       prior_used = true;
     }
     r = std::min(r, options.max_reliability);
-    model.weight[j] = std::sqrt(r) / (1 - r);
+    model->weight[j] = std::sqrt(r) / (1 - r);
   }
   double total_weight = 0;
-  for (int j = 0; j < f; ++j) total_weight += model.weight[j];
+  for (int j = 0; j < f; ++j) total_weight += model->weight[j];
   if (!(total_weight > 0)) {
-    for (int j = 0; j < f; ++j) model.weight[j] = in_score[j] ? 1.0 : 0.0;
-    note("no score feature separates demonstrators more than it varies between their sessions; the "
-         "score features are weighted equally");
+    for (int j = 0; j < f; ++j) model->weight[j] = in_score[j] ? 1.0 : 0.0;
+    notes->Add("no score feature separates demonstrators more than it varies between their sessions; the "
+               "score features are weighted equally");
   }
   if (prior_used) {
-    note("reliability not estimable for some score features (a demonstrator's set of sessions, or one "
-         "session each): assess.prior_reliability = " + Fixed(options.prior_reliability, 2) + " used");
+    notes->Add("reliability not estimable for some score features (a demonstrator's set of sessions, or one "
+               "session each): assess.prior_reliability = " + Fixed(options.prior_reliability, 2) + " used");
   }
+}
 
-  // Demonstrators: labels, ratings, features, score.
-  for (int d = 0; d < m; ++d) {
-    DemonstratorSkill skill;
-    skill.demonstrator = names[d];
-    std::map<std::string, int> votes;
-    std::vector<double> ratings;
-    for (int s : members[d]) {
-      const Session& session = trajectories.sessions[s];
-      skill.sessions.push_back(session.id);
-      skill.points += session.q.rows();
-      if (!session.skill.empty()) ++votes[session.skill];
-      ratings.push_back(session.rating);
-    }
-    for (const auto& [label, count] : votes) {
-      if (skill.label.empty() || count > votes[skill.label]) skill.label = label;
-    }
-    if (votes.size() > 1) {
-      note(skill.demonstrator + "'s sessions carry different skill labels; " + skill.label +
-           " (the most common) is used");
-    }
-    double rating_sum = 0;
-    int rated = 0;
-    for (double r : ratings) {
-      if (std::isfinite(r)) rating_sum += r, ++rated;
-    }
-    skill.rating = rated > 0 ? rating_sum / rated : kNaN;
-    skill.residual = fm.curves[d].r;
-    if (skill.residual.empty()) skill.residual.assign(result.dmax, kNaN);
-    skill.elbow = fm.curves[d].elbow;
-    skill.features.resize(f);
-    for (int j = 0; j < f; ++j) skill.features[j] = fm.demonstrator(d, j);
-    skill.residual_2d = skill.features[kResidual2d];
-    skill.retained = skill.features[kResidual];
-    skill.spread = skill.features[kSpread];
-    skill.score = model.Score(skill.features, &skill.contributions);
-    skill.supervised_score = kNaN;
-    result.demonstrators.push_back(std::move(skill));
+// Demonstrator d's sessions, majority label, mean rating, features and
+// score (not yet ranked).
+DemonstratorSkill ScoreDemonstrator(int d, const Trajectories& trajectories, const Cohort& cohort,
+                                    const FeatureMatrix& fm, const SkillModel& model, int dmax, RunNotes* notes) {
+  DemonstratorSkill skill;
+  skill.demonstrator = cohort.names[d];
+  std::map<std::string, int> votes;
+  std::vector<double> ratings;
+  for (int s : cohort.members[d]) {
+    const Session& session = trajectories.sessions[s];
+    skill.sessions.push_back(session.id);
+    skill.points += session.q.rows();
+    if (!session.skill.empty()) ++votes[session.skill];
+    ratings.push_back(session.rating);
   }
-  // Sessions: their own features (a set's features at their demonstrator's
-  // value in the score).
+  for (const auto& [label, count] : votes) {
+    if (skill.label.empty() || count > votes[skill.label]) skill.label = label;
+  }
+  if (votes.size() > 1) {
+    notes->Add(skill.demonstrator + "'s sessions carry different skill labels; " + skill.label +
+               " (the most common) is used");
+  }
+  double rating_sum = 0;
+  int rated = 0;
+  for (double r : ratings) {
+    if (std::isfinite(r)) rating_sum += r, ++rated;
+  }
+  skill.rating = rated > 0 ? rating_sum / rated : kNaN;
+  skill.residual = fm.curves[d].r;
+  if (skill.residual.empty()) skill.residual.assign(dmax, kNaN);
+  skill.elbow = fm.curves[d].elbow;
+  const int f = static_cast<int>(model.features.size());
+  skill.features.resize(f);
+  for (int j = 0; j < f; ++j) skill.features[j] = fm.demonstrator(d, j);
+  skill.residual_2d = skill.features[kResidual2d];
+  skill.retained = skill.features[kResidual];
+  skill.spread = skill.features[kSpread];
+  skill.score = model.Score(skill.features, &skill.contributions);
+  skill.supervised_score = kNaN;
+  return skill;
+}
+
+// Each session's own features; its score takes a set's features at its
+// demonstrator's value.
+std::vector<SessionSkill> ScoreSessions(const Trajectories& trajectories, const Cohort& cohort,
+                                        const FeatureMatrix& fm, const SkillModel& model) {
+  const int f = static_cast<int>(model.features.size());
+  std::vector<SessionSkill> sessions;
   for (Eigen::Index s = 0; s < fm.session.rows(); ++s) {
     SessionSkill k;
     const Session& session = trajectories.sessions[s];
@@ -575,208 +610,297 @@ Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddi
     std::vector<double> row(f);
     for (int j = 0; j < f; ++j) {
       k.features[j] = fm.session(s, j);
-      row[j] = model.features[j].per_session ? fm.session(s, j) : fm.demonstrator(demonstrator_of[s], j);
+      row[j] = model.features[j].per_session ? fm.session(s, j) : fm.demonstrator(cohort.demonstrator_of[s], j);
     }
     k.score = model.Score(row, nullptr);
-    result.sessions.push_back(std::move(k));
+    sessions.push_back(std::move(k));
   }
+  return sessions;
+}
 
-  // The level order.
-  std::vector<std::string> labels;
-  for (const auto& d : result.demonstrators) labels.push_back(d.label);
-  std::string order_note;
-  result.levels = OrderLevels(labels, trajectories.skill_levels, options.skilled_label, &order_note);
-  note(order_note);
-  model.levels = result.levels;
-  const int k_levels = static_cast<int>(result.levels.size());
-  std::vector<int> level_of(m, -1);
-  for (int d = 0; d < m; ++d) {
-    const auto it = std::find(result.levels.begin(), result.levels.end(), result.demonstrators[d].label);
-    if (it != result.levels.end()) level_of[d] = static_cast<int>(it - result.levels.begin());
-  }
-  std::vector<double> level_value(m, kNaN), rating(m, kNaN);
-  std::vector<bool> extreme(m, false), highest(m, false);
-  for (int d = 0; d < m; ++d) {
-    if (level_of[d] >= 0) level_value[d] = level_of[d];
-    extreme[d] = level_of[d] == 0 || (k_levels > 0 && level_of[d] == k_levels - 1);
-    highest[d] = k_levels > 0 && level_of[d] == k_levels - 1;
-    rating[d] = result.demonstrators[d].rating;
-  }
+// The demonstrators against the level order and the ratings: the measures
+// every feature and score is judged by.
+struct LevelAgreement {
+  int k_levels = 0;
+  std::vector<int> level_of;        // per demonstrator; -1: no level
+  std::vector<double> level_value;  // level_of as a number; NaN: none
+  std::vector<double> rating;
+  std::vector<bool> extreme;        // at the lowest or the highest level
+  std::vector<bool> highest;
+
   // AUC of the highest level against the lowest, over those two only.
-  auto auc_of = [&](const std::vector<double>& values) {
+  double Auc(const std::vector<double>& values) const {
     if (k_levels < 2) return kNaN;
     std::vector<double> v;
     std::vector<bool> positive;
-    for (int d = 0; d < m; ++d) {
+    for (std::size_t d = 0; d < values.size(); ++d) {
       if (!extreme[d]) continue;
       v.push_back(values[d]);
       positive.push_back(highest[d]);
     }
     return RocAuc(v, positive);
-  };
-  auto level_rho = [&](const std::vector<double>& values) {
+  }
+  double LevelRho(const std::vector<double>& values) const {
     return k_levels < 2 ? kNaN : Spearman(values, level_value);
-  };
+  }
+  int labelled() const {
+    return static_cast<int>(std::count_if(level_of.begin(), level_of.end(), [](int l) { return l >= 0; }));
+  }
+};
 
-  // Baselines: every feature alone, its sign fixed by its meaning.
-  result.feature_names = feature_names;
-  for (int j = 0; j < f; ++j) {
+LevelAgreement MatchLevels(const Assessment& result) {
+  const int m = static_cast<int>(result.demonstrators.size());
+  LevelAgreement levels;
+  levels.k_levels = static_cast<int>(result.levels.size());
+  levels.level_of.assign(m, -1);
+  for (int d = 0; d < m; ++d) {
+    const auto it = std::find(result.levels.begin(), result.levels.end(), result.demonstrators[d].label);
+    if (it != result.levels.end()) levels.level_of[d] = static_cast<int>(it - result.levels.begin());
+  }
+  levels.level_value.assign(m, kNaN);
+  levels.rating.assign(m, kNaN);
+  levels.extreme.assign(m, false);
+  levels.highest.assign(m, false);
+  const int k = levels.k_levels;
+  for (int d = 0; d < m; ++d) {
+    const int level = levels.level_of[d];
+    if (level >= 0) levels.level_value[d] = level;
+    levels.extreme[d] = level == 0 || (k > 0 && level == k - 1);
+    levels.highest[d] = k > 0 && level == k - 1;
+    levels.rating[d] = result.demonstrators[d].rating;
+  }
+  return levels;
+}
+
+// Baselines: every feature alone, its sign fixed by its meaning; then the
+// combined score, by demonstrator and by session.
+void MeasureAgreement(const FeatureMatrix& fm, const SkillModel& model, const std::vector<bool>& in_score,
+                      const LevelAgreement& levels, Assessment* result) {
+  const int m = static_cast<int>(result->demonstrators.size());
+  for (int j = 0; j < static_cast<int>(result->feature_names.size()); ++j) {
     FeatureAgreement a;
-    a.name = feature_names[j];
+    a.name = result->feature_names[j];
     a.in_score = in_score[j];
     a.reliability = model.reliability[j];
     a.weight = model.weight[j];
     a.supervised_weight = kNaN;
     std::vector<double> signed_values(m);
     for (int d = 0; d < m; ++d) signed_values[d] = model.features[j].better * fm.demonstrator(d, j);
-    a.auc = auc_of(signed_values);
-    a.spearman_level = level_rho(signed_values);
-    a.spearman_rating = Spearman(signed_values, rating);
-    result.agreement.push_back(a);
+    a.auc = levels.Auc(signed_values);
+    a.spearman_level = levels.LevelRho(signed_values);
+    a.spearman_rating = Spearman(signed_values, levels.rating);
+    result->agreement.push_back(a);
   }
   std::vector<double> scores(m);
-  for (int d = 0; d < m; ++d) scores[d] = result.demonstrators[d].score;
-  result.auc = auc_of(scores);
-  result.spearman_level = level_rho(scores);
-  result.spearman_rating = Spearman(scores, rating);
-  {
-    std::vector<double> session_scores, session_ratings;
-    for (const auto& s : result.sessions) {
-      session_scores.push_back(s.score);
-      session_ratings.push_back(s.rating);
-    }
-    const double rho = Spearman(session_scores, session_ratings);
-    if (std::isfinite(rho)) result.info["session_spearman_rating"] = rho;
+  for (int d = 0; d < m; ++d) scores[d] = result->demonstrators[d].score;
+  result->auc = levels.Auc(scores);
+  result->spearman_level = levels.LevelRho(scores);
+  result->spearman_rating = Spearman(scores, levels.rating);
+  std::vector<double> session_scores, session_ratings;
+  for (const auto& s : result->sessions) {
+    session_scores.push_back(s.score);
+    session_ratings.push_back(s.rating);
   }
+  const double rho = Spearman(session_scores, session_ratings);
+  if (std::isfinite(rho)) result->info["session_spearman_rating"] = rho;
+}
 
-  // The supervised model.
-  result.accuracy = result.supervised_auc = result.supervised_spearman_level =
-      result.supervised_spearman_rating = kNaN;
-  int labelled = 0;
-  for (int d = 0; d < m; ++d) labelled += level_of[d] >= 0 ? 1 : 0;
-  if (options.supervised && k_levels >= 2 && labelled >= 3) {
-    reporter.Progress(0.96, "supervised model, leave one demonstrator out");
-    for (int j = 0; j < f; ++j) {
-      if (in_score[j]) model.supervised_columns.push_back(j);
-    }
-    const SupervisedResult sup = EvaluateSupervised(model, fm.demonstrator, level_of, options.signed_weights);
-    model.supervised = true;
-    model.ordinal = sup.final_model;
-    model.supervised_scale = sup.final_scale;
-    int correct = 0;
-    std::vector<double> held(m, kNaN);
-    for (int d = 0; d < m; ++d) {
-      DemonstratorSkill& skill = result.demonstrators[d];
-      if (level_of[d] >= 0) {
-        held[d] = sup.held_out_score[d];
-        skill.supervised_score = held[d];
-        if (sup.held_out_level[d] >= 0) {
-          skill.level = result.levels[sup.held_out_level[d]];
-          correct += sup.held_out_level[d] == level_of[d] ? 1 : 0;
-        } else {
-          skill.level = "not assessed (the others carry one level only)";
-        }
+// The supervised model on the score features, evaluated leave one
+// demonstrator out; the unlabelled demonstrators get the model fitted on
+// every labelled one.
+void FitSupervisedModel(const FeatureMatrix& fm, const std::vector<bool>& in_score, const LevelAgreement& levels,
+                        const AssessOptions& options, Reporter& reporter, SkillModel* model, Assessment* result) {
+  reporter.Progress(0.96, "supervised model, leave one demonstrator out");
+  for (int j = 0; j < static_cast<int>(in_score.size()); ++j) {
+    if (in_score[j]) model->supervised_columns.push_back(j);
+  }
+  const SupervisedResult sup = EvaluateSupervised(*model, fm.demonstrator, levels.level_of, options.signed_weights);
+  model->supervised = true;
+  model->ordinal = sup.final_model;
+  model->supervised_scale = sup.final_scale;
+  const int m = static_cast<int>(result->demonstrators.size());
+  int correct = 0;
+  std::vector<double> held(m, kNaN);
+  for (int d = 0; d < m; ++d) {
+    DemonstratorSkill& skill = result->demonstrators[d];
+    if (levels.level_of[d] >= 0) {
+      held[d] = sup.held_out_score[d];
+      skill.supervised_score = held[d];
+      if (sup.held_out_level[d] >= 0) {
+        skill.level = result->levels[sup.held_out_level[d]];
+        correct += sup.held_out_level[d] == levels.level_of[d] ? 1 : 0;
       } else {
-        // Not labelled: the model fitted on every labelled demonstrator.
-        skill.supervised_score = model.SupervisedScore(skill.features);
-        skill.level = result.levels[model.ordinal.Predict(skill.supervised_score)];
+        skill.level = "not assessed (the others carry one level only)";
       }
+    } else {
+      skill.supervised_score = model->SupervisedScore(skill.features);
+      skill.level = result->levels[model->ordinal.Predict(skill.supervised_score)];
     }
-    result.folds = sup.folds;
-    if (sup.folds > 0) result.accuracy = static_cast<double>(correct) / sup.folds;
-    result.supervised_auc = auc_of(held);
-    result.supervised_spearman_level = level_rho(held);
-    result.supervised_spearman_rating = Spearman(held, rating);
-    for (std::size_t k = 0; k < model.supervised_columns.size(); ++k) {
-      result.agreement[model.supervised_columns[k]].supervised_weight = model.ordinal.weights[k];
-    }
-    std::map<double, int> chosen;
-    for (double l : sup.lambdas) ++chosen[l];
-    nlohmann::json lambdas = nlohmann::json::object();
-    for (const auto& [l, count] : chosen) lambdas[FixedOrDash(l, 2)] = count;
-    result.info["supervised_lambdas"] = lambdas;
-    result.info["supervised_final_lambda"] = model.ordinal.lambda;
-  } else if (options.supervised && k_levels >= 2) {
-    note("fewer than three labelled demonstrators: no supervised model");
   }
-
-  // The verdict: the combined scores against the best single feature.
-  {
-    std::vector<std::string> lines;
-    for (const auto& line :
-         {CompareWithBest("AUC (highest level against lowest)", result.auc, result.supervised_auc,
-                          result.agreement, &FeatureAgreement::auc),
-          // With two levels Spearman's rho against them is the AUC rescaled
-          // (up to ties among the scores): only AUC is judged.
-          k_levels > 2 ? CompareWithBest("Spearman against the level order", result.spearman_level,
-                                         result.supervised_spearman_level, result.agreement,
-                                         &FeatureAgreement::spearman_level)
-                       : std::string(),
-          CompareWithBest("Spearman against the ratings", result.spearman_rating,
-                          result.supervised_spearman_rating, result.agreement,
-                          &FeatureAgreement::spearman_rating)}) {
-      if (!line.empty()) lines.push_back(line);
-    }
-    for (std::size_t i = 0; i < lines.size(); ++i) result.verdict += (i ? ". " : "") + lines[i];
-    if (!result.verdict.empty()) result.verdict += ".";
+  result->folds = sup.folds;
+  if (sup.folds > 0) result->accuracy = static_cast<double>(correct) / sup.folds;
+  result->supervised_auc = levels.Auc(held);
+  result->supervised_spearman_level = levels.LevelRho(held);
+  result->supervised_spearman_rating = Spearman(held, levels.rating);
+  for (std::size_t k = 0; k < model->supervised_columns.size(); ++k) {
+    result->agreement[model->supervised_columns[k]].supervised_weight = model->ordinal.weights[k];
   }
+  std::map<double, int> chosen;
+  for (double l : sup.lambdas) ++chosen[l];
+  nlohmann::json lambdas = nlohmann::json::object();
+  for (const auto& [l, count] : chosen) lambdas[FixedOrDash(l, 2)] = count;
+  result->info["supervised_lambdas"] = lambdas;
+  result->info["supervised_final_lambda"] = model->ordinal.lambda;
+}
 
-  // Most skilled first.
-  auto& ds = result.demonstrators;
+// The verdict: the combined scores against the best single feature.
+std::string Verdict(const Assessment& result) {
+  const int k_levels = static_cast<int>(result.levels.size());
+  std::vector<std::string> lines;
+  for (const auto& line :
+       {CompareWithBest("AUC (highest level against lowest)", result.auc, result.supervised_auc, result.agreement,
+                        &FeatureAgreement::auc),
+        // With two levels Spearman's rho against them is the AUC rescaled
+        // (up to ties among the scores): only AUC is judged.
+        k_levels > 2 ? CompareWithBest("Spearman against the level order", result.spearman_level,
+                                       result.supervised_spearman_level, result.agreement,
+                                       &FeatureAgreement::spearman_level)
+                     : std::string(),
+        CompareWithBest("Spearman against the ratings", result.spearman_rating, result.supervised_spearman_rating,
+                        result.agreement, &FeatureAgreement::spearman_rating)}) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  std::string verdict;
+  for (std::size_t i = 0; i < lines.size(); ++i) verdict += (i ? ". " : "") + lines[i];
+  if (!verdict.empty()) verdict += ".";
+  return verdict;
+}
+
+// Most skilled first (no score last), ties by name; the rank stands in
+// for a level where none was assessed.
+void RankDemonstrators(std::vector<DemonstratorSkill>* demonstrators) {
+  auto& ds = *demonstrators;
   std::sort(ds.begin(), ds.end(), [](const DemonstratorSkill& a, const DemonstratorSkill& b) {
     const double sa = std::isfinite(a.score) ? a.score : -1e300, sb = std::isfinite(b.score) ? b.score : -1e300;
     return sa != sb ? sa > sb : a.demonstrator < b.demonstrator;
   });
+  const int m = static_cast<int>(ds.size());
   for (int i = 0; i < m; ++i) {
     ds[i].rank = i + 1;
     if (ds[i].level.empty()) ds[i].level = "rank " + std::to_string(i + 1) + " of " + std::to_string(m);
   }
-  result.positive_label = k_levels >= 2 ? result.levels.back() : "";
+}
 
-  // Words.
+std::string ScoreRule(const SkillModel& model, const std::vector<bool>& in_score, const AssessOptions& options) {
   std::string weights;
-  for (int j = 0; j < f; ++j) {
-    if (in_score[j]) weights += (weights.empty() ? "" : ", ") + feature_names[j] + " " + FixedOrDash(model.weight[j], 2);
+  for (std::size_t j = 0; j < model.features.size(); ++j) {
+    if (in_score[j]) {
+      weights += (weights.empty() ? "" : ", ") + model.features[j].name + " " + FixedOrDash(model.weight[j], 2);
+    }
   }
-  result.score_rule =
-      "score = sum_j w_j s_j z_j / sum_j w_j over the features measured: z_j the feature standardised "
-      "across the demonstrators (median, 1.4826 MAD; log scale for ratio scales; clipped to +-" +
-      FixedOrDash(options.clip, 1) + "), s_j its sign by meaning, w_j = sqrt(r_j) / (1 - r_j) from its "
-      "reliability r_j across each demonstrator's sessions; weights: " + weights +
-      "; higher = more skilled";
+  return "score = sum_j w_j s_j z_j / sum_j w_j over the features measured: z_j the feature standardised "
+         "across the demonstrators (median, 1.4826 MAD; log scale for ratio scales; clipped to +-" +
+         FixedOrDash(options.clip, 1) + "), s_j its sign by meaning, w_j = sqrt(r_j) / (1 - r_j) from its "
+         "reliability r_j across each demonstrator's sessions; weights: " + weights +
+         "; higher = more skilled";
+}
+
+// The parameters used, the feature formulas and the notes.
+void DescribeRun(const SkillModel& model, const ReusedOptions& reused, const RunNotes& notes, Assessment* result) {
   nlohmann::json feature_docs = nlohmann::json::object();
   for (const auto& def : model.features) feature_docs[def.name] = def.formula;
-  result.info["neighbours"] = NeighboursParams().ToJson(reused.neighbours);
-  result.info["embed"] = EmbedParams().ToJson(reused.embed);
-  result.info["residual"] = ResidualParams().ToJson(reused.residual);
-  result.info["features"] = feature_docs;
-  result.info["notes"] = notes;
-  result.model = model.ToJson();
+  result->info["neighbours"] = NeighboursParams().ToJson(reused.neighbours);
+  result->info["embed"] = EmbedParams().ToJson(reused.embed);
+  result->info["residual"] = ResidualParams().ToJson(reused.residual);
+  result->info["features"] = feature_docs;
+  result->info["notes"] = notes.json();
+}
+
+// One line: who was assessed on what, how well the scores agree with the
+// labels, and who is most skilled.
+std::string Summary(const Assessment& result, long long sessions, const AssessOptions& options) {
+  const auto& ds = result.demonstrators;
+  const int m = static_cast<int>(ds.size());
   std::string best_name;
   double best_auc = -1;
   for (const auto& a : result.agreement) {
     if (std::isfinite(a.auc) && a.auc > best_auc) best_auc = a.auc, best_name = a.name;
   }
   const std::string who = Counted(m, "demonstrator", "demonstrators") + " (" +
-                          Counted(static_cast<long long>(trajectories.sessions.size()), "session", "sessions") +
-                          ") on " + Counted(static_cast<long long>(options.ScoreFeatures().size()), "feature",
-                                            "features");
-  if (result.labelled()) {
-    result.summary = "assessed " + who + " against " + std::to_string(k_levels) + " levels: AUC " +
-                     FixedOrDash(result.auc, 2) + ", Spearman " + FixedOrDash(result.spearman_level, 2);
-    if (result.folds > 0) {
-      const int correct = static_cast<int>(std::lround(result.accuracy * result.folds));
-      result.summary += "; supervised (leave-one-demonstrator-out) AUC " + FixedOrDash(result.supervised_auc, 2) +
-                        ", accuracy " + std::to_string(correct) + "/" + std::to_string(result.folds);
-    }
-    if (!best_name.empty()) result.summary += "; best single feature " + best_name + " (AUC " + FixedOrDash(best_auc, 2) + ")";
-    result.summary += "; most skilled: " + ds.front().demonstrator;
-  } else {
+                          Counted(sessions, "session", "sessions") + ") on " +
+                          Counted(static_cast<long long>(options.ScoreFeatures().size()), "feature", "features");
+  if (!result.labelled()) {
     bool any_label = false;
-    for (const auto& l : labels) any_label = any_label || !l.empty();
-    result.summary = "ranked " + who + (any_label ? "" : " (no skill labels)") + "; most skilled: " +
-                     ds.front().demonstrator;
+    for (const auto& d : ds) any_label = any_label || !d.label.empty();
+    return "ranked " + who + (any_label ? "" : " (no skill labels)") + "; most skilled: " + ds.front().demonstrator;
   }
+  std::string summary = "assessed " + who + " against " + std::to_string(result.levels.size()) + " levels: AUC " +
+                        FixedOrDash(result.auc, 2) + ", Spearman " + FixedOrDash(result.spearman_level, 2);
+  if (result.folds > 0) {
+    const int correct = static_cast<int>(std::lround(result.accuracy * result.folds));
+    summary += "; supervised (leave-one-demonstrator-out) AUC " + FixedOrDash(result.supervised_auc, 2) +
+               ", accuracy " + std::to_string(correct) + "/" + std::to_string(result.folds);
+  }
+  if (!best_name.empty()) summary += "; best single feature " + best_name + " (AUC " + FixedOrDash(best_auc, 2) + ")";
+  return summary + "; most skilled: " + ds.front().demonstrator;
+}
+
+}  // namespace
+
+Assessment RunAssess(const Trajectories& trajectories, const Embeddings& embeddings,
+                     const ReusedOptions& reused, const AssessOptions& options, Reporter& reporter,
+                     const Trajectories* raw) {
+  if (trajectories.sessions.empty()) throw InputError("trajectories", "has no sessions to assess");
+  std::string check;
+  if (!options.Check(&check)) throw InputError("assess parameters", check);
+  Assessment result;
+  result.dmax = reused.embed.dims;
+  result.embedding = options.embedding;
+  RunNotes notes;
+  const Cohort cohort = GroupByDemonstrator(trajectories);
+
+  // The model's references and every feature.
+  const std::vector<EmbeddedPath> paths =
+      EmbeddedPaths(trajectories, embeddings.Method(options.embedding), options.dims);
+  SkillModel model = MakeSkillModel(trajectories, raw, paths, cohort, options);
+  const FeatureMatrix fm = MeasureFeatures(model, trajectories, raw, paths, cohort.members, reused, reporter);
+  if (raw == nullptr) notes.Add("no logged sessions given: tremor not measured");
+  for (const auto& n : fm.notes) notes.Add(n);
+  result.feature_names = FeatureNames(model);
+
+  // The score: standardised, signed, weighted by reliability.
+  const std::vector<bool> in_score = ScoreColumns(model, result.feature_names, options);
+  WeighFeatures(fm, cohort, in_score, options, &model, &notes);
+  for (int d = 0; d < cohort.size(); ++d) {
+    result.demonstrators.push_back(ScoreDemonstrator(d, trajectories, cohort, fm, model, result.dmax, &notes));
+  }
+  result.sessions = ScoreSessions(trajectories, cohort, fm, model);
+
+  // The level order, and every feature and score against it.
+  std::vector<std::string> labels;
+  for (const auto& d : result.demonstrators) labels.push_back(d.label);
+  std::string order_note;
+  result.levels = OrderLevels(labels, trajectories.skill_levels, options.skilled_label, &order_note);
+  notes.Add(order_note);
+  model.levels = result.levels;
+  const LevelAgreement levels = MatchLevels(result);
+  MeasureAgreement(fm, model, in_score, levels, &result);
+
+  result.accuracy = result.supervised_auc = result.supervised_spearman_level =
+      result.supervised_spearman_rating = kNaN;
+  if (options.supervised && levels.k_levels >= 2 && levels.labelled() >= 3) {
+    FitSupervisedModel(fm, in_score, levels, options, reporter, &model, &result);
+  } else if (options.supervised && levels.k_levels >= 2) {
+    notes.Add("fewer than three labelled demonstrators: no supervised model");
+  }
+  result.verdict = Verdict(result);
+  RankDemonstrators(&result.demonstrators);
+  result.positive_label = levels.k_levels >= 2 ? result.levels.back() : "";
+
+  result.score_rule = ScoreRule(model, in_score, options);
+  DescribeRun(model, reused, notes, &result);
+  result.model = model.ToJson();
+  result.summary = Summary(result, static_cast<long long>(trajectories.sessions.size()), options);
   reporter.Progress(1.0, "scored");
   return result;
 }
