@@ -73,80 +73,72 @@ double Angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return std::acos(c);
 }
 
-}  // namespace
-
-struct SweptVolume::Fcl {
-  std::shared_ptr<fcl::OcTreed> tree;
-  std::unique_ptr<fcl::CollisionObjectd> tree_object;
-};
-
-SweptVolume::~SweptVolume() = default;
-SweptVolume::SweptVolume(SweptVolume&&) noexcept = default;
-
-SweptVolume::SweptVolume(const RobotModel& robot,
-                         const std::vector<Eigen::MatrixXd>& demonstrations, double resolution_m,
-                         double buffer_m, Reporter& reporter)
-    : robot_(&robot), resolution_(resolution_m) {
-  const auto& shapes = robot.collision_shapes();
-  if (shapes.empty()) {
-    throw InputError(robot.source(), "the robot model has no collision geometry, so it sweeps no "
-                                     "known-free space (use safeset.model = ball)");
+// How far any collision body moved between two sets of body poses: its
+// box centre's distance plus its radius times the rotation angle.
+double BodyTravel(const std::vector<CollisionShape>& shapes, const std::vector<Eigen::Isometry3d>& a,
+                  const std::vector<Eigen::Isometry3d>& b) {
+  double moved = 0.0;
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    const auto& g = *shapes[s].geometry;
+    moved = std::max(moved, (a[s] * g.aabb_local.center() - b[s] * g.aabb_local.center()).norm() +
+                                g.aabb_radius * Angle(a[s].linear(), b[s].linear()));
   }
-  // Dense samples: consecutive configurations interpolated so that no body
-  // moves more than one voxel between samples. A configuration whose bodies
-  // moved less than half a voxel since the last one kept (at rest, or
-  // barely moving) sweeps nothing new and is skipped.
-  const auto travel = [&](const std::vector<Eigen::Isometry3d>& a,
-                          const std::vector<Eigen::Isometry3d>& b) {
-    double moved = 0.0;
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      const auto& g = *shapes[s].geometry;
-      moved = std::max(moved, (a[s] * g.aabb_local.center() - b[s] * g.aabb_local.center()).norm() +
-                                  g.aabb_radius * Angle(a[s].linear(), b[s].linear()));
+  return moved;
+}
+
+// Dense samples: consecutive configurations interpolated so that no body
+// moves more than one voxel between samples. A configuration whose bodies
+// moved less than half a voxel since the last one kept (at rest, or
+// barely moving) sweeps nothing new and is skipped.
+std::vector<Eigen::VectorXd> DenseSamples(const RobotModel& robot, const Eigen::MatrixXd& demo,
+                                          double resolution_m) {
+  std::vector<Eigen::VectorXd> out;
+  std::vector<Eigen::Isometry3d> kept_poses;
+  Eigen::VectorXd kept;
+  for (Eigen::Index i = 0; i < demo.rows(); ++i) {
+    const Eigen::VectorXd q = demo.row(i).transpose();
+    const auto poses = robot.CollisionPoses(robot.LinkPoses(q));
+    const bool last = i + 1 == demo.rows();
+    if (i > 0) {
+      const double moved = BodyTravel(robot.collision_shapes(), poses, kept_poses);
+      if (moved < 0.5 * resolution_m && !last) continue;
+      const int steps = static_cast<int>(std::ceil(moved / resolution_m));
+      for (int k = 1; k < steps; ++k) {
+        out.push_back(kept + (q - kept) * (static_cast<double>(k) / steps));
+      }
     }
-    return moved;
-  };
-  // Each demonstration's samples depend on it alone: found side by side,
-  // joined in demonstration order.
+    out.push_back(q);
+    kept = q;
+    kept_poses = poses;
+  }
+  return out;
+}
+
+// Each demonstration's samples depend on it alone: found side by side,
+// joined in demonstration order.
+std::vector<Eigen::VectorXd> DenseSamples(const RobotModel& robot, const std::vector<Eigen::MatrixXd>& demonstrations,
+                                          double resolution_m) {
   std::vector<std::vector<Eigen::VectorXd>> per_demo(demonstrations.size());
   tbb::parallel_for(std::size_t{0}, demonstrations.size(), [&](std::size_t d) {
-    const Eigen::MatrixXd& demo = demonstrations[d];
-    std::vector<Eigen::VectorXd>& out = per_demo[d];
-    std::vector<Eigen::Isometry3d> kept_poses;
-    Eigen::VectorXd kept;
-    for (Eigen::Index i = 0; i < demo.rows(); ++i) {
-      const Eigen::VectorXd q = demo.row(i).transpose();
-      const auto poses = robot.CollisionPoses(robot.LinkPoses(q));
-      const bool last = i + 1 == demo.rows();
-      if (i > 0) {
-        const double moved = travel(poses, kept_poses);
-        if (moved < 0.5 * resolution_m && !last) continue;
-        const int steps = static_cast<int>(std::ceil(moved / resolution_m));
-        for (int k = 1; k < steps; ++k) {
-          out.push_back(kept + (q - kept) * (static_cast<double>(k) / steps));
-        }
-      }
-      out.push_back(q);
-      kept = q;
-      kept_poses = poses;
-    }
+    per_demo[d] = DenseSamples(robot, demonstrations[d], resolution_m);
   });
   std::vector<Eigen::VectorXd> samples;
   for (auto& demo : per_demo) {
     for (auto& q : demo) samples.push_back(std::move(q));
     std::vector<Eigen::VectorXd>().swap(demo);
   }
-  sampled_ = static_cast<long long>(samples.size());
-  if (samples.empty()) throw InputError("safeset", "no demonstrated configurations to sweep");
+  return samples;
+}
 
-  // Workspace bounds: every body's box at every sample, widened by the
-  // buffer and two voxels, aligned to the octree's voxel grid.
-  const double reach = buffer_m + 0.5 * std::sqrt(3.0) * resolution_m;
-  struct Box {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
-  };
-  const Box box = tbb::parallel_reduce(
+struct Box {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+};
+
+// The world-frame box around every body at every sample.
+Box BodiesBox(const RobotModel& robot, const std::vector<Eigen::VectorXd>& samples) {
+  const auto& shapes = robot.collision_shapes();
+  return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, samples.size(), 256), Box(),
       [&](const tbb::blocked_range<std::size_t>& r, Box b) {
         for (std::size_t k = r.begin(); k != r.end(); ++k) {
@@ -165,147 +157,153 @@ SweptVolume::SweptVolume(const RobotModel& robot,
         a.hi = a.hi.cwiseMax(b.hi);
         return a;
       });
-  const Eigen::Vector3d lo = box.lo, hi = box.hi;
-  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(reach + 2.0 * resolution_m);
-  lower_ = ((lo - pad) / resolution_m).array().floor().matrix() * resolution_m;
-  upper_ = ((hi + pad) / resolution_m).array().ceil().matrix() * resolution_m;
-  dims_ = ((upper_ - lower_) / resolution_m).array().round().cast<int>().matrix();
+}
+
+// A body at a pose within a small bucket of one already swept sweeps
+// nothing the buffer does not cover: buckets of buffer / (2 sqrt 3) in
+// position and in rotation (times the body's radius) keep the body within
+// the buffer of the swept pose. Links near the base take few distinct
+// poses over many demonstrations.
+std::uint64_t PoseBucket(const fcl::CollisionGeometryd& g, std::size_t shape, const Eigen::Isometry3d& pose,
+                         double bucket) {
+  const Eigen::Vector3d centre = pose * g.aabb_local.center();
+  const Eigen::AngleAxisd turn(pose.linear());
+  const Eigen::Vector3d rotation = turn.angle() * turn.axis() * std::max(g.aabb_radius, 1e-9);
+  std::uint64_t key = 1469598103934665603ULL ^ shape;
+  for (int i = 0; i < 3; ++i) {
+    for (const double v : {centre[i], rotation[i]}) {
+      key = (key ^ static_cast<std::uint64_t>(std::llround(v / bucket))) * 1099511628211ULL;
+    }
+  }
+  return key;
+}
+
+// Per (sample, body), sample-major: 1 where it is the first of its pose
+// bucket in sample order (every one where bucket is 0). The buckets are
+// found side by side, the firsts in order, so that the poses swept (and so
+// the voxels) do not depend on thread timing.
+std::vector<std::uint8_t> FirstOfBuckets(const RobotModel& robot, const std::vector<Eigen::VectorXd>& samples,
+                                         double bucket) {
+  const auto& shapes = robot.collision_shapes();
+  const std::size_t bodies = shapes.size();
+  std::vector<std::uint8_t> first(samples.size() * bodies, 1);
+  if (!(bucket > 0.0)) return first;
+  std::vector<std::uint64_t> keys(samples.size() * bodies);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                        const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
+                        for (std::size_t s = 0; s < bodies; ++s) {
+                          keys[k * bodies + s] = PoseBucket(*shapes[s].geometry, s, poses[s], bucket);
+                        }
+                      }
+                    });
+  std::unordered_set<std::uint64_t> seen;
+  seen.reserve(keys.size() / 4);
+  for (std::size_t i = 0; i < keys.size(); ++i) first[i] = seen.insert(keys[i]).second ? 1 : 0;
+  return first;
+}
+
+}  // namespace
+
+struct SweptVolume::Fcl {
+  std::shared_ptr<fcl::OcTreed> tree;
+  std::unique_ptr<fcl::CollisionObjectd> tree_object;
+};
+
+// The voxel grid in blocks of kBlock^3 voxels, with the count of swept
+// voxels of each, so that a sweep skips blocks already swept through
+// (with many overlapping demonstrations most are).
+struct SweptVolume::Blocks {
+  static constexpr int kBlock = 4;
+  Eigen::Vector3i dims;  // of the voxel grid
+  Eigen::Vector3i blocks;
+  std::vector<std::uint16_t> swept;
+
+  explicit Blocks(const Eigen::Vector3i& voxel_dims)
+      : dims(voxel_dims),
+        blocks((voxel_dims.array() + kBlock - 1) / kBlock),
+        swept(static_cast<std::size_t>(blocks.x()) * blocks.y() * blocks.z(), 0) {}
+  std::size_t Index(int bx, int by, int bz) const {
+    return (static_cast<std::size_t>(bz) * blocks.y() + by) * blocks.x() + bx;
+  }
+  std::uint16_t Size(int bx, int by, int bz) const {
+    return static_cast<std::uint16_t>(std::min(kBlock, dims.x() - bx * kBlock) *
+                                      std::min(kBlock, dims.y() - by * kBlock) *
+                                      std::min(kBlock, dims.z() - bz * kBlock));
+  }
+  bool Full(int bx, int by, int bz) {
+    return std::atomic_ref<std::uint16_t>(swept[Index(bx, by, bz)]).load(std::memory_order_relaxed) >=
+           Size(bx, by, bz);
+  }
+};
+
+SweptVolume::~SweptVolume() = default;
+SweptVolume::SweptVolume(SweptVolume&&) noexcept = default;
+
+SweptVolume::SweptVolume(const RobotModel& robot,
+                         const std::vector<Eigen::MatrixXd>& demonstrations, double resolution_m,
+                         double buffer_m, Reporter& reporter)
+    : robot_(&robot), resolution_(resolution_m) {
+  const auto& shapes = robot.collision_shapes();
+  if (shapes.empty()) {
+    throw InputError(robot.source(), "the robot model has no collision geometry, so it sweeps no "
+                                     "known-free space (use safeset.model = ball)");
+  }
+  const std::vector<Eigen::VectorXd> samples = DenseSamples(robot, demonstrations, resolution_m);
+  sampled_ = static_cast<long long>(samples.size());
+  if (samples.empty()) throw InputError("safeset", "no demonstrated configurations to sweep");
+  const double reach = buffer_m + 0.5 * std::sqrt(3.0) * resolution_m;
+  const Box box = BodiesBox(robot, samples);
+  SetBounds(box.lo, box.hi, reach);
+  SweepSamples(samples, reach, buffer_m, reporter);
+  bool has_mesh = false;
+  for (const auto& shape : shapes) {
+    has_mesh = has_mesh || std::isnan(PrimitiveDistance(*shape.geometry, Eigen::Vector3d::Zero()));
+  }
+  // Mesh bodies were swept by their surfaces: their interiors are filled.
+  if (has_mesh) FillEnclosedVoxels();
+  reporter.Progress(0.3, "building the octree of the unswept workspace");
+  BuildComplementOctree();
+}
+
+std::size_t SweptVolume::VoxelIndex(int x, int y, int z) const {
+  return (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x() + x;
+}
+
+Eigen::Vector3d SweptVolume::VoxelCentre(int x, int y, int z) const {
+  return Eigen::Vector3d(lower_ + resolution_ * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5));
+}
+
+// Workspace bounds: the bodies' box widened by the buffer and two voxels,
+// aligned to the octree's voxel grid.
+void SweptVolume::SetBounds(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double reach) {
+  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(reach + 2.0 * resolution_);
+  lower_ = ((lo - pad) / resolution_).array().floor().matrix() * resolution_;
+  upper_ = ((hi + pad) / resolution_).array().ceil().matrix() * resolution_;
+  dims_ = ((upper_ - lower_) / resolution_).array().round().cast<int>().matrix();
   const double voxels = static_cast<double>(dims_.x()) * dims_.y() * dims_.z();
   if (voxels > 4e8) {
     std::ostringstream text;
-    text << "a voxel size of " << resolution_m << " m gives " << dims_.x() << " x " << dims_.y()
+    text << "a voxel size of " << resolution_ << " m gives " << dims_.x() << " x " << dims_.y()
          << " x " << dims_.z() << " voxels over the workspace; choose a larger "
          << "safeset.octree_resolution_m";
     throw InputError("safeset.octree_resolution_m", text.str());
   }
   swept_.assign(static_cast<std::size_t>(voxels), 0);
-  const auto voxel_index = [this](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x() + x;
-  };
-  const auto voxel_centre = [this](int x, int y, int z) {
-    return Eigen::Vector3d(lower_ + resolution_ * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5));
-  };
+}
 
-  bool has_mesh = false;
-  for (const auto& shape : shapes) {
-    has_mesh = has_mesh || std::isnan(PrimitiveDistance(*shape.geometry, Eigen::Vector3d::Zero()));
-  }
-  // A voxel only ever turns from 0 to 1 (relaxed atomic stores, which the
-  // cell checks may read from other threads).
-  constexpr int kBlock = 4;
-  const Eigen::Vector3i blocks = (dims_.array() + kBlock - 1) / kBlock;
-  std::vector<std::uint16_t> block_swept(
-      static_cast<std::size_t>(blocks.x()) * blocks.y() * blocks.z(), 0);
-  const auto block_index = [&](int bx, int by, int bz) {
-    return (static_cast<std::size_t>(bz) * blocks.y() + by) * blocks.x() + bx;
-  };
-  const auto block_size = [&](int bx, int by, int bz) {
-    return static_cast<std::uint16_t>(std::min(kBlock, dims_.x() - bx * kBlock) *
-                                      std::min(kBlock, dims_.y() - by * kBlock) *
-                                      std::min(kBlock, dims_.z() - bz * kBlock));
-  };
-  // A body at a pose within a small bucket of one already swept sweeps
-  // nothing the buffer does not cover: buckets of buffer / (2 sqrt 3) in
-  // position and in rotation (times the body's radius) keep the body within
-  // the buffer of the swept pose. Links near the base take few distinct
-  // poses over many demonstrations.
-  const double bucket = buffer_m / (2.0 * std::sqrt(3.0));
-  const auto bucket_of = [&](std::size_t shape, const Eigen::Isometry3d& pose) {
-    const auto& g = *shapes[shape].geometry;
-    const Eigen::Vector3d centre = pose * g.aabb_local.center();
-    const Eigen::AngleAxisd turn(pose.linear());
-    const Eigen::Vector3d rotation = turn.angle() * turn.axis() * std::max(g.aabb_radius, 1e-9);
-    std::uint64_t key = 1469598103934665603ULL ^ shape;
-    for (int i = 0; i < 3; ++i) {
-      for (const double v : {centre[i], rotation[i]}) {
-        key = (key ^ static_cast<std::uint64_t>(std::llround(v / bucket))) * 1099511628211ULL;
-      }
-    }
-    return key;
-  };
-  // Which (sample, body) is the first of its bucket in sample order: the
-  // buckets are found side by side, the firsts in order, so that the poses
-  // swept (and so the voxels) do not depend on thread timing.
+void SweptVolume::SweepSamples(const std::vector<Eigen::VectorXd>& samples, double reach, double buffer_m,
+                               Reporter& reporter) {
+  const auto& shapes = robot_->collision_shapes();
   const std::size_t bodies = shapes.size();
-  std::vector<std::uint8_t> first(samples.size() * bodies, 1);
-  if (bucket > 0.0) {
-    std::vector<std::uint64_t> keys(samples.size() * bodies);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 256),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t k = r.begin(); k != r.end(); ++k) {
-                          const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
-                          for (std::size_t s = 0; s < bodies; ++s) keys[k * bodies + s] = bucket_of(s, poses[s]);
-                        }
-                      });
-    std::unordered_set<std::uint64_t> seen;
-    seen.reserve(keys.size() / 4);
-    for (std::size_t i = 0; i < keys.size(); ++i) first[i] = seen.insert(keys[i]).second ? 1 : 0;
-  }
+  const std::vector<std::uint8_t> first = FirstOfBuckets(*robot_, samples, buffer_m / (2.0 * std::sqrt(3.0)));
+  Blocks blocks(dims_);
   const auto sweep = [&](std::size_t k) {
-    const auto poses = robot.CollisionPoses(robot.LinkPoses(samples[k]));
-    fcl::CollisionRequestd request;
-    auto probe = std::make_shared<fcl::Sphered>(reach);
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      const auto& g = *shapes[s].geometry;
-      const Eigen::Isometry3d& pose = poses[s];
-      if (!first[k * bodies + s]) continue;
-      const Eigen::Isometry3d inverse = pose.inverse();
-      Eigen::Vector3d a, b;
-      WorldBox(g, pose, &a, &b);
-      a -= Eigen::Vector3d::Constant(reach);
-      b += Eigen::Vector3d::Constant(reach);
-      const Eigen::Vector3i i0 =
-          ((a - lower_) / resolution_m).array().floor().cast<int>().max(0).matrix();
-      const Eigen::Vector3i i1 = ((b - lower_) / resolution_m)
-                                     .array()
-                                     .floor()
-                                     .cast<int>()
-                                     .min(dims_.array() - 1)
-                                     .matrix();
-      const bool primitive = !std::isnan(PrimitiveDistance(g, Eigen::Vector3d::Zero()));
-      // Meshes: a sphere of the reach at the voxel centre touching the
-      // surface (interiors are filled below).
-      fcl::CollisionObjectd body(shapes[s].geometry, pose);
-      // Block by block (kBlock^3 voxels), skipping blocks already swept
-      // through: with many overlapping demonstrations most are.
-      for (int bz = i0.z() / kBlock; bz <= i1.z() / kBlock; ++bz) {
-        for (int by = i0.y() / kBlock; by <= i1.y() / kBlock; ++by) {
-          for (int bx = i0.x() / kBlock; bx <= i1.x() / kBlock; ++bx) {
-            const std::size_t b = block_index(bx, by, bz);
-            if (std::atomic_ref<std::uint16_t>(block_swept[b]).load(std::memory_order_relaxed) >=
-                block_size(bx, by, bz)) {
-              continue;
-            }
-            const int z1 = std::min(i1.z(), bz * kBlock + kBlock - 1);
-            const int y1 = std::min(i1.y(), by * kBlock + kBlock - 1);
-            const int x1 = std::min(i1.x(), bx * kBlock + kBlock - 1);
-            for (int z = std::max(i0.z(), bz * kBlock); z <= z1; ++z) {
-              for (int y = std::max(i0.y(), by * kBlock); y <= y1; ++y) {
-                for (int x = std::max(i0.x(), bx * kBlock); x <= x1; ++x) {
-                  std::atomic_ref<std::uint8_t> voxel(swept_[voxel_index(x, y, z)]);
-                  if (voxel.load(std::memory_order_relaxed)) continue;
-                  const Eigen::Vector3d c = voxel_centre(x, y, z);
-                  bool inside;
-                  if (primitive) {
-                    inside = PrimitiveDistance(g, inverse * c) <= reach;
-                  } else {
-                    fcl::Transform3d at = fcl::Transform3d::Identity();
-                    at.translation() = c;
-                    fcl::CollisionObjectd sphere(probe, at);
-                    fcl::CollisionResultd result;
-                    inside = fcl::collide(&sphere, &body, request, result) > 0;
-                  }
-                  std::uint8_t unswept = 0;
-                  // Only the thread that sweeps the voxel counts it.
-                  if (inside && voxel.compare_exchange_strong(unswept, 1, std::memory_order_relaxed)) {
-                    std::atomic_ref<std::uint16_t>(block_swept[b]).fetch_add(1, std::memory_order_relaxed);
-                  }
-                }
-              }
-            }
-          }
-        }
-      }
+    const auto poses = robot_->CollisionPoses(robot_->LinkPoses(samples[k]));
+    const std::shared_ptr<fcl::CollisionGeometryd> probe = std::make_shared<fcl::Sphered>(reach);
+    for (std::size_t s = 0; s < bodies; ++s) {
+      if (first[k * bodies + s]) SweepBody(shapes[s], poses[s], reach, probe, &blocks);
     }
   };
   const std::size_t block = 4096;
@@ -317,57 +315,114 @@ SweptVolume::SweptVolume(const RobotModel& robot,
     // only have set it again, so the voxels do not depend on the order.
     tbb::parallel_for(begin, std::min(samples.size(), begin + block), sweep);
   }
-  if (has_mesh) {
-    // Mesh bodies were swept by their surfaces: unswept pockets that the
-    // workspace boundary cannot reach are their interiors.
-    std::vector<std::uint8_t> outside(swept_.size(), 0);
-    std::vector<std::size_t> stack;
-    const auto push = [&](int x, int y, int z) {
-      const std::size_t v = voxel_index(x, y, z);
-      if (!swept_[v] && !outside[v]) {
-        outside[v] = 1;
-        stack.push_back(v);
-      }
-    };
-    for (int z = 0; z < dims_.z(); ++z) {
-      for (int y = 0; y < dims_.y(); ++y) {
-        for (int x = 0; x < dims_.x(); ++x) {
-          if (x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 ||
-              z == dims_.z() - 1) {
-            push(x, y, z);
+}
+
+// Sets the voxels within `reach` of one body at `pose`, block by block. A
+// voxel only ever turns from 0 to 1 (relaxed atomic stores, which the cell
+// checks may read from other threads).
+void SweptVolume::SweepBody(const CollisionShape& shape, const Eigen::Isometry3d& pose, double reach,
+                            const std::shared_ptr<fcl::CollisionGeometryd>& probe, Blocks* blocks) {
+  const auto& g = *shape.geometry;
+  const Eigen::Isometry3d inverse = pose.inverse();
+  Eigen::Vector3d a, b;
+  WorldBox(g, pose, &a, &b);
+  a -= Eigen::Vector3d::Constant(reach);
+  b += Eigen::Vector3d::Constant(reach);
+  const Eigen::Vector3i i0 = ((a - lower_) / resolution_).array().floor().cast<int>().max(0).matrix();
+  const Eigen::Vector3i i1 =
+      ((b - lower_) / resolution_).array().floor().cast<int>().min(dims_.array() - 1).matrix();
+  const bool primitive = !std::isnan(PrimitiveDistance(g, Eigen::Vector3d::Zero()));
+  // Meshes: a sphere of the reach at the voxel centre touching the
+  // surface (interiors are filled afterwards).
+  const fcl::CollisionRequestd request;
+  fcl::CollisionObjectd body(shape.geometry, pose);
+  const auto reaches = [&](const Eigen::Vector3d& c) {
+    if (primitive) return PrimitiveDistance(g, inverse * c) <= reach;
+    fcl::Transform3d at = fcl::Transform3d::Identity();
+    at.translation() = c;
+    fcl::CollisionObjectd sphere(probe, at);
+    fcl::CollisionResultd result;
+    return fcl::collide(&sphere, &body, request, result) > 0;
+  };
+  constexpr int kBlock = Blocks::kBlock;
+  for (int bz = i0.z() / kBlock; bz <= i1.z() / kBlock; ++bz) {
+    for (int by = i0.y() / kBlock; by <= i1.y() / kBlock; ++by) {
+      for (int bx = i0.x() / kBlock; bx <= i1.x() / kBlock; ++bx) {
+        if (blocks->Full(bx, by, bz)) continue;
+        std::atomic_ref<std::uint16_t> block_count(blocks->swept[blocks->Index(bx, by, bz)]);
+        const int z1 = std::min(i1.z(), bz * kBlock + kBlock - 1);
+        const int y1 = std::min(i1.y(), by * kBlock + kBlock - 1);
+        const int x1 = std::min(i1.x(), bx * kBlock + kBlock - 1);
+        for (int z = std::max(i0.z(), bz * kBlock); z <= z1; ++z) {
+          for (int y = std::max(i0.y(), by * kBlock); y <= y1; ++y) {
+            for (int x = std::max(i0.x(), bx * kBlock); x <= x1; ++x) {
+              std::atomic_ref<std::uint8_t> voxel(swept_[VoxelIndex(x, y, z)]);
+              if (voxel.load(std::memory_order_relaxed)) continue;
+              std::uint8_t unswept = 0;
+              // Only the thread that sweeps the voxel counts it.
+              if (reaches(VoxelCentre(x, y, z)) &&
+                  voxel.compare_exchange_strong(unswept, 1, std::memory_order_relaxed)) {
+                block_count.fetch_add(1, std::memory_order_relaxed);
+              }
+            }
           }
         }
       }
     }
-    while (!stack.empty()) {
-      const std::size_t v = stack.back();
-      stack.pop_back();
-      const int x = static_cast<int>(v % dims_.x());
-      const int y = static_cast<int>((v / dims_.x()) % dims_.y());
-      const int z = static_cast<int>(v / (static_cast<std::size_t>(dims_.x()) * dims_.y()));
-      if (x > 0) push(x - 1, y, z);
-      if (x + 1 < dims_.x()) push(x + 1, y, z);
-      if (y > 0) push(x, y - 1, z);
-      if (y + 1 < dims_.y()) push(x, y + 1, z);
-      if (z > 0) push(x, y, z - 1);
-      if (z + 1 < dims_.z()) push(x, y, z + 1);
-    }
-    for (std::size_t v = 0; v < swept_.size(); ++v) {
-      if (!outside[v]) swept_[v] = 1;
-    }
   }
+}
 
-  reporter.Progress(0.3, "building the octree of the unswept workspace");
-  octree_ = std::make_shared<octomap::OcTree>(resolution_m);
+// Unswept pockets that the workspace boundary cannot reach (a flood fill
+// from the boundary over unswept voxels) become swept.
+void SweptVolume::FillEnclosedVoxels() {
+  std::vector<std::uint8_t> outside(swept_.size(), 0);
+  std::vector<std::size_t> stack;
+  const auto push = [&](int x, int y, int z) {
+    const std::size_t v = VoxelIndex(x, y, z);
+    if (!swept_[v] && !outside[v]) {
+      outside[v] = 1;
+      stack.push_back(v);
+    }
+  };
   for (int z = 0; z < dims_.z(); ++z) {
     for (int y = 0; y < dims_.y(); ++y) {
       for (int x = 0; x < dims_.x(); ++x) {
-        if (swept_[voxel_index(x, y, z)]) {
+        if (x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 || z == dims_.z() - 1) {
+          push(x, y, z);
+        }
+      }
+    }
+  }
+  while (!stack.empty()) {
+    const std::size_t v = stack.back();
+    stack.pop_back();
+    const int x = static_cast<int>(v % dims_.x());
+    const int y = static_cast<int>((v / dims_.x()) % dims_.y());
+    const int z = static_cast<int>(v / (static_cast<std::size_t>(dims_.x()) * dims_.y()));
+    if (x > 0) push(x - 1, y, z);
+    if (x + 1 < dims_.x()) push(x + 1, y, z);
+    if (y > 0) push(x, y - 1, z);
+    if (y + 1 < dims_.y()) push(x, y + 1, z);
+    if (z > 0) push(x, y, z - 1);
+    if (z + 1 < dims_.z()) push(x, y, z + 1);
+  }
+  for (std::size_t v = 0; v < swept_.size(); ++v) {
+    if (!outside[v]) swept_[v] = 1;
+  }
+}
+
+// The unswept voxels as occupied leaves of an octree, and FCL's view of it.
+void SweptVolume::BuildComplementOctree() {
+  octree_ = std::make_shared<octomap::OcTree>(resolution_);
+  for (int z = 0; z < dims_.z(); ++z) {
+    for (int y = 0; y < dims_.y(); ++y) {
+      for (int x = 0; x < dims_.x(); ++x) {
+        if (swept_[VoxelIndex(x, y, z)]) {
           ++swept_voxels_;
           continue;
         }
         ++complement_voxels_;
-        const Eigen::Vector3d c = voxel_centre(x, y, z);
+        const Eigen::Vector3d c = VoxelCentre(x, y, z);
         octree_->updateNode(octomap::point3d(c.x(), c.y(), c.z()), true, true);
       }
     }
@@ -375,8 +430,7 @@ SweptVolume::SweptVolume(const RobotModel& robot,
   octree_->updateInnerOccupancy();
   octree_->prune();
   fcl_ = std::make_unique<Fcl>();
-  fcl_->tree = std::make_shared<fcl::OcTreed>(
-      std::static_pointer_cast<const octomap::OcTree>(octree_));
+  fcl_->tree = std::make_shared<fcl::OcTreed>(std::static_pointer_cast<const octomap::OcTree>(octree_));
   fcl_->tree_object = std::make_unique<fcl::CollisionObjectd>(fcl_->tree);
   fcl_->tree_object->computeAABB();
 }

@@ -62,6 +62,18 @@ class SweptVolume {
 
  private:
   struct Fcl;
+  struct Blocks;
+  // The steps of the constructor, in order.
+  void SetBounds(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double reach);
+  void SweepSamples(const std::vector<Eigen::VectorXd>& samples, double reach, double buffer_m,
+                    Reporter& reporter);
+  void SweepBody(const CollisionShape& shape, const Eigen::Isometry3d& pose, double reach,
+                 const std::shared_ptr<fcl::CollisionGeometryd>& probe, Blocks* blocks);
+  void FillEnclosedVoxels();
+  void BuildComplementOctree();
+  std::size_t VoxelIndex(int x, int y, int z) const;  // x fastest
+  Eigen::Vector3d VoxelCentre(int x, int y, int z) const;
+
   const RobotModel* robot_;
   double resolution_;
   Eigen::Vector3d lower_, upper_;  // workspace bounds (voxel-aligned)
