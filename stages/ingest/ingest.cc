@@ -252,6 +252,261 @@ std::vector<std::string> IngestInputFiles(const std::string& dataset_dir,
 }
 
 
+namespace {
+
+// The robot model the channels read, with its joints only (collision
+// meshes are the safe-set stage's to load); every joint the manifest maps
+// a channel to must be one of its joints. Empty without a model.
+std::optional<RobotModel> LoadJointModel(const Manifest& manifest, const std::string& folder,
+                                         const std::vector<std::string>& allow_read, const IngestOptions& options) {
+  if (manifest.robot_urdf.empty()) return std::nullopt;
+  RobotLoadOptions load;
+  load.roots = RobotModelRoots(folder, allow_read);
+  load.collision = false;
+  load.max_file_bytes = ingest::MaxFileBytes(options);
+  std::optional<RobotModel> robot = RobotModel::Load(manifest.robot_urdf, load);
+  for (std::size_t k = 0; k < manifest.joints.size(); ++k) {
+    if (robot->JointIndex(manifest.joints[k]) < 0) {
+      throw InputError(manifest.channel_places[k],
+                       "channel '" + Excerpt(manifest.channels[k]) + "' names no joint of robot '" +
+                           robot->name() + "' (" + fs::path(manifest.robot_urdf).filename().string() +
+                           "); map it with `joint: NAME`");
+    }
+  }
+  return robot;
+}
+
+// What the dataset's channels are, as far as the manifest and the sessions
+// read so far settle it.
+struct DatasetChannels {
+  std::vector<std::string> joints;  // the robot joint each channel reads
+  bool known = false;
+  std::string source;  // where they were declared or first seen
+};
+
+// The sessions read so far, in manifest order.
+struct SessionsRead {
+  std::vector<ReadSession> reads;
+  std::vector<std::vector<int>> column_of_session;  // per session: the log's column of each channel
+  std::set<std::string> ids;
+  std::set<std::string> hdf5_keys;  // file and key, reported once
+  long samples = 0;
+};
+
+// Reads the CSV sessions and HDF5 files of entries [begin, begin + batch)
+// side by side (an HDF5 file in a child process of its own), keeping each
+// one's log or error for its turn.
+void ReadAheadBatch(const Manifest& manifest, const std::string& folder, const IngestOptions& options,
+                    std::size_t begin, std::size_t batch, std::vector<ReadAhead>* ahead) {
+  const std::size_t end = std::min(manifest.sessions.size(), begin + batch);
+  tbb::parallel_for(begin, end, [&](std::size_t i) {
+    const auto& entry = manifest.sessions[i];
+    try {
+      const std::string path = SessionPath(folder, entry.file, Place(manifest.path, entry.line));
+      const ingest::LogFormat format = ingest::FormatOf(path);
+      if (format == ingest::LogFormat::kCsv) (*ahead)[i].log = ReadCsvSession(path, options);
+      if (format == ingest::LogFormat::kHdf5) {
+        (*ahead)[i].hdf5 = ReadHdf5Isolated(path, Hdf5RequestOf(entry), options);
+      }
+    } catch (...) {
+      (*ahead)[i].error = std::current_exception();
+    }
+  });
+}
+
+// Names the log's channels and, while the dataset's are not yet known,
+// takes them from it. HDF5 observations carry no names: the manifest's,
+// or the robot's joints in order, apply. The bag reader returns the
+// joints asked for, in that order.
+void SettleChannels(const Manifest& manifest, const Manifest::Entry& entry, const RobotModel* robot,
+                    ReadSession* read, DatasetChannels* channels, Trajectories* out) {
+  SessionLog& log = read->log;
+  if (read->format == ingest::LogFormat::kHdf5) {
+    if (!channels->known && robot != nullptr && log.values.cols() == robot->dof()) {
+      out->channel_names = robot->joint_names();
+      out->channel_units.assign(robot->dof(), "rad");
+      channels->joints = out->channel_names;
+      channels->known = true;
+      channels->source = manifest.robot_urdf;
+    }
+    if (!channels->known) {
+      throw InputError(manifest.path,
+                       "an HDF5 session (" + entry.file + ") needs the channels declared in the manifest");
+    }
+    if (log.values.cols() != static_cast<long>(out->channel_names.size())) {
+      throw InputError(log.where, "holds " + std::to_string(log.values.cols()) + " channels, " + channels->source +
+                                      " declares " + std::to_string(out->channel_names.size()));
+    }
+    log.channels = out->channel_names;
+  } else if (read->format == ingest::LogFormat::kBag && !channels->joints.empty()) {
+    log.channels = out->channel_names.empty() ? channels->joints : out->channel_names;
+  }
+  if (!channels->known) {
+    out->channel_names = log.channels;
+    out->channel_units.assign(log.channels.size(), "");
+    if (channels->joints.empty()) channels->joints = log.channels;
+    channels->known = true;
+    channels->source = log.where;
+  }
+}
+
+// The log's column of each of the dataset's channels; a channel the
+// dataset lacks, or one the log lacks, is an input error.
+std::vector<int> ColumnsOfChannels(const Manifest& manifest, const ReadSession& read,
+                                   const std::vector<std::string>& channel_names, const std::string& source) {
+  const SessionLog& log = read.log;
+  std::vector<int> column_of(channel_names.size(), -1);
+  for (std::size_t c = 0; c < log.channels.size(); ++c) {
+    const auto it = std::find(channel_names.begin(), channel_names.end(), log.channels[c]);
+    if (it == channel_names.end()) {
+      if (manifest.has_channels) {
+        throw InputError(ChannelPlace(read, c),
+                         "unknown channel '" + Excerpt(log.channels[c]) +
+                             (manifest.inferred ? "': the inferred manifest has the first log's channels " +
+                                                      Listed(channel_names)
+                                                : std::string("': dataset.yaml declares no such channel")));
+      }
+      throw InputError(ChannelPlace(read, c), "channel sets differ between sessions: '" + Excerpt(log.channels[c]) +
+                                                  "' is not in " + source);
+    }
+    column_of[it - channel_names.begin()] = static_cast<int>(c);
+  }
+  for (std::size_t k = 0; k < column_of.size(); ++k) {
+    if (column_of[k] < 0) {
+      throw InputError(read.format == ingest::LogFormat::kCsv ? Place(log.where, 1) : log.where,
+                       "channel sets differ between sessions: this session lacks '" + channel_names[k] +
+                           "', which " +
+                           (manifest.has_channels ? std::string("dataset.yaml declares") : source + " has"));
+    }
+  }
+  return column_of;
+}
+
+// The session in the dataset's channel order, time from 0.
+Session MakeSession(const ReadSession& read, const Manifest::Entry& entry, const std::vector<int>& column_of) {
+  const SessionLog& log = read.log;
+  Session s;
+  s.id = read.id;
+  s.file = entry.file;
+  s.demonstrator = read.demonstrator;
+  s.skill = read.skill;
+  s.rating = entry.rating;
+  s.task = entry.task;
+  s.notes = entry.notes;
+  s.time_s = log.time_s.array() - log.time_s[0];
+  s.q.resize(log.values.rows(), column_of.size());
+  for (std::size_t k = 0; k < column_of.size(); ++k) s.q.col(k) = log.values.col(column_of[k]);
+  return s;
+}
+
+// One session of the entry at `mention`: its notes and channels reported,
+// mapped onto the dataset's channels, checked and added.
+void AddSession(const Manifest& manifest, const Manifest::Entry& entry, const std::string& path,
+                const std::string& mention, const RobotModel* robot, const IngestOptions& options,
+                Reporter& reporter, ReadSession read, DatasetChannels* channels, SessionsRead* sessions,
+                Trajectories* out) {
+  const SessionLog& log = read.log;
+  for (const auto& note : log.notes) reporter.Warn(note);
+  if (read.format == ingest::LogFormat::kHdf5 && options.hdf5_key == "auto" &&
+      sessions->hdf5_keys.insert(path + log.where.substr(log.where.rfind('/'))).second) {
+    reporter.Info(entry.file + ": channels from " + log.where.substr(path.size() + 1) +
+                  " and its like (ingest.hdf5_key = auto)");
+  }
+  SettleChannels(manifest, entry, robot, &read, channels, out);
+  std::vector<int> column_of = ColumnsOfChannels(manifest, read, out->channel_names, channels->source);
+  if (log.values.rows() < options.min_samples) {
+    throw InputError(log.where, "session has " + std::to_string(log.values.rows()) +
+                                    " samples, fewer than ingest.min_samples = " + std::to_string(options.min_samples));
+  }
+  if (!sessions->ids.insert(read.id).second) {
+    throw InputError(mention, "session id '" + Excerpt(read.id) + "' is used twice");
+  }
+  Session s = MakeSession(read, entry, column_of);
+  sessions->samples += s.q.rows();
+  out->sessions.push_back(std::move(s));
+  sessions->column_of_session.push_back(std::move(column_of));
+  sessions->reads.push_back(std::move(read));
+}
+
+// Every session of the manifest, in its order. CSV sessions and HDF5
+// files are read on every core a batch ahead of the loop, which takes
+// them (and their errors) in manifest order.
+SessionsRead ReadSessions(const Manifest& manifest, const std::string& folder, const RobotModel* robot,
+                          const IngestOptions& options, Reporter& reporter, DatasetChannels* channels,
+                          Trajectories* out) {
+  // Bags name their joints: the manifest's, else the robot's in its order,
+  // else the first message's.
+  const std::vector<std::string> bag_joints =
+      !channels->joints.empty() ? channels->joints
+                                : robot != nullptr ? robot->joint_names() : std::vector<std::string>{};
+  SessionsRead sessions;
+  const std::size_t batch = 64;
+  std::vector<ReadAhead> ahead(manifest.sessions.size());
+  for (std::size_t i = 0; i < manifest.sessions.size(); ++i) {
+    const auto& entry = manifest.sessions[i];
+    reporter.Progress(static_cast<double>(i) / manifest.sessions.size(), "reading " + entry.file);
+    if (reporter.Cancelled()) throw Cancelled();
+    if (i % batch == 0) ReadAheadBatch(manifest, folder, options, i, batch, &ahead);
+    const std::string mention = Place(manifest.path, entry.line);
+    const std::string path = SessionPath(folder, entry.file, mention);
+    for (ReadSession& read : ReadEntry(manifest, entry, path, bag_joints, options, &out->skill_levels, &ahead[i])) {
+      AddSession(manifest, entry, path, mention, robot, options, reporter, std::move(read), channels, &sessions, out);
+    }
+  }
+  return sessions;
+}
+
+// The joint limits of each channel (NaN without a robot model), and the
+// values beyond them: every channel reads a joint of the robot.
+long ApplyJointLimits(const RobotModel* robot, const DatasetChannels& channels, const SessionsRead& sessions,
+                      const IngestOptions& options, Reporter& reporter, Trajectories* out) {
+  const int count = out->channels();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  out->lower = Eigen::VectorXd::Constant(count, nan);
+  out->upper = Eigen::VectorXd::Constant(count, nan);
+  out->velocity_limit = Eigen::VectorXd::Constant(count, nan);
+  if (robot == nullptr) return 0;
+  for (int k = 0; k < count; ++k) {
+    const int j = robot->JointIndex(channels.joints[k]);
+    if (j < 0) {
+      throw InputError(channels.source, "channel '" + Excerpt(out->channel_names[k]) + "' names no joint of robot '" +
+                                            robot->name() +
+                                            "'; declare the channels in dataset.yaml and map it with `joint: NAME`");
+    }
+    out->lower[k] = robot->lower()[j];
+    out->upper[k] = robot->upper()[j];
+    out->velocity_limit[k] = robot->velocity_limit()[j];
+  }
+  return CheckJointLimits(*out, sessions.reads, sessions.column_of_session, options, reporter);
+}
+
+// The processing record and the one-line summary.
+void Summarise(const Manifest& manifest, long samples, long limit_violations, bool channels_are_joints,
+               Trajectories* out) {
+  const int channels = out->channels();
+  std::set<std::string> demonstrators;
+  for (const auto& s : out->sessions) demonstrators.insert(s.demonstrator);
+  out->processing = {{"sessions", out->sessions.size()},
+                     {"demonstrators", demonstrators.size()},
+                     {"samples", samples},
+                     {"channels", channels},
+                     {"channels_are_joints", channels_are_joints},
+                     {"limit_violations", limit_violations}};
+  const auto counted = [](std::size_t n, const std::string& noun) {
+    return Counted(static_cast<long long>(n), noun, noun + "s");
+  };
+  out->summary = "read " + counted(out->sessions.size(), "session") + " from " +
+                 counted(demonstrators.size(), "demonstrator") + ": " + counted(samples, "sample") + " of " +
+                 counted(channels, "channel") +
+                 (manifest.robot_urdf.empty()
+                      ? ", no robot model"
+                      : ", joint limits from " + fs::path(manifest.robot_urdf).filename().string()) +
+                 (limit_violations > 0 ? ", " + WithThousands(limit_violations) + " values beyond the joint limits"
+                                       : "");
+}
+
+}  // namespace
+
 Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& options,
                            Reporter& reporter, const std::vector<std::string>& allow_read) {
   const Manifest manifest = ReadManifest(dataset_dir, options, allow_read);
@@ -262,208 +517,12 @@ Trajectories IngestDataset(const std::string& dataset_dir, const IngestOptions& 
   out.channel_units = manifest.units;
   out.robot_urdf = manifest.robot_urdf;
   out.skill_levels = manifest.skill_levels;
-  // The robot joint each channel reads.
-  std::vector<std::string> joints = manifest.joints;
-
-  std::optional<RobotModel> robot;
-  if (!manifest.robot_urdf.empty()) {
-    // Only the joints are needed here: collision meshes are the safe-set
-    // stage's to load.
-    RobotLoadOptions load;
-    load.roots = RobotModelRoots(folder, allow_read);
-    load.collision = false;
-    load.max_file_bytes = ingest::MaxFileBytes(options);
-    robot = RobotModel::Load(manifest.robot_urdf, load);
-    for (std::size_t k = 0; k < joints.size(); ++k) {
-      if (robot->JointIndex(joints[k]) < 0) {
-        throw InputError(manifest.channel_places[k],
-                         "channel '" + Excerpt(manifest.channels[k]) + "' names no joint of robot '" +
-                             robot->name() + "' (" + fs::path(manifest.robot_urdf).filename().string() +
-                             "); map it with `joint: NAME`");
-      }
-    }
-  }
-  // Bags name their joints: the manifest's, else the robot's in its order,
-  // else the first message's.
-  const std::vector<std::string> bag_joints =
-      !joints.empty() ? joints : robot ? robot->joint_names() : std::vector<std::string>{};
-  bool channels_known = manifest.has_channels;
-  std::string channel_source = manifest.path;
-
-  std::vector<ReadSession> reads;
-  std::vector<std::vector<int>> column_of_session;
-  std::set<std::string> ids;
-  std::set<std::string> hdf5_keys;  // file and key, reported once
-  std::size_t done = 0;
-  long samples = 0;
-  // CSV sessions and HDF5 files are read on every core (an HDF5 file in a
-  // child process of its own), a batch ahead of the loop below, which takes
-  // them (and their errors) in manifest order as before.
-  const std::size_t batch = 64;
-  std::vector<ReadAhead> ahead(manifest.sessions.size());
-  const auto read_ahead = [&](std::size_t begin) {
-    const std::size_t end = std::min(manifest.sessions.size(), begin + batch);
-    tbb::parallel_for(begin, end, [&](std::size_t i) {
-      const auto& entry = manifest.sessions[i];
-      try {
-        const std::string path = SessionPath(folder, entry.file, Place(manifest.path, entry.line));
-        const ingest::LogFormat format = ingest::FormatOf(path);
-        if (format == ingest::LogFormat::kCsv) ahead[i].log = ReadCsvSession(path, options);
-        if (format == ingest::LogFormat::kHdf5) {
-          ahead[i].hdf5 = ReadHdf5Isolated(path, Hdf5RequestOf(entry), options);
-        }
-      } catch (...) {
-        ahead[i].error = std::current_exception();
-      }
-    });
-  };
-  for (std::size_t i = 0; i < manifest.sessions.size(); ++i) {
-    const auto& entry = manifest.sessions[i];
-    reporter.Progress(static_cast<double>(done++) / manifest.sessions.size(),
-                      "reading " + entry.file);
-    if (reporter.Cancelled()) throw Cancelled();
-    if (i % batch == 0) read_ahead(i);
-    const std::string mention = Place(manifest.path, entry.line);
-    const std::string path = SessionPath(folder, entry.file, mention);
-    for (ReadSession& read :
-         ReadEntry(manifest, entry, path, bag_joints, options, &out.skill_levels, &ahead[i])) {
-      SessionLog& log = read.log;
-      for (const auto& note : log.notes) reporter.Warn(note);
-      if (read.format == ingest::LogFormat::kHdf5 && options.hdf5_key == "auto" &&
-          hdf5_keys.insert(path + log.where.substr(log.where.rfind('/'))).second) {
-        reporter.Info(entry.file + ": channels from " + log.where.substr(path.size() + 1) +
-                      " and its like (ingest.hdf5_key = auto)");
-      }
-      if (read.format == ingest::LogFormat::kHdf5) {
-        // HDF5 observations carry no channel names: the manifest's, or the
-        // robot's joints in order, apply.
-        if (!channels_known && robot && log.values.cols() == robot->dof()) {
-          out.channel_names = robot->joint_names();
-          out.channel_units.assign(robot->dof(), "rad");
-          joints = out.channel_names;
-          channels_known = true;
-          channel_source = manifest.robot_urdf;
-        }
-        if (!channels_known) {
-          throw InputError(manifest.path, "an HDF5 session (" + entry.file +
-                                              ") needs the channels declared in the manifest");
-        }
-        if (log.values.cols() != static_cast<long>(out.channel_names.size())) {
-          throw InputError(log.where, "holds " + std::to_string(log.values.cols()) +
-                                          " channels, " + channel_source + " declares " +
-                                          std::to_string(out.channel_names.size()));
-        }
-        log.channels = out.channel_names;
-      } else if (read.format == ingest::LogFormat::kBag && !joints.empty()) {
-        // The bag reader returns the joints asked for, in that order.
-        log.channels = out.channel_names.empty() ? joints : out.channel_names;
-      }
-      if (!channels_known) {
-        out.channel_names = log.channels;
-        out.channel_units.assign(log.channels.size(), "");
-        if (joints.empty()) joints = log.channels;
-        channels_known = true;
-        channel_source = log.where;
-      }
-      // Map the log's columns onto the dataset's channel order.
-      std::vector<int> column_of(out.channel_names.size(), -1);
-      for (std::size_t c = 0; c < log.channels.size(); ++c) {
-        const auto it = std::find(out.channel_names.begin(), out.channel_names.end(),
-                                  log.channels[c]);
-        if (it == out.channel_names.end()) {
-          if (manifest.has_channels) {
-            throw InputError(ChannelPlace(read, c),
-                             "unknown channel '" + Excerpt(log.channels[c]) +
-                                 (manifest.inferred
-                                      ? "': the inferred manifest has the first log's channels " +
-                                            Listed(out.channel_names)
-                                      : std::string("': dataset.yaml declares no such channel")));
-          }
-          throw InputError(ChannelPlace(read, c),
-                           "channel sets differ between sessions: '" + Excerpt(log.channels[c]) +
-                               "' is not in " + channel_source);
-        }
-        column_of[it - out.channel_names.begin()] = static_cast<int>(c);
-      }
-      for (std::size_t k = 0; k < column_of.size(); ++k) {
-        if (column_of[k] < 0) {
-          throw InputError(read.format == ingest::LogFormat::kCsv ? Place(log.where, 1) : log.where,
-                           "channel sets differ between sessions: this session lacks '" +
-                               out.channel_names[k] + "', which " +
-                               (manifest.has_channels ? std::string("dataset.yaml declares")
-                                                      : channel_source + " has"));
-        }
-      }
-      if (log.values.rows() < options.min_samples) {
-        throw InputError(log.where, "session has " + std::to_string(log.values.rows()) +
-                                        " samples, fewer than ingest.min_samples = " +
-                                        std::to_string(options.min_samples));
-      }
-      if (!ids.insert(read.id).second) {
-        throw InputError(mention, "session id '" + Excerpt(read.id) + "' is used twice");
-      }
-      Session s;
-      s.id = read.id;
-      s.file = entry.file;
-      s.demonstrator = read.demonstrator;
-      s.skill = read.skill;
-      s.rating = entry.rating;
-      s.task = entry.task;
-      s.notes = entry.notes;
-      s.time_s = log.time_s.array() - log.time_s[0];
-      s.q.resize(log.values.rows(), out.channel_names.size());
-      for (std::size_t k = 0; k < column_of.size(); ++k) s.q.col(k) = log.values.col(column_of[k]);
-      samples += s.q.rows();
-      out.sessions.push_back(std::move(s));
-      column_of_session.push_back(std::move(column_of));
-      reads.push_back(std::move(read));
-    }
-  }
-
-  // Joint limits: every channel reads a joint of the robot.
-  const int channels = out.channels();
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  out.lower = Eigen::VectorXd::Constant(channels, nan);
-  out.upper = Eigen::VectorXd::Constant(channels, nan);
-  out.velocity_limit = Eigen::VectorXd::Constant(channels, nan);
-  long limit_violations = 0;
-  bool channels_are_joints = false;
-  if (robot) {
-    channels_are_joints = true;
-    for (int k = 0; k < channels; ++k) {
-      const int j = robot->JointIndex(joints[k]);
-      if (j < 0) {
-        throw InputError(channel_source, "channel '" + Excerpt(out.channel_names[k]) +
-                                             "' names no joint of robot '" + robot->name() +
-                                             "'; declare the channels in dataset.yaml and map it "
-                                             "with `joint: NAME`");
-      }
-      out.lower[k] = robot->lower()[j];
-      out.upper[k] = robot->upper()[j];
-      out.velocity_limit[k] = robot->velocity_limit()[j];
-    }
-    limit_violations = CheckJointLimits(out, reads, column_of_session, options, reporter);
-  }
-  std::set<std::string> demonstrators;
-  for (const auto& s : out.sessions) demonstrators.insert(s.demonstrator);
-  out.processing = {{"sessions", out.sessions.size()},
-                    {"demonstrators", demonstrators.size()},
-                    {"samples", samples},
-                    {"channels", channels},
-                    {"channels_are_joints", channels_are_joints},
-                    {"limit_violations", limit_violations}};
-  const auto counted = [](std::size_t n, const std::string& noun) {
-    return Counted(static_cast<long long>(n), noun, noun + "s");
-  };
-  out.summary = "read " + counted(out.sessions.size(), "session") + " from " +
-                counted(demonstrators.size(), "demonstrator") + ": " + counted(samples, "sample") +
-                " of " + counted(channels, "channel") +
-                (manifest.robot_urdf.empty()
-                     ? ", no robot model"
-                     : ", joint limits from " + fs::path(manifest.robot_urdf).filename().string()) +
-                (limit_violations > 0
-                     ? ", " + WithThousands(limit_violations) + " values beyond the joint limits"
-                     : "");
+  const std::optional<RobotModel> robot = LoadJointModel(manifest, folder, allow_read, options);
+  const RobotModel* joints_of = robot ? &*robot : nullptr;
+  DatasetChannels channels{manifest.joints, manifest.has_channels, manifest.path};
+  const SessionsRead sessions = ReadSessions(manifest, folder, joints_of, options, reporter, &channels, &out);
+  const long limit_violations = ApplyJointLimits(joints_of, channels, sessions, options, reporter, &out);
+  Summarise(manifest, sessions.samples, limit_violations, robot.has_value(), &out);
   reporter.Progress(1.0, "read " + std::to_string(out.sessions.size()) + " sessions");
   return out;
 }
