@@ -320,166 +320,180 @@ Eigen::MatrixXd SavitzkyGolaySmooth(const Eigen::MatrixXd& y, int window, int or
   return z;
 }
 
-Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, Reporter& reporter) {
-  std::string error;
-  if (!options.Check(&error)) throw InputError("denoise parameters", error);
-  Trajectories out = input;
+namespace {
+
+// What denoising did to the samples, of one session or summed over all.
+struct DenoiseCounts {
   long samples_in = 0, samples_out = 0, glitches = 0, idle = 0, duplicates = 0;
   double idle_s = 0;
-  nlohmann::json per_session = nlohmann::json::array();
-  std::vector<std::string> short_sessions;
-  // Sessions are denoised independently, side by side; what each one counts
-  // is kept per session and summed in session order afterwards.
-  struct Counts {
-    long samples_in = 0, samples_out = 0, glitches = 0, idle = 0, duplicates = 0;
-    double idle_s = 0;
-    bool short_session = false;
-    nlohmann::json record;
-    std::exception_ptr failure;
-  };
-  std::vector<Counts> counts(out.sessions.size());
-  const auto denoise_session = [&](std::size_t s) {
-    Session& session = out.sessions[s];
-    long& samples_in = counts[s].samples_in;
-    long& samples_out = counts[s].samples_out;
-    long& glitches = counts[s].glitches;
-    long& idle = counts[s].idle;
-    long& duplicates = counts[s].duplicates;
-    double& idle_s = counts[s].idle_s;
-    nlohmann::json& record = counts[s].record;
-    record["id"] = session.id;
-    record["samples_in"] = session.q.rows();
-    samples_in += static_cast<long>(session.q.rows());
-    if (options.hampel) {
-      const int replaced = HampelFilter(session.q, options.hampel_window, options.hampel_sigmas,
-                                        options.hampel_min_deviation);
-      record["glitch_samples"] = replaced;
-      glitches += replaced;
-    }
-    if (options.trim_idle) {
-      const double before_s = session.time_s.size() ? session.time_s(session.time_s.size() - 1) - session.time_s(0) : 0;
-      const IdleTrim trim = TrimIdle(session.time_s, session.q, options.idle_speed,
-                                     options.idle_duration_s, options.idle_speed_span_s);
-      const double after_s = session.time_s.size() ? session.time_s(session.time_s.size() - 1) - session.time_s(0) : 0;
-      record["idle_head"] = trim.head;
-      record["idle_tail"] = trim.tail;
-      record["idle_trimmed_s"] = before_s - after_s;
-      idle += trim.head + trim.tail;
-      idle_s += before_s - after_s;
-    }
-    if (options.resample_hz > 0) {
-      // Checked before allocating: a gap of 10^6 s in the time stamps, or a
-      // rate of 1 MHz, asks for more samples than memory holds.
-      const long long resampled = ResampledCount(session.time_s, options.resample_hz);
-      if (resampled > options.max_samples) {
-        throw InputError("session " + session.id + (session.file.empty() ? "" : " (" + session.file + ")"),
-                         "resampling its " + Significant(session.time_s.size() > 1 ? session.time_s(session.time_s.size() - 1) - session.time_s(0) : 0.0) +
-                             " s at denoise.resample_hz = " + Significant(options.resample_hz) +
-                             " Hz gives " + WithThousands(resampled) +
-                             " samples, more than denoise.max_samples = " +
-                             WithThousands(options.max_samples));
-      }
-      Resample(session.time_s, session.q, options.resample_hz);
-      record["samples_resampled"] = session.q.rows();
-    }
-    const Eigen::Index rows = session.q.rows();
-    if (options.smoother == "whittaker") {
-      if (rows <= options.whittaker_order) counts[s].short_session = true;
-      session.q = WhittakerSmooth(session.q, options.whittaker_lambda, options.whittaker_order);
-    } else if (options.smoother == "savgol") {
-      const Eigen::Index window = std::min<Eigen::Index>(options.savgol_window, rows % 2 ? rows : rows - 1);
-      if (window < 3 || window <= options.savgol_order) counts[s].short_session = true;
-      session.q = SavitzkyGolaySmooth(session.q, options.savgol_window, options.savgol_order);
-    }
-    if (options.drop_duplicates) {
-      const int dropped = DropDuplicates(session.time_s, session.q, options.duplicate_tol);
-      record["duplicates"] = dropped;
-      duplicates += dropped;
-    }
-    record["samples_out"] = session.q.rows();
-    samples_out += static_cast<long>(session.q.rows());
-  };
-  const std::size_t chunk = 64;
-  for (std::size_t begin = 0; begin < out.sessions.size(); begin += chunk) {
-    if (reporter.Cancelled()) throw Cancelled();
-    reporter.Progress(static_cast<double>(begin) / out.sessions.size(),
-                      "denoising " + out.sessions[begin].id);
-    const std::size_t end = std::min(out.sessions.size(), begin + chunk);
-    tbb::parallel_for(begin, end, [&](std::size_t s) {
-      try {
-        denoise_session(s);
-      } catch (...) {
-        counts[s].failure = std::current_exception();
-      }
-    });
-    // The first failing session in order is the one reported, whatever the
-    // threads' timing.
-    for (std::size_t s = begin; s < end; ++s) {
-      if (counts[s].failure) std::rethrow_exception(counts[s].failure);
-    }
-  }
-  for (std::size_t s = 0; s < counts.size(); ++s) {
-    Counts& c = counts[s];
+
+  void Add(const DenoiseCounts& c) {
     samples_in += c.samples_in;
     samples_out += c.samples_out;
     glitches += c.glitches;
     idle += c.idle;
     duplicates += c.duplicates;
     idle_s += c.idle_s;
-    if (c.short_session) short_sessions.push_back(out.sessions[s].id);
-    per_session.push_back(std::move(c.record));
   }
-  // What follows embeds the samples: with every channel constant (or idle)
-  // in every session there is nothing to embed, and that is the data's
-  // problem, not the pipeline's.
+};
+
+// One session's counts, its processing record, and its failure if any
+// (raised in session order afterwards).
+struct SessionCounts {
+  DenoiseCounts counts;
+  bool short_session = false;  // too short to smooth
+  nlohmann::json record;
+  std::exception_ptr failure;
+};
+
+double Duration(const Eigen::VectorXd& time_s) {
+  return time_s.size() ? time_s(time_s.size() - 1) - time_s(0) : 0;
+}
+
+// Checked before allocating: a gap of 10^6 s in the time stamps, or a rate
+// of 1 MHz, asks for more samples than memory holds.
+void CheckResampledSize(const Session& session, const DenoiseOptions& options) {
+  const long long resampled = ResampledCount(session.time_s, options.resample_hz);
+  if (resampled <= options.max_samples) return;
+  throw InputError("session " + session.id + (session.file.empty() ? "" : " (" + session.file + ")"),
+                   "resampling its " + Significant(Duration(session.time_s)) +
+                       " s at denoise.resample_hz = " + Significant(options.resample_hz) + " Hz gives " +
+                       WithThousands(resampled) + " samples, more than denoise.max_samples = " +
+                       WithThousands(options.max_samples));
+}
+
+// The smoother the options name; `short_session` says when the session
+// has too few samples for it and is left as it is.
+void Smooth(const DenoiseOptions& options, Session* session, bool* short_session) {
+  const Eigen::Index rows = session->q.rows();
+  if (options.smoother == "whittaker") {
+    if (rows <= options.whittaker_order) *short_session = true;
+    session->q = WhittakerSmooth(session->q, options.whittaker_lambda, options.whittaker_order);
+  } else if (options.smoother == "savgol") {
+    const Eigen::Index window = std::min<Eigen::Index>(options.savgol_window, rows % 2 ? rows : rows - 1);
+    if (window < 3 || window <= options.savgol_order) *short_session = true;
+    session->q = SavitzkyGolaySmooth(session->q, options.savgol_window, options.savgol_order);
+  }
+}
+
+// The steps in order: glitches, idle head and tail, resampling,
+// smoothing, duplicates.
+void DenoiseSession(const DenoiseOptions& options, Session* session, SessionCounts* out) {
+  DenoiseCounts& counts = out->counts;
+  nlohmann::json& record = out->record;
+  record["id"] = session->id;
+  record["samples_in"] = session->q.rows();
+  counts.samples_in += static_cast<long>(session->q.rows());
+  if (options.hampel) {
+    const int replaced =
+        HampelFilter(session->q, options.hampel_window, options.hampel_sigmas, options.hampel_min_deviation);
+    record["glitch_samples"] = replaced;
+    counts.glitches += replaced;
+  }
+  if (options.trim_idle) {
+    const double before_s = Duration(session->time_s);
+    const IdleTrim trim = TrimIdle(session->time_s, session->q, options.idle_speed, options.idle_duration_s,
+                                   options.idle_speed_span_s);
+    const double after_s = Duration(session->time_s);
+    record["idle_head"] = trim.head;
+    record["idle_tail"] = trim.tail;
+    record["idle_trimmed_s"] = before_s - after_s;
+    counts.idle += trim.head + trim.tail;
+    counts.idle_s += before_s - after_s;
+  }
+  if (options.resample_hz > 0) {
+    CheckResampledSize(*session, options);
+    Resample(session->time_s, session->q, options.resample_hz);
+    record["samples_resampled"] = session->q.rows();
+  }
+  Smooth(options, session, &out->short_session);
+  if (options.drop_duplicates) {
+    const int dropped = DropDuplicates(session->time_s, session->q, options.duplicate_tol);
+    record["duplicates"] = dropped;
+    counts.duplicates += dropped;
+  }
+  record["samples_out"] = session->q.rows();
+  counts.samples_out += static_cast<long>(session->q.rows());
+}
+
+// Sessions are denoised independently, side by side, a chunk at a time;
+// the first failing session in order is the one reported, whatever the
+// threads' timing.
+std::vector<SessionCounts> DenoiseSessions(const DenoiseOptions& options, Reporter& reporter,
+                                           std::vector<Session>* sessions) {
+  std::vector<SessionCounts> counts(sessions->size());
+  const std::size_t chunk = 64;
+  for (std::size_t begin = 0; begin < sessions->size(); begin += chunk) {
+    if (reporter.Cancelled()) throw Cancelled();
+    reporter.Progress(static_cast<double>(begin) / sessions->size(), "denoising " + (*sessions)[begin].id);
+    const std::size_t end = std::min(sessions->size(), begin + chunk);
+    tbb::parallel_for(begin, end, [&](std::size_t s) {
+      try {
+        DenoiseSession(options, &(*sessions)[s], &counts[s]);
+      } catch (...) {
+        counts[s].failure = std::current_exception();
+      }
+    });
+    for (std::size_t s = begin; s < end; ++s) {
+      if (counts[s].failure) std::rethrow_exception(counts[s].failure);
+    }
+  }
+  return counts;
+}
+
+// What follows embeds the samples: with every channel constant (or idle)
+// in every session there is nothing to embed, and that is the data's
+// problem, not the pipeline's.
+void CheckMotionRemains(const Trajectories& out, const DenoiseCounts& total) {
   std::size_t moving = 0;
   for (const auto& session : out.sessions) moving += session.q.rows() >= 2 ? 1 : 0;
-  if (samples_out < 3 || moving == 0) {
-    throw InputError(out.dataset_name.empty() ? "dataset" : "dataset " + out.dataset_name,
-                     "after denoising " + WithThousands(samples_out) + " of " +
-                         WithThousands(samples_in) +
-                         " samples remain: the channels are constant (or idle, or duplicates) "
-                         "in every session, so there is no motion to embed");
-  }
-  if (!short_sessions.empty()) {
-    reporter.Warn(std::to_string(short_sessions.size()) + " session(s) too short to smooth, left as they are (first: " +
-                  short_sessions.front() + ")");
-  }
+  if (total.samples_out >= 3 && moving > 0) return;
+  throw InputError(out.dataset_name.empty() ? "dataset" : "dataset " + out.dataset_name,
+                   "after denoising " + WithThousands(total.samples_out) + " of " + WithThousands(total.samples_in) +
+                       " samples remain: the channels are constant (or idle, or duplicates) "
+                       "in every session, so there is no motion to embed");
+}
 
-  nlohmann::json& p = out.processing;
-  p = nlohmann::json::object();
-  p["input"] = input.processing;
+nlohmann::json ProcessingRecord(const nlohmann::json& input, const DenoiseOptions& options,
+                                const DenoiseCounts& total, nlohmann::json per_session) {
+  nlohmann::json p = nlohmann::json::object();
+  p["input"] = input;
   p["steps"] = nlohmann::json::array();
   if (options.hampel) p["steps"].push_back("hampel");
   if (options.trim_idle) p["steps"].push_back("trim_idle");
   if (options.resample_hz > 0) p["steps"].push_back("resample");
   if (options.smoother != "none") p["steps"].push_back(options.smoother);
   if (options.drop_duplicates) p["steps"].push_back("drop_duplicates");
-  p["samples_in"] = samples_in;
-  p["samples_out"] = samples_out;
-  p["glitch_samples"] = glitches;
-  p["idle_samples"] = idle;
-  p["idle_trimmed_s"] = idle_s;
-  p["duplicates"] = duplicates;
+  p["samples_in"] = total.samples_in;
+  p["samples_out"] = total.samples_out;
+  p["glitch_samples"] = total.glitches;
+  p["idle_samples"] = total.idle;
+  p["idle_trimmed_s"] = total.idle_s;
+  p["duplicates"] = total.duplicates;
   p["resample_hz"] = options.resample_hz;
   p["smoother"] = options.smoother;
   p["sessions"] = std::move(per_session);
+  return p;
+}
 
+// "kept 9,812 of 10,000 samples: 188 idle (1.9 s), ..."
+std::string DenoiseSummary(const DenoiseOptions& options, const DenoiseCounts& total) {
   std::ostringstream summary;
   if (options.resample_hz > 0) {
-    summary << WithThousands(samples_out) << " samples at " << Significant(options.resample_hz) << " Hz from "
-            << WithThousands(samples_in) << " logged";
+    summary << WithThousands(total.samples_out) << " samples at " << Significant(options.resample_hz) << " Hz from "
+            << WithThousands(total.samples_in) << " logged";
   } else {
-    summary << "kept " << WithThousands(samples_out) << " of " << WithThousands(samples_in) << " samples";
+    summary << "kept " << WithThousands(total.samples_out) << " of " << WithThousands(total.samples_in)
+            << " samples";
   }
   std::vector<std::string> parts;
   if (options.trim_idle) {
     char buffer[64];
-    std::snprintf(buffer, sizeof buffer, " (%.1f s)", idle_s);
-    parts.push_back(WithThousands(idle) + " idle" + buffer);
+    std::snprintf(buffer, sizeof buffer, " (%.1f s)", total.idle_s);
+    parts.push_back(WithThousands(total.idle) + " idle" + buffer);
   }
-  if (options.drop_duplicates) parts.push_back(WithThousands(duplicates) + " duplicates");
-  if (options.hampel) parts.push_back(WithThousands(glitches) + " glitches replaced");
+  if (options.drop_duplicates) parts.push_back(WithThousands(total.duplicates) + " duplicates");
+  if (options.hampel) parts.push_back(WithThousands(total.glitches) + " glitches replaced");
   if (options.smoother == "whittaker") {
     parts.push_back("Whittaker smoothing (lambda " + Significant(options.whittaker_lambda) + ")");
   } else if (options.smoother == "savgol") {
@@ -487,7 +501,32 @@ Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, R
                     std::to_string(options.savgol_order) + ")");
   }
   for (std::size_t t = 0; t < parts.size(); ++t) summary << (t == 0 ? ": " : ", ") << parts[t];
-  out.summary = summary.str();
+  return summary.str();
+}
+
+}  // namespace
+
+Trajectories Denoise(const Trajectories& input, const DenoiseOptions& options, Reporter& reporter) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("denoise parameters", error);
+  Trajectories out = input;
+  std::vector<SessionCounts> counts = DenoiseSessions(options, reporter, &out.sessions);
+  // Summed in session order.
+  DenoiseCounts total;
+  nlohmann::json per_session = nlohmann::json::array();
+  std::vector<std::string> short_sessions;
+  for (std::size_t s = 0; s < counts.size(); ++s) {
+    total.Add(counts[s].counts);
+    if (counts[s].short_session) short_sessions.push_back(out.sessions[s].id);
+    per_session.push_back(std::move(counts[s].record));
+  }
+  CheckMotionRemains(out, total);
+  if (!short_sessions.empty()) {
+    reporter.Warn(std::to_string(short_sessions.size()) + " session(s) too short to smooth, left as they are (first: " +
+                  short_sessions.front() + ")");
+  }
+  out.processing = ProcessingRecord(input.processing, options, total, std::move(per_session));
+  out.summary = DenoiseSummary(options, total);
   reporter.Progress(1.0, "denoise done");
   reporter.Info(out.summary);
   return out;
