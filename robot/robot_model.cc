@@ -313,23 +313,96 @@ std::vector<std::string> RobotModel::ReferencedFiles(const std::string& urdf_pat
   return files;
 }
 
-RobotModel RobotModel::FromString(const std::string& urdf_xml, const std::string& base_dir,
-                                  const std::string& source, const RobotLoadOptions& options) {
-  std::map<std::string, std::set<int>> capsules;
-  const urdf::ModelInterfaceSharedPtr urdf_model = ParseUrdf(urdf_xml, source, &capsules);
+namespace {
 
-  RobotModel model;
-  model.name_ = urdf_model->getName();
-  model.source_ = source;
-  const double inf = std::numeric_limits<double>::infinity();
+// The joint as the URDF declares it: its type, frame, axis and mimic
+// rule; the configuration entry is the tree walk's to assign.
+RobotJoint JointFromUrdf(const urdf::Joint& joint, int parent_link, const std::string& source) {
+  RobotJoint j;
+  j.name = joint.name;
+  j.parent_link = parent_link;
+  j.parent_from_joint = ToIsometry(joint.parent_to_joint_origin_transform);
+  switch (joint.type) {
+    case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
+    case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
+    case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
+    case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
+    default:
+      throw InputError(source, "joint '" + Excerpt(joint.name) +
+                                   "': only revolute, continuous, prismatic and "
+                                   "fixed joints are supported");
+  }
+  if (j.type == JointType::kFixed) return j;
+  const Eigen::Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
+  if (!(axis.norm() >= 1e-12)) {
+    throw InputError(source, "joint '" + Excerpt(joint.name) + "' has a zero axis");
+  }
+  j.axis = axis.normalized();
+  if (joint.mimic) {
+    j.mimic = true;
+    j.mimic_multiplier = joint.mimic->multiplier;
+    j.mimic_offset = joint.mimic->offset;
+  }
+  return j;
+}
 
-  // Depth-first from the root: every link after its parent, and actuated
-  // joints numbered in the order the walk meets them.
+// The links and joints in tree order, and the actuated joints with their
+// limits in the order the walk meets them.
+struct KinematicTree {
+  std::vector<std::string> link_names;
+  std::vector<int> parent_joint;  // per link; -1 for the root
+  std::vector<RobotJoint> joints;
+  std::vector<std::string> joint_names;  // actuated
   std::vector<double> lower, upper, velocity;
   std::map<std::string, int> dof_of_joint;
   std::vector<std::pair<int, std::string>> mimics;  // joint index, master name
-  // Iterative, with an explicit stack: a chain of 40,000 links must not
-  // overflow the call stack.
+
+  void AddLink(const std::string& name, int parent) {
+    if (parent >= 0) joints[parent].child_link = static_cast<int>(link_names.size());
+    link_names.push_back(name);
+    parent_joint.push_back(parent);
+  }
+  // Position limits only where the joint has them (not continuous);
+  // velocity where it is positive.
+  void AddJoint(RobotJoint j, const urdf::Joint& joint) {
+    const double inf = std::numeric_limits<double>::infinity();
+    const int joint_index = static_cast<int>(joints.size());
+    if (j.mimic) {
+      mimics.emplace_back(joint_index, joint.mimic->joint_name);
+    } else if (j.type != JointType::kFixed) {
+      j.dof_index = static_cast<int>(joint_names.size());
+      dof_of_joint[j.name] = j.dof_index;
+      joint_names.push_back(j.name);
+      double lo = -inf, hi = inf, vel = inf;
+      if (j.type != JointType::kContinuous && joint.limits) {
+        lo = joint.limits->lower;
+        hi = joint.limits->upper;
+      }
+      if (joint.limits && joint.limits->velocity > 0) vel = joint.limits->velocity;
+      lower.push_back(lo);
+      upper.push_back(hi);
+      velocity.push_back(vel);
+    }
+    joints.push_back(std::move(j));
+  }
+  // A mimic joint drives from its master's entry.
+  void ResolveMimics(const std::string& source) {
+    for (const auto& [joint_index, master] : mimics) {
+      auto it = dof_of_joint.find(master);
+      if (it == dof_of_joint.end()) {
+        throw InputError(source, "mimic joint '" + joints[joint_index].name + "' follows '" + master +
+                                     "', which is not an actuated joint");
+      }
+      joints[joint_index].dof_index = it->second;
+    }
+  }
+};
+
+// Depth-first from the root: every link after its parent. Iterative, with
+// an explicit stack: a chain of 40,000 links must not overflow the call
+// stack.
+KinematicTree WalkKinematicTree(const urdf::ModelInterface& urdf_model, const std::string& source) {
+  KinematicTree tree;
   struct Frame {
     urdf::LinkConstSharedPtr link;
     int link_index;
@@ -337,13 +410,10 @@ RobotModel RobotModel::FromString(const std::string& urdf_xml, const std::string
   };
   std::vector<Frame> stack;
   const auto enter = [&](const urdf::LinkConstSharedPtr& link, int parent_joint) {
-    const int link_index = static_cast<int>(model.link_names_.size());
-    model.link_names_.push_back(link->name);
-    model.parent_joint_.push_back(parent_joint);
-    if (parent_joint >= 0) model.joints_[parent_joint].child_link = link_index;
-    stack.push_back({link, link_index, 0});
+    stack.push_back({link, static_cast<int>(tree.link_names.size()), 0});
+    tree.AddLink(link->name, parent_joint);
   };
-  enter(urdf_model->getRoot(), -1);
+  enter(urdf_model.getRoot(), -1);
   while (!stack.empty()) {
     Frame& frame = stack.back();
     if (frame.next_joint == frame.link->child_joints.size()) {
@@ -352,127 +422,114 @@ RobotModel RobotModel::FromString(const std::string& urdf_xml, const std::string
     }
     const auto joint = frame.link->child_joints[frame.next_joint++];
     const int parent_link = frame.link_index;  // `frame` dies with the next push
-    RobotJoint j;
-    j.name = joint->name;
-    j.parent_link = parent_link;
-    j.parent_from_joint = ToIsometry(joint->parent_to_joint_origin_transform);
-    Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
-    switch (joint->type) {
-      case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
-      case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
-      case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
-      case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
-      default:
-        throw InputError(source, "joint '" + Excerpt(joint->name) +
-                                     "': only revolute, continuous, prismatic and "
-                                     "fixed joints are supported");
-    }
-    if (j.type != JointType::kFixed) {
-      if (!(axis.norm() >= 1e-12)) {
-        throw InputError(source, "joint '" + Excerpt(joint->name) + "' has a zero axis");
-      }
-      j.axis = axis.normalized();
-    }
-    const int joint_index = static_cast<int>(model.joints_.size());
-    if (j.type != JointType::kFixed && joint->mimic) {
-      j.mimic = true;
-      j.mimic_multiplier = joint->mimic->multiplier;
-      j.mimic_offset = joint->mimic->offset;
-      mimics.emplace_back(joint_index, joint->mimic->joint_name);
-    } else if (j.type != JointType::kFixed) {
-      j.dof_index = static_cast<int>(model.joint_names_.size());
-      dof_of_joint[j.name] = j.dof_index;
-      model.joint_names_.push_back(j.name);
-      double lo = -inf, hi = inf, vel = inf;
-      if (j.type != JointType::kContinuous && joint->limits) {
-        lo = joint->limits->lower;
-        hi = joint->limits->upper;
-      }
-      if (joint->limits && joint->limits->velocity > 0) vel = joint->limits->velocity;
-      lower.push_back(lo);
-      upper.push_back(hi);
-      velocity.push_back(vel);
-    }
-    model.joints_.push_back(j);
-    const auto child = urdf_model->getLink(joint->child_link_name);
+    const int joint_index = static_cast<int>(tree.joints.size());
+    tree.AddJoint(JointFromUrdf(*joint, parent_link, source), *joint);
+    const auto child = urdf_model.getLink(joint->child_link_name);
     if (!child) {
       throw InputError(source, "joint '" + Excerpt(joint->name) + "' names a missing link '" +
                                    Excerpt(joint->child_link_name) + "'");
     }
     enter(child, joint_index);
   }
-  for (const auto& [joint_index, master] : mimics) {
-    auto it = dof_of_joint.find(master);
-    if (it == dof_of_joint.end()) {
-      throw InputError(source, "mimic joint '" + model.joints_[joint_index].name +
-                                   "' follows '" + master + "', which is not an actuated joint");
-    }
-    model.joints_[joint_index].dof_index = it->second;
-  }
-  model.lower_ = Eigen::Map<Eigen::VectorXd>(lower.data(), lower.size());
-  model.upper_ = Eigen::Map<Eigen::VectorXd>(upper.data(), upper.size());
-  model.velocity_limit_ = Eigen::Map<Eigen::VectorXd>(velocity.data(), velocity.size());
+  tree.ResolveMimics(source);
+  return tree;
+}
 
-  // Collision bodies; visual meshes are only checked for presence.
-  for (int l = 0; options.collision && l < static_cast<int>(model.link_names_.size()); ++l) {
-    const auto link = urdf_model->getLink(model.link_names_[l]);
+// One collision body; a cylinder the URDF marked as a capsule is one.
+CollisionShape ShapeFromUrdf(const urdf::Collision& collision, int link, bool is_capsule,
+                             const std::string& base_dir, const RobotLoadOptions& options,
+                             const std::string& where) {
+  CollisionShape shape;
+  shape.link = link;
+  shape.link_from_shape = ToIsometry(collision.origin);
+  switch (collision.geometry->type) {
+    case urdf::Geometry::SPHERE: {
+      const auto& g = static_cast<const urdf::Sphere&>(*collision.geometry);
+      shape.geometry = std::make_shared<fcl::Sphered>(g.radius);
+      shape.description = "sphere r=" + Fixed(g.radius);
+      break;
+    }
+    case urdf::Geometry::BOX: {
+      const auto& g = static_cast<const urdf::Box&>(*collision.geometry);
+      shape.geometry = std::make_shared<fcl::Boxd>(g.dim.x, g.dim.y, g.dim.z);
+      shape.description = "box " + Fixed(g.dim.x) + "x" + Fixed(g.dim.y) + "x" + Fixed(g.dim.z);
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto& g = static_cast<const urdf::Cylinder&>(*collision.geometry);
+      if (is_capsule) {
+        shape.geometry = std::make_shared<fcl::Capsuled>(g.radius, g.length);
+        shape.description = "capsule r=" + Fixed(g.radius) + " l=" + Fixed(g.length);
+      } else {
+        shape.geometry = std::make_shared<fcl::Cylinderd>(g.radius, g.length);
+        shape.description = "cylinder r=" + Fixed(g.radius) + " l=" + Fixed(g.length);
+      }
+      break;
+    }
+    case urdf::Geometry::MESH: {
+      const auto& g = static_cast<const urdf::Mesh&>(*collision.geometry);
+      const std::string path = CheckedMeshPath(g.filename, base_dir, options, where);
+      int triangles = 0;
+      shape.geometry = LoadMesh(path, g.scale, where, &triangles);
+      shape.description = "mesh " + g.filename + " (" + WithThousands(triangles) + " triangles)";
+      break;
+    }
+  }
+  shape.geometry->computeLocalAABB();
+  return shape;
+}
+
+// Every link's collision bodies, in link order; visual meshes are only
+// checked for presence (`warnings` names the absent ones).
+std::vector<CollisionShape> CollisionShapesOf(const urdf::ModelInterface& urdf_model,
+                                              const std::vector<std::string>& link_names,
+                                              const std::map<std::string, std::set<int>>& capsules,
+                                              const std::string& base_dir, const std::string& source,
+                                              const RobotLoadOptions& options, std::vector<std::string>* warnings) {
+  std::vector<CollisionShape> shapes;
+  for (int l = 0; l < static_cast<int>(link_names.size()); ++l) {
+    const auto link = urdf_model.getLink(link_names[l]);
     for (const auto& visual : link->visual_array) {
       if (!visual || !visual->geometry || visual->geometry->type != urdf::Geometry::MESH) continue;
       const auto& mesh = static_cast<const urdf::Mesh&>(*visual->geometry);
       const std::string path = ResolveMeshPath(mesh.filename, base_dir);
       if (path.empty() || !fs::exists(path)) {
-        model.warnings_.push_back("link '" + link->name + "': visual mesh '" + mesh.filename +
-                                  "' is absent; visual geometry is not used");
+        warnings->push_back("link '" + link->name + "': visual mesh '" + mesh.filename +
+                            "' is absent; visual geometry is not used");
       }
     }
     const auto capsule_it = capsules.find(link->name);
     for (std::size_t c = 0; c < link->collision_array.size(); ++c) {
       const auto& collision = link->collision_array[c];
       if (!collision || !collision->geometry) continue;
-      CollisionShape shape;
-      shape.link = l;
-      shape.link_from_shape = ToIsometry(collision->origin);
-      const std::string where = source + ": link '" + link->name + "'";
-      switch (collision->geometry->type) {
-        case urdf::Geometry::SPHERE: {
-          const auto& g = static_cast<const urdf::Sphere&>(*collision->geometry);
-          shape.geometry = std::make_shared<fcl::Sphered>(g.radius);
-          shape.description = "sphere r=" + Fixed(g.radius);
-          break;
-        }
-        case urdf::Geometry::BOX: {
-          const auto& g = static_cast<const urdf::Box&>(*collision->geometry);
-          shape.geometry = std::make_shared<fcl::Boxd>(g.dim.x, g.dim.y, g.dim.z);
-          shape.description =
-              "box " + Fixed(g.dim.x) + "x" + Fixed(g.dim.y) + "x" + Fixed(g.dim.z);
-          break;
-        }
-        case urdf::Geometry::CYLINDER: {
-          const auto& g = static_cast<const urdf::Cylinder&>(*collision->geometry);
-          const bool is_capsule = capsule_it != capsules.end() &&
-                                  capsule_it->second.count(static_cast<int>(c)) > 0;
-          if (is_capsule) {
-            shape.geometry = std::make_shared<fcl::Capsuled>(g.radius, g.length);
-            shape.description = "capsule r=" + Fixed(g.radius) + " l=" + Fixed(g.length);
-          } else {
-            shape.geometry = std::make_shared<fcl::Cylinderd>(g.radius, g.length);
-            shape.description = "cylinder r=" + Fixed(g.radius) + " l=" + Fixed(g.length);
-          }
-          break;
-        }
-        case urdf::Geometry::MESH: {
-          const auto& g = static_cast<const urdf::Mesh&>(*collision->geometry);
-          const std::string path = CheckedMeshPath(g.filename, base_dir, options, where);
-          int triangles = 0;
-          shape.geometry = LoadMesh(path, g.scale, where, &triangles);
-          shape.description = "mesh " + g.filename + " (" + WithThousands(triangles) +
-                              " triangles)";
-          break;
-        }
-      }
-      shape.geometry->computeLocalAABB();
-      model.collision_shapes_.push_back(std::move(shape));
+      const bool is_capsule = capsule_it != capsules.end() && capsule_it->second.count(static_cast<int>(c)) > 0;
+      shapes.push_back(
+          ShapeFromUrdf(*collision, l, is_capsule, base_dir, options, source + ": link '" + link->name + "'"));
     }
+  }
+  return shapes;
+}
+
+}  // namespace
+
+RobotModel RobotModel::FromString(const std::string& urdf_xml, const std::string& base_dir,
+                                  const std::string& source, const RobotLoadOptions& options) {
+  std::map<std::string, std::set<int>> capsules;
+  const urdf::ModelInterfaceSharedPtr urdf_model = ParseUrdf(urdf_xml, source, &capsules);
+  RobotModel model;
+  model.name_ = urdf_model->getName();
+  model.source_ = source;
+  KinematicTree tree = WalkKinematicTree(*urdf_model, source);
+  model.link_names_ = std::move(tree.link_names);
+  model.parent_joint_ = std::move(tree.parent_joint);
+  model.joints_ = std::move(tree.joints);
+  model.joint_names_ = std::move(tree.joint_names);
+  model.lower_ = Eigen::Map<Eigen::VectorXd>(tree.lower.data(), tree.lower.size());
+  model.upper_ = Eigen::Map<Eigen::VectorXd>(tree.upper.data(), tree.upper.size());
+  model.velocity_limit_ = Eigen::Map<Eigen::VectorXd>(tree.velocity.data(), tree.velocity.size());
+  if (options.collision) {
+    model.collision_shapes_ =
+        CollisionShapesOf(*urdf_model, model.link_names_, capsules, base_dir, source, options, &model.warnings_);
   }
   return model;
 }
