@@ -251,54 +251,58 @@ std::string ChunkBytes(const File& file, const Chunk& chunk, const BagLayoutLimi
   return bytes;
 }
 
-}  // namespace
-
-void CheckBagLayout(const std::string& path, const BagLayoutLimits& limits) {
-  const File file(path);
-  const LayoutError error(path, "");
-  const ReadAt read = [&file](std::uint64_t pos, std::size_t n, char* out) {
-    file.Read(pos, n, out);
-  };
-  // The version line.
-  {
-    char head[kVersionLength] = {};
-    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(file.size(), kVersionLength));
-    file.Read(0, n, head);
-    const std::string start(head, n);
-    if (start != kVersionLine) {
-      if (start.rfind("#ROSBAG V", 0) == 0 && n == kVersionLength) {
-        throw InputError(path, "is a ROS bag of format " + Excerpt(start.substr(9, 3)) +
-                                   "; demoplan reads format 2.0 (ROS since 2010: `rosbag fix` "
-                                   "or a re-recording converts older bags)");
-      }
-      throw InputError(path, "not a ROS bag (it does not start with \"#ROSBAG V2.0\")");
-    }
+// The version line: format 2.0, or an error that says how to convert.
+void CheckVersionLine(const File& file, const std::string& path) {
+  char head[kVersionLength] = {};
+  const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(file.size(), kVersionLength));
+  file.Read(0, n, head);
+  const std::string start(head, n);
+  if (start == kVersionLine) return;
+  if (start.rfind("#ROSBAG V", 0) == 0 && n == kVersionLength) {
+    throw InputError(path, "is a ROS bag of format " + Excerpt(start.substr(9, 3)) +
+                               "; demoplan reads format 2.0 (ROS since 2010: `rosbag fix` "
+                               "or a re-recording converts older bags)");
   }
-  // The file header: where the index is, how many connections and chunks.
-  const Record header = ParseRecord(read, file.size(), kVersionLength, error);
+  throw InputError(path, "not a ROS bag (it does not start with \"#ROSBAG V2.0\")");
+}
+
+// The file header: where the index is, how many connections and chunks.
+struct BagHeader {
+  std::uint64_t end = 0;  // of the header record
+  std::uint64_t index_pos = 0;
+  std::uint32_t connection_count = 0, chunk_count = 0;
+};
+
+BagHeader ReadFileHeader(const ReadAt& read, std::uint64_t file_size, const LayoutError& error) {
+  const std::string& path = error.path();
+  const Record header = ParseRecord(read, file_size, kVersionLength, error);
   if (Op(header, error) != kOpFileHeader) error.Fail(header.pos, "the first record is not the file header");
-  const auto index_pos = Number<std::uint64_t>(header, "index_pos", error);
-  const auto connection_count = Number<std::uint32_t>(header, "conn_count", error);
-  const auto chunk_count = Number<std::uint32_t>(header, "chunk_count", error);
+  BagHeader out;
+  out.end = header.end();
+  out.index_pos = Number<std::uint64_t>(header, "index_pos", error);
+  out.connection_count = Number<std::uint32_t>(header, "conn_count", error);
+  out.chunk_count = Number<std::uint32_t>(header, "chunk_count", error);
   if (const auto it = header.fields.find("encryptor");
       it != header.fields.end() && !it->second.empty() && it->second != "rosbag/NoEncryptor") {
-    throw InputError(path, "is encrypted (" + Excerpt(it->second) +
-                               "): decrypt it first (`rosbag decrypt`)");
+    throw InputError(path, "is encrypted (" + Excerpt(it->second) + "): decrypt it first (`rosbag decrypt`)");
   }
-  if (index_pos == 0) {
+  if (out.index_pos == 0) {
     throw InputError(path, "is not indexed: the recording did not end cleanly (run `rosbag "
                            "reindex` on it, then ingest the reindexed bag)");
   }
-  if (index_pos < header.end() || index_pos > file.size()) {
-    error.Fail(header.pos, "the index position " + std::to_string(index_pos) +
+  if (out.index_pos < header.end() || out.index_pos > file_size) {
+    error.Fail(header.pos, "the index position " + std::to_string(out.index_pos) +
                                " lies outside the file (the file is truncated?)");
   }
+  return out;
+}
 
-  // The chunks and their index records, up to the index.
+// The chunks and their index records, up to the index, by position.
+std::map<std::uint64_t, Chunk> ReadChunks(const ReadAt& read, const BagHeader& header, const LayoutError& error) {
   std::map<std::uint64_t, Chunk> chunks;
   Chunk* current = nullptr;
-  for (std::uint64_t pos = header.end(); pos < index_pos;) {
-    const Record r = ParseRecord(read, index_pos, pos, error);
+  for (std::uint64_t pos = header.end; pos < header.index_pos;) {
+    const Record r = ParseRecord(read, header.index_pos, pos, error);
     const std::uint8_t op = Op(r, error);
     if (op == kOpChunk) {
       Chunk& c = chunks[pos];
@@ -321,79 +325,113 @@ void CheckBagLayout(const std::string& path, const BagLayoutLimits& limits) {
     }
     pos = r.end();
   }
+  return chunks;
+}
 
-  // The index: connection records, then chunk-info records.
-  std::uint64_t pos = index_pos;
+// The index's connection records from *pos on; their ids.
+std::set<std::uint32_t> ReadConnections(const ReadAt& read, std::uint64_t file_size, std::uint32_t count,
+                                        std::uint64_t* pos, const LayoutError& error) {
   std::set<std::uint32_t> connections;
-  for (std::uint32_t i = 0; i < connection_count; ++i) {
-    const Record r = ParseRecord(read, file.size(), pos, error);
-    if (Op(r, error) != kOpConnection) error.Fail(pos, "the index lacks a connection record");
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const Record r = ParseRecord(read, file_size, *pos, error);
+    if (Op(r, error) != kOpConnection) error.Fail(*pos, "the index lacks a connection record");
     connections.insert(Number<std::uint32_t>(r, "conn", error));
     Field(r, "topic", error);
     std::string connection_header(r.data_len, '\0');
     read(r.data_pos, r.data_len, connection_header.data());
-    ParseFields(connection_header, error, pos);
-    pos = r.end();
+    ParseFields(connection_header, error, *pos);
+    *pos = r.end();
   }
-  std::vector<std::pair<const Chunk*, std::size_t>> chunk_infos;  // chunk, index records read
-  for (std::uint32_t i = 0; i < chunk_count; ++i) {
-    const Record r = ParseRecord(read, file.size(), pos, error);
-    if (Op(r, error) != kOpChunkInfo) error.Fail(pos, "the index lacks a chunk-info record");
-    if (Number<std::uint32_t>(r, "ver", error) != 1) error.Fail(pos, "a chunk-info record of unknown version");
-    const auto chunk_pos = Number<std::uint64_t>(r, "chunk_pos", error);
-    Number<std::uint64_t>(r, "start_time", error);
-    Number<std::uint64_t>(r, "end_time", error);
-    const auto count = Number<std::uint32_t>(r, "count", error);
-    if (static_cast<std::uint64_t>(count) * 8 != r.data_len) {
-      error.Fail(pos, "a chunk-info record of " + std::to_string(count) + " connections holds " +
-                          std::to_string(r.data_len) + " bytes");
-    }
-    const auto chunk = chunks.find(chunk_pos);
-    if (chunk == chunks.end()) error.Fail(pos, "a chunk-info record points at no chunk");
-    std::string entries(r.data_len, '\0');
-    read(r.data_pos, r.data_len, entries.data());
-    std::set<std::uint32_t> distinct;
-    for (std::uint32_t k = 0; k < count; ++k) {
-      const std::uint32_t connection = U32(entries.data() + 8 * k);
-      if (!connections.count(connection)) {
-        error.Fail(pos, "a chunk-info record names connection " + std::to_string(connection) +
-                            ", which the index does not list");
-      }
-      distinct.insert(connection);
-    }
-    // rosbag reads as many index records after the chunk as the chunk-info
-    // record names connections.
-    if (distinct.size() > chunk->second.indexes.size()) {
-      error.Fail(chunk_pos, "a chunk is followed by " +
-                                std::to_string(chunk->second.indexes.size()) +
-                                " index records, its chunk-info record names " +
-                                std::to_string(distinct.size()) + " connections");
-    }
-    chunk_infos.emplace_back(&chunk->second, distinct.size());
-    pos = r.end();
-  }
+  return connections;
+}
 
+// One chunk-info record at *pos: the chunk it points at, and how many of
+// the index records after the chunk rosbag reads (as many as the record
+// names connections).
+std::pair<const Chunk*, std::size_t> ReadChunkInfo(const ReadAt& read, std::uint64_t file_size,
+                                                   const std::map<std::uint64_t, Chunk>& chunks,
+                                                   const std::set<std::uint32_t>& connections, std::uint64_t* pos,
+                                                   const LayoutError& error) {
+  const Record r = ParseRecord(read, file_size, *pos, error);
+  if (Op(r, error) != kOpChunkInfo) error.Fail(*pos, "the index lacks a chunk-info record");
+  if (Number<std::uint32_t>(r, "ver", error) != 1) error.Fail(*pos, "a chunk-info record of unknown version");
+  const auto chunk_pos = Number<std::uint64_t>(r, "chunk_pos", error);
+  Number<std::uint64_t>(r, "start_time", error);
+  Number<std::uint64_t>(r, "end_time", error);
+  const auto count = Number<std::uint32_t>(r, "count", error);
+  if (static_cast<std::uint64_t>(count) * 8 != r.data_len) {
+    error.Fail(*pos, "a chunk-info record of " + std::to_string(count) + " connections holds " +
+                         std::to_string(r.data_len) + " bytes");
+  }
+  const auto chunk = chunks.find(chunk_pos);
+  if (chunk == chunks.end()) error.Fail(*pos, "a chunk-info record points at no chunk");
+  std::string entries(r.data_len, '\0');
+  read(r.data_pos, r.data_len, entries.data());
+  std::set<std::uint32_t> distinct;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const std::uint32_t connection = U32(entries.data() + 8 * k);
+    if (!connections.count(connection)) {
+      error.Fail(*pos, "a chunk-info record names connection " + std::to_string(connection) +
+                           ", which the index does not list");
+    }
+    distinct.insert(connection);
+  }
+  if (distinct.size() > chunk->second.indexes.size()) {
+    error.Fail(chunk_pos, "a chunk is followed by " + std::to_string(chunk->second.indexes.size()) +
+                              " index records, its chunk-info record names " + std::to_string(distinct.size()) +
+                              " connections");
+  }
+  *pos = r.end();
+  return {&chunk->second, distinct.size()};
+}
+
+// The entries of the first `index_records` index records of a chunk.
+std::vector<IndexEntry> IndexEntries(const ReadAt& read, const Chunk& chunk, std::size_t index_records,
+                                     const std::set<std::uint32_t>& connections, const LayoutError& error) {
+  std::vector<IndexEntry> entries;
+  for (std::size_t k = 0; k < index_records; ++k) {
+    const Record& r = chunk.indexes[k];
+    const auto connection = Number<std::uint32_t>(r, "conn", error);
+    if (!connections.count(connection)) {
+      error.Fail(r.pos, "an index record names connection " + std::to_string(connection) +
+                            ", which the index does not list");
+    }
+    std::string data(r.data_len, '\0');
+    read(r.data_pos, r.data_len, data.data());
+    for (std::size_t e = 0; e + 12 <= data.size(); e += 12) {
+      if (U32(data.data() + e + 4) > 999999999u) {
+        error.Fail(r.pos, "an index entry's time has more than 10^9 nanoseconds");
+      }
+      entries.push_back({connection, U32(data.data() + e + 8)});
+    }
+  }
+  return entries;
+}
+
+}  // namespace
+
+void CheckBagLayout(const std::string& path, const BagLayoutLimits& limits) {
+  const File file(path);
+  const LayoutError error(path, "");
+  const ReadAt read = [&file](std::uint64_t pos, std::size_t n, char* out) {
+    file.Read(pos, n, out);
+  };
+  CheckVersionLine(file, path);
+  const BagHeader header = ReadFileHeader(read, file.size(), error);
+  const std::map<std::uint64_t, Chunk> chunks = ReadChunks(read, header, error);
+  // The index: connection records, then chunk-info records.
+  std::uint64_t pos = header.index_pos;
+  const std::set<std::uint32_t> connections =
+      ReadConnections(read, file.size(), header.connection_count, &pos, error);
+  std::vector<std::pair<const Chunk*, std::size_t>> chunk_infos;  // chunk, index records read
+  for (std::uint32_t i = 0; i < header.chunk_count; ++i) {
+    chunk_infos.push_back(ReadChunkInfo(read, file.size(), chunks, connections, &pos, error));
+  }
   // Inside every chunk the index points into.
   std::set<const Chunk*> checked;
   for (const auto& [chunk, index_records] : chunk_infos) {
     if (!checked.insert(chunk).second) continue;
-    std::vector<IndexEntry> entries;
-    for (std::size_t k = 0; k < index_records; ++k) {
-      const Record& r = chunk->indexes[k];
-      const auto connection = Number<std::uint32_t>(r, "conn", error);
-      if (!connections.count(connection)) {
-        error.Fail(r.pos, "an index record names connection " + std::to_string(connection) +
-                              ", which the index does not list");
-      }
-      std::string data(r.data_len, '\0');
-      read(r.data_pos, r.data_len, data.data());
-      for (std::size_t e = 0; e + 12 <= data.size(); e += 12) {
-        if (U32(data.data() + e + 4) > 999999999u) {
-          error.Fail(r.pos, "an index entry's time has more than 10^9 nanoseconds");
-        }
-        entries.push_back({connection, U32(data.data() + e + 8)});
-      }
-    }
+    const std::vector<IndexEntry> entries = IndexEntries(read, *chunk, index_records, connections, error);
     if (entries.empty()) continue;
     CheckChunkRecords(ChunkBytes(file, *chunk, limits, path), *chunk, entries, connections, path);
   }
