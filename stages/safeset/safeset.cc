@@ -263,6 +263,137 @@ std::vector<std::uint8_t> BallSafeCells(const PlanningGrid& grid, const Planning
   return safe;
 }
 
+namespace {
+
+// Under the robot model a logged configuration beyond the model's joint
+// limits (by more than the tolerance) is not known to be admissible: per
+// embedded sample in trajectory order, 1 where it is admissible; empty
+// where every sample is (the ball model, or no limits).
+std::vector<std::uint8_t> AdmissibleSamples(const Embeddings& embeddings, const Trajectories& trajectories,
+                                            const SafeSetOptions& options) {
+  std::vector<std::uint8_t> admissible;
+  if (options.model != "robot" || trajectories.lower.size() != trajectories.channels()) return admissible;
+  const std::vector<int> offsets = trajectories.SessionOffsets();
+  std::vector<int> point_of_row(offsets.back(), -1);
+  const auto& method = embeddings.methods.at(options.embedding);
+  for (std::size_t i = 0; i < method.point_index.size(); ++i) {
+    point_of_row[method.point_index[i]] = static_cast<int>(i);
+  }
+  const Eigen::MatrixXd stacked = trajectories.Stacked();
+  for (int row = 0; row < stacked.rows(); ++row) {
+    if (point_of_row[row] < 0) continue;
+    bool inside = true;
+    for (int j = 0; j < trajectories.channels(); ++j) {
+      const double v = stacked(row, j), tol = options.joint_limit_tolerance;
+      // NaN limits compare false: no limit.
+      if (v < trajectories.lower(j) - tol || v > trajectories.upper(j) + tol) inside = false;
+    }
+    admissible.push_back(inside ? 1 : 0);
+  }
+  return admissible;
+}
+
+struct CellCounts {
+  long long liftable = 0, demonstrated = 0;
+};
+
+// A demonstrated cell lifts by interpolating the demonstrations that cross
+// it, even where its centre is just outside the triangulation.
+CellCounts MarkLiftable(const LiftMap& lift, SafeSet* result) {
+  const PlanningGrid& grid = result->grid;
+  result->liftable.assign(grid.cells(), 0);
+  CellCounts counts;
+  for (int c = 0; c < grid.cells(); ++c) {
+    result->liftable[c] = result->demonstrated[c] != 0 || lift.Locate(grid.Centre(c)).has_value() ? 1 : 0;
+    counts.liftable += result->liftable[c];
+    counts.demonstrated += result->demonstrated[c];
+  }
+  return counts;
+}
+
+// The ball model: the cells within the radius of a demonstration, and the
+// demonstrated ones; with safeset.within_triangulation only those that lift.
+// The summary's first part.
+std::string BallSafeSet(const SafeSetOptions& options, double radius, double cell, const CellCounts& counts,
+                        SafeSet* result) {
+  const PlanningGrid& grid = result->grid;
+  result->radius = radius;
+  result->safe = BallSafeCells(grid, result->demos, radius, options.segments);
+  long long ball = 0, outside = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (result->demonstrated[c]) result->safe[c] = 1;
+    if (!result->safe[c]) continue;
+    ++ball;
+    if (options.within_triangulation && !result->liftable[c]) {
+      result->safe[c] = 0;
+      ++outside;
+    }
+  }
+  result->cost = {{"cells", grid.cells()},
+                  {"cells_in_triangulation", counts.liftable},
+                  {"cells_within_radius", ball},
+                  {"rejected_outside_triangulation", outside}};
+  std::ostringstream summary;
+  summary << "ball model (radius " << Decimal(radius, 3) << (options.segments ? ", segments" : "")
+          << "): " << WithThousands(result->SafeCount()) << " of " << WithThousands(grid.cells())
+          << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << Decimal(cell, 3) << ")";
+  if (outside > 0) summary << "; " << WithThousands(outside) << " outside the triangulation";
+  return summary.str();
+}
+
+// The robot model: the cells whose lifted configuration keeps the robot
+// inside its swept volume. The cells the path itself crosses hold
+// demonstrated (admissible) configurations, known free; the cells beside
+// them are judged by their lifted configuration like any other. The
+// summary's first part.
+std::string RobotSafeSet(const LiftMap& lift, const Trajectories& trajectories, const SafeSetOptions& options,
+                         const std::vector<std::uint8_t>& crossed, double cell, const CellCounts& counts,
+                         Reporter& reporter, SafeSet* result) {
+  const PlanningGrid& grid = result->grid;
+  RobotSafeArea area = RobotSafeCells(grid, result->liftable, lift, trajectories, options, reporter);
+  result->safe = std::move(area.safe);
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (crossed[c]) result->safe[c] = 1;
+  }
+  result->cost = std::move(area.cost);
+  result->cost["cells"] = grid.cells();
+  result->cost["cells_in_triangulation"] = counts.liftable;
+  std::ostringstream summary;
+  summary << "robot model: " << WithThousands(result->SafeCount()) << " of " << WithThousands(grid.cells())
+          << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << Decimal(cell, 3) << "); " << area.brief;
+  return summary.str();
+}
+
+// Reachability: the 8-connected components of the safe cells; a safe cell
+// in a component without a demonstration's end cannot reach the goal. The
+// summary's part on it.
+std::string CheckReachability(const CellCounts& counts, SafeSet* result) {
+  const PlanningGrid& grid = result->grid;
+  cv::Mat safe(grid.ny, grid.nx, CV_8U, result->safe.data());
+  cv::Mat labels;
+  const int components = cv::connectedComponents(safe, labels, 8, CV_32S) - 1;
+  std::vector<std::uint8_t> has_end(static_cast<std::size_t>(components) + 1, 0);
+  for (int s = 0; s < result->demos.demos(); ++s) {
+    const int c = grid.CellOf(result->demos.End(s));
+    if (c >= 0) has_end[labels.ptr<int>()[c]] = 1;
+  }
+  long long cut_off = 0;
+  for (int c = 0; c < grid.cells(); ++c) {
+    const int label = labels.ptr<int>()[c];
+    if (label > 0 && !has_end[label]) ++cut_off;
+  }
+  result->cost["demonstrated_cells"] = counts.demonstrated;
+  result->cost["safe_components"] = components;
+  result->cost["safe_cells_apart_from_every_end"] = cut_off;
+  std::ostringstream summary;
+  summary << "; " << WithThousands(counts.demonstrated) << " demonstrated cells; "
+          << Counted(components, "component", "components");
+  if (cut_off > 0) summary << " (" << WithThousands(cut_off) << " safe cells apart from every demonstration end)";
+  return summary.str();
+}
+
+}  // namespace
+
 SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
                        const Trajectories& trajectories, const SafeSetOptions& options,
                        Reporter& reporter) {
@@ -283,117 +414,25 @@ SafeSet ComputeSafeSet(const Embeddings& embeddings, const LiftMap& lift,
   const double radius = options.radius > 0 ? options.radius : 0.04 * larger;
   const double margin = options.margin > 0 ? options.margin : radius + 2.0 * cell;
   result.grid = GridAround(points, cell, margin, options.max_cells);
-  const PlanningGrid& grid = result.grid;
 
   reporter.Progress(0.02, "locating grid cells in the lift triangulation");
-  // Under the robot model a logged configuration beyond the model's joint
-  // limits (by more than the tolerance) is not known to be admissible.
-  std::vector<std::uint8_t> admissible;
-  if (options.model == "robot" && trajectories.lower.size() == trajectories.channels()) {
-    const std::vector<int> offsets = trajectories.SessionOffsets();
-    std::vector<int> point_of_row(offsets.back(), -1);
-    const auto& method = embeddings.methods.at(options.embedding);
-    for (std::size_t i = 0; i < method.point_index.size(); ++i) {
-      point_of_row[method.point_index[i]] = static_cast<int>(i);
-    }
-    const Eigen::MatrixXd stacked = trajectories.Stacked();
-    for (int row = 0; row < stacked.rows(); ++row) {
-      if (point_of_row[row] < 0) continue;
-      bool inside = true;
-      for (int j = 0; j < trajectories.channels(); ++j) {
-        const double v = stacked(row, j), tol = options.joint_limit_tolerance;
-        // NaN limits compare false: no limit.
-        if (v < trajectories.lower(j) - tol || v > trajectories.upper(j) + tol) inside = false;
-      }
-      admissible.push_back(inside ? 1 : 0);
-    }
-  }
+  const std::vector<std::uint8_t> admissible = AdmissibleSamples(embeddings, trajectories, options);
   std::vector<std::uint8_t> crossed;
-  result.demonstrated = DemonstratedCells(grid, result.demos, admissible, &crossed);
-  result.liftable.assign(grid.cells(), 0);
-  long long liftable = 0, demonstrated = 0;
-  for (int c = 0; c < grid.cells(); ++c) {
-    // A demonstrated cell lifts by interpolating the demonstrations that
-    // cross it, even where its centre is just outside the triangulation.
-    result.liftable[c] =
-        result.demonstrated[c] != 0 || lift.Locate(grid.Centre(c)).has_value() ? 1 : 0;
-    liftable += result.liftable[c];
-    demonstrated += result.demonstrated[c];
-  }
+  result.demonstrated = DemonstratedCells(result.grid, result.demos, admissible, &crossed);
+  const CellCounts counts = MarkLiftable(lift, &result);
 
-  std::string model = options.model;
-  if (model == "robot" && trajectories.robot_urdf.empty()) {
-    model = "ball";
+  result.model = options.model;
+  if (result.model == "robot" && trajectories.robot_urdf.empty()) {
+    result.model = "ball";
     result.model_note = "the dataset has no robot model: ball model used";
     reporter.Warn("safeset: " + result.model_note);
   }
-  result.model = model;
-  std::ostringstream summary;
-  if (model == "ball") {
-    result.radius = radius;
-    result.safe = BallSafeCells(grid, result.demos, radius, options.segments);
-    long long ball = 0, outside = 0;
-    for (int c = 0; c < grid.cells(); ++c) {
-      if (result.demonstrated[c]) result.safe[c] = 1;
-      if (!result.safe[c]) continue;
-      ++ball;
-      if (options.within_triangulation && !result.liftable[c]) {
-        result.safe[c] = 0;
-        ++outside;
-      }
-    }
-    result.cost = {{"cells", grid.cells()},
-                   {"cells_in_triangulation", liftable},
-                   {"cells_within_radius", ball},
-                   {"rejected_outside_triangulation", outside}};
-    summary << "ball model (radius " << Decimal(radius, 3) << (options.segments ? ", segments" : "")
-            << "): " << WithThousands(result.SafeCount()) << " of " << WithThousands(grid.cells())
-            << " cells safe (" << grid.nx << " x " << grid.ny << ", cell " << Decimal(cell, 3) << ")";
-    if (outside > 0) summary << "; " << WithThousands(outside) << " outside the triangulation";
-  } else {
-    RobotSafeArea area = RobotSafeCells(grid, result.liftable, lift, trajectories, options,
-                                        reporter);
-    result.safe = std::move(area.safe);
-    for (int c = 0; c < grid.cells(); ++c) {
-      // The cells the path itself crosses hold demonstrated (admissible)
-      // configurations, known free; the cells beside them are judged by
-      // their lifted configuration like any other.
-      if (crossed[c]) result.safe[c] = 1;
-    }
-    result.cost = std::move(area.cost);
-    result.cost["cells"] = grid.cells();
-    result.cost["cells_in_triangulation"] = liftable;
-    summary << "robot model: " << WithThousands(result.SafeCount()) << " of "
-            << WithThousands(grid.cells()) << " cells safe (" << grid.nx << " x " << grid.ny
-            << ", cell " << Decimal(cell, 3) << "); " << area.brief;
-  }
-  // Reachability: the 8-connected components of the safe cells; a safe
-  // cell in a component without a demonstration's end cannot reach the goal.
-  {
-    cv::Mat safe(grid.ny, grid.nx, CV_8U, result.safe.data());
-    cv::Mat labels;
-    const int components = cv::connectedComponents(safe, labels, 8, CV_32S) - 1;
-    std::vector<std::uint8_t> has_end(static_cast<std::size_t>(components) + 1, 0);
-    for (int s = 0; s < result.demos.demos(); ++s) {
-      const int c = grid.CellOf(result.demos.End(s));
-      if (c >= 0) has_end[labels.ptr<int>()[c]] = 1;
-    }
-    long long cut_off = 0;
-    for (int c = 0; c < grid.cells(); ++c) {
-      const int label = labels.ptr<int>()[c];
-      if (label > 0 && !has_end[label]) ++cut_off;
-    }
-    result.cost["demonstrated_cells"] = demonstrated;
-    result.cost["safe_components"] = components;
-    result.cost["safe_cells_apart_from_every_end"] = cut_off;
-    summary << "; " << WithThousands(demonstrated) << " demonstrated cells; "
-            << Counted(components, "component", "components");
-    if (cut_off > 0) {
-      summary << " (" << WithThousands(cut_off) << " safe cells apart from every demonstration end)";
-    }
-  }
-  if (!result.model_note.empty()) summary << "; " << result.model_note;
-  result.summary = summary.str();
+  std::string summary = result.model == "ball"
+                            ? BallSafeSet(options, radius, cell, counts, &result)
+                            : RobotSafeSet(lift, trajectories, options, crossed, cell, counts, reporter, &result);
+  summary += CheckReachability(counts, &result);
+  if (!result.model_note.empty()) summary += "; " + result.model_note;
+  result.summary = summary;
   reporter.Progress(1.0, "safe set done");
   return result;
 }
