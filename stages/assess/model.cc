@@ -350,6 +350,118 @@ void SetReferences(const Trajectories& t, const Trajectories* raw, const std::ve
                                     : MedianPath(usable);
 }
 
+namespace {
+
+// Economy of motion: the geometric mean over groups of the median path
+// length over the session's.
+double Economy(const SessionKinematics& k, const SkillModel& model) {
+  double log_ratio = 0;
+  int ratios = 0;
+  for (std::size_t g = 0; g < model.groups.size(); ++g) {
+    if (k.path_length[g] > 0 && model.median_path_length[g] > 0) {
+      log_ratio += std::log(model.median_path_length[g] / k.path_length[g]);
+      ++ratios;
+    }
+  }
+  return ratios > 0 ? std::exp(log_ratio / ratios) : kNaN;
+}
+
+// Tremor: the geometric mean over groups of the logged session's tremor
+// level over the median one.
+double Tremor(const Session& logged, const Session& session, const SessionKinematics& k, const SkillModel& model) {
+  double log_tremor = 0;
+  int tremors = 0;
+  for (std::size_t g = 0; g < model.groups.size(); ++g) {
+    const double level = TremorLevel(logged, session, k.active_begin, k.active_end, model.groups[g],
+                                     model.tremor_slow_fraction * model.reference_speed[g], model.tremor_window_s);
+    if (level > 0 && model.median_tremor[g] > 0) {
+      log_tremor += std::log(level / model.median_tremor[g]);
+      ++tremors;
+    }
+  }
+  return tremors > 0 ? std::exp(log_tremor / tremors) : kNaN;
+}
+
+// Session s's own features (row s of `features`): the kinematic measures,
+// the tremor where it was logged, and the spread about the consensus.
+// Returns its normalised path, for the variability.
+Eigen::MatrixXd MeasureOneSession(const SkillModel& model, const Session& session, const Session* logged,
+                                  const EmbeddedPath& path, int s, Eigen::MatrixXd* features) {
+  const SessionKinematics k = MeasureSession(session, model.groups, model.reference_speed, model.kinematics);
+  Eigen::MatrixXd& out = *features;
+  out(s, kTaskTime) = k.task_time_s;
+  out(s, kIdleTime) = k.idle_time_s;
+  out(s, kSparc) = k.sparc;
+  out(s, kLdlj) = k.ldlj;
+  out(s, kSubmovements) = k.submovements;
+  for (std::size_t g = 0; g < model.groups.size(); ++g) out(s, kPathLength + g) = k.path_length[g];
+  out(s, kEconomy) = Economy(k, model);
+  if (logged != nullptr) out(s, kTremor) = Tremor(*logged, session, k, model);
+  if (path.coords.rows() >= 2 && model.embedding_radius > 0) {
+    out(s, kSpread) =
+        RmsDistance(ResampleByTime(path.time_s, path.coords, model.samples), model.consensus) / model.embedding_radius;
+  }
+  return NormalisedPath(session, k.active_begin, k.active_end, model.groups, model.group_scale, model.samples);
+}
+
+// Per demonstrator with two sessions or more: each session's variability
+// about their own median path.
+void MeasureVariability(const std::vector<std::vector<int>>& members, const std::vector<Eigen::MatrixXd>& normalised,
+                        Eigen::MatrixXd* features) {
+  for (const auto& own : members) {
+    if (own.size() < 2) continue;
+    std::vector<const Eigen::MatrixXd*> own_paths;
+    for (int s : own) own_paths.push_back(&normalised[s]);
+    const Eigen::MatrixXd median = MedianPath(own_paths);
+    for (int s : own) (*features)(s, kVariability) = RmsDistance(normalised[s], median);
+  }
+}
+
+// Each demonstrator's residual curve from their own embedding, the
+// expensive part: in parallel, each small. Their notes once each.
+void MeasureOwnEmbeddings(const SkillModel& model, const Trajectories& t, const std::vector<std::vector<int>>& members,
+                          const ReusedOptions& reused, Reporter& reporter, FeatureMatrix* out) {
+  const int demonstrators = static_cast<int>(members.size());
+  LoopProgress progress(reporter, demonstrators, 0.2, 0.95, "embedded demonstrators alone");
+  std::vector<std::string> notes(demonstrators);
+  QuietReporter quiet(reporter);
+  tbb::parallel_for(0, demonstrators, [&](int d) {
+    if (reporter.Cancelled()) return;
+    out->curves[d] = OwnResidualCurve(SessionSubset(t, members[d]), reused, model.thin, quiet, &notes[d]);
+    progress.Done();
+  });
+  if (reporter.Cancelled()) throw Cancelled();
+  for (const auto& n : notes) {
+    if (!n.empty() && std::find(out->notes.begin(), out->notes.end(), n) == out->notes.end()) {
+      out->notes.push_back(n);
+    }
+  }
+}
+
+// Demonstrator values: the residuals from their curve, means of session
+// values, the spreads as root mean squares (a distance over all their
+// sessions).
+void DemonstratorValues(const SkillModel& model, const std::vector<std::vector<int>>& members, FeatureMatrix* out) {
+  for (int d = 0; d < static_cast<int>(members.size()); ++d) {
+    const ResidualCurve& curve = out->curves[d];
+    if (!curve.r.empty()) {
+      out->demonstrator(d, kResidual2d) = curve.r.size() >= 2 ? curve.r[1] : curve.r.front();
+      double sum = 0;
+      for (std::size_t i = 1; i < curve.r.size(); ++i) sum += curve.r[i];
+      out->demonstrator(d, kResidual) =
+          curve.r.size() >= 2 ? sum / static_cast<double>(curve.r.size() - 1) : curve.r.front();
+    }
+    for (int j = 0; j < static_cast<int>(model.features.size()); ++j) {
+      if (!model.features[j].per_session) continue;
+      std::vector<double> values;
+      for (int s : members[d]) values.push_back(out->session(s, j));
+      out->demonstrator(d, j) = (j == kSpread || j == kVariability) ? RootMeanSquare(values) : Mean(values);
+    }
+  }
+}
+
+}  // namespace
+
 FeatureMatrix MeasureFeatures(const SkillModel& model, const Trajectories& t, const Trajectories* raw,
                               const std::vector<EmbeddedPath>& paths,
                               const std::vector<std::vector<int>>& members, const ReusedOptions& reused,
@@ -357,112 +469,25 @@ FeatureMatrix MeasureFeatures(const SkillModel& model, const Trajectories& t, co
   const int sessions = static_cast<int>(t.sessions.size());
   const int demonstrators = static_cast<int>(members.size());
   const int f = static_cast<int>(model.features.size());
-  const int g_count = static_cast<int>(model.groups.size());
   FeatureMatrix out;
   out.session = Eigen::MatrixXd::Constant(sessions, f, kNaN);
   out.demonstrator = Eigen::MatrixXd::Constant(demonstrators, f, kNaN);
   out.curves.resize(demonstrators);
 
-  // Per session: the kinematic measures, the normalised path and the
-  // spread about the consensus.
   const std::vector<const Session*> logged = MatchRawSessions(t, raw);
-  std::vector<SessionKinematics> kinematics(sessions);
   std::vector<Eigen::MatrixXd> normalised(sessions);
   {
     LoopProgress progress(reporter, sessions, 0.0, 0.2, "measured sessions");
     tbb::parallel_for(0, sessions, [&](int s) {
       if (reporter.Cancelled()) return;
-      const Session& session = t.sessions[s];
-      SessionKinematics k = MeasureSession(session, model.groups, model.reference_speed, model.kinematics);
-      out.session(s, kTaskTime) = k.task_time_s;
-      out.session(s, kIdleTime) = k.idle_time_s;
-      out.session(s, kSparc) = k.sparc;
-      out.session(s, kLdlj) = k.ldlj;
-      out.session(s, kSubmovements) = k.submovements;
-      double log_ratio = 0;
-      int ratios = 0;
-      for (int g = 0; g < g_count; ++g) {
-        out.session(s, kPathLength + g) = k.path_length[g];
-        if (k.path_length[g] > 0 && model.median_path_length[g] > 0) {
-          log_ratio += std::log(model.median_path_length[g] / k.path_length[g]);
-          ++ratios;
-        }
-      }
-      out.session(s, kEconomy) = ratios > 0 ? std::exp(log_ratio / ratios) : kNaN;
-      if (logged[s] != nullptr) {
-        double log_tremor = 0;
-        int tremors = 0;
-        for (int g = 0; g < g_count; ++g) {
-          const double level = TremorLevel(*logged[s], session, k.active_begin, k.active_end, model.groups[g],
-                                           model.tremor_slow_fraction * model.reference_speed[g],
-                                           model.tremor_window_s);
-          if (level > 0 && model.median_tremor[g] > 0) {
-            log_tremor += std::log(level / model.median_tremor[g]);
-            ++tremors;
-          }
-        }
-        out.session(s, kTremor) = tremors > 0 ? std::exp(log_tremor / tremors) : kNaN;
-      }
-      normalised[s] = NormalisedPath(session, k.active_begin, k.active_end, model.groups, model.group_scale,
-                                     model.samples);
-      const EmbeddedPath& p = paths[s];
-      if (p.coords.rows() >= 2 && model.embedding_radius > 0) {
-        out.session(s, kSpread) =
-            RmsDistance(ResampleByTime(p.time_s, p.coords, model.samples), model.consensus) /
-            model.embedding_radius;
-      }
-      kinematics[s] = std::move(k);
+      normalised[s] = MeasureOneSession(model, t.sessions[s], logged[s], paths[s], s, &out.session);
       progress.Done();
     });
     if (reporter.Cancelled()) throw Cancelled();
   }
-
-  // Per demonstrator: variability about their own median path.
-  for (int d = 0; d < demonstrators; ++d) {
-    const auto& own = members[d];
-    if (own.size() < 2) continue;
-    std::vector<const Eigen::MatrixXd*> own_paths;
-    for (int s : own) own_paths.push_back(&normalised[s]);
-    const Eigen::MatrixXd median = MedianPath(own_paths);
-    for (int s : own) out.session(s, kVariability) = RmsDistance(normalised[s], median);
-  }
-
-  // Their own embeddings, the expensive part: in parallel, each small.
-  {
-    LoopProgress progress(reporter, demonstrators, 0.2, 0.95, "embedded demonstrators alone");
-    std::vector<std::string> notes(demonstrators);
-    QuietReporter quiet(reporter);
-    tbb::parallel_for(0, demonstrators, [&](int d) {
-      if (reporter.Cancelled()) return;
-      out.curves[d] = OwnResidualCurve(SessionSubset(t, members[d]), reused, model.thin, quiet, &notes[d]);
-      progress.Done();
-    });
-    if (reporter.Cancelled()) throw Cancelled();
-    for (const auto& n : notes) {
-      if (!n.empty() && std::find(out.notes.begin(), out.notes.end(), n) == out.notes.end()) {
-        out.notes.push_back(n);
-      }
-    }
-  }
-
-  // Demonstrator values: means of session values; the spreads as root
-  // mean squares (a distance over all their sessions).
-  for (int d = 0; d < demonstrators; ++d) {
-    const ResidualCurve& curve = out.curves[d];
-    if (!curve.r.empty()) {
-      out.demonstrator(d, kResidual2d) = curve.r.size() >= 2 ? curve.r[1] : curve.r.front();
-      double sum = 0;
-      for (std::size_t i = 1; i < curve.r.size(); ++i) sum += curve.r[i];
-      out.demonstrator(d, kResidual) =
-          curve.r.size() >= 2 ? sum / static_cast<double>(curve.r.size() - 1) : curve.r.front();
-    }
-    for (int j = 0; j < f; ++j) {
-      if (!model.features[j].per_session) continue;
-      std::vector<double> values;
-      for (int s : members[d]) values.push_back(out.session(s, j));
-      out.demonstrator(d, j) = (j == kSpread || j == kVariability) ? RootMeanSquare(values) : Mean(values);
-    }
-  }
+  MeasureVariability(members, normalised, &out.session);
+  MeasureOwnEmbeddings(model, t, members, reused, reporter, &out);
+  DemonstratorValues(model, members, &out);
   return out;
 }
 
