@@ -150,6 +150,112 @@ std::string SizesText(const std::vector<int>& sizes) {
   return s.str();
 }
 
+// Policy "largest": the graph keeps the largest component's vertices
+// (renumbered in order), edges and correspondences.
+void KeepLargestComponent(const Components& components, const std::string& found, Reporter& reporter,
+                          NeighbourGraph& g) {
+  const int n = g.vertices();
+  std::vector<int> new_id(n, -1);
+  std::vector<int> kept;
+  for (int v = 0; v < n; ++v) {
+    if (components.of_vertex[v] == 0) {
+      new_id[v] = static_cast<int>(kept.size());
+      kept.push_back(v);
+    }
+  }
+  std::vector<Edge> edges;
+  for (const Edge& e : EdgesOf(g)) {
+    if (new_id[e.a] >= 0 && new_id[e.b] >= 0) edges.push_back({new_id[e.a], new_id[e.b], e.length});
+  }
+  NeighbourGraph kept_graph = ToCsr(static_cast<int>(kept.size()), edges);
+  for (std::size_t v = 0; v < kept.size(); ++v) kept_graph.point_index[v] = g.point_index[kept[v]];
+  for (const auto& [a, b] : g.correspondences) {
+    if (new_id[a] >= 0 && new_id[b] >= 0) kept_graph.correspondences.push_back({new_id[a], new_id[b]});
+  }
+  kept_graph.connectivity = std::move(g.connectivity);
+  g = std::move(kept_graph);
+  g.connectivity["action"] = "kept the largest component";
+  g.connectivity["dropped_points"] = n - static_cast<int>(kept.size());
+  reporter.Warn(found + "; kept the largest (" + WithThousands(static_cast<std::int64_t>(kept.size())) +
+                " points), dropped " + WithThousands(n - static_cast<std::int64_t>(kept.size())));
+}
+
+// One Boruvka round: for every component but the largest, the shortest
+// edge from it to another component (`root`: each vertex's component).
+std::vector<Edge> ShortestEdgesOut(const WindowTree& search, const std::vector<int>& root,
+                                   const std::map<int, std::vector<int>>& members,
+                                   tbb::enumerable_thread_specific<WindowTree::Scratch>& scratch) {
+  int largest = members.begin()->first;
+  for (const auto& [r, m] : members) {
+    if (m.size() > members.at(largest).size()) largest = r;
+  }
+  std::vector<const std::vector<int>*> others;
+  for (const auto& [r, m] : members) {
+    if (r != largest) others.push_back(&m);
+  }
+  const std::vector<int> node_label = search.NodeLabels(root);
+  std::vector<Edge> round(others.size(), Edge{-1, -1, 0.0});
+  tbb::parallel_for(std::size_t{0}, others.size(), [&](std::size_t k) {
+    WindowTree::Scratch& s = scratch.local();
+    double best = std::numeric_limits<double>::infinity();
+    for (int p : *others[k]) {
+      const auto [q, d] = search.NearestWithOtherLabel(p, root, node_label, best, s);
+      if (q >= 0) {
+        best = d;
+        round[k] = {p, q, d};
+      }
+    }
+  });
+  return round;
+}
+
+// The edges that join the graph's components: Boruvka rounds until one
+// component is left.
+std::vector<Edge> JoiningEdges(const NeighbourGraph& g, const WindowTree& search, const std::string& method,
+                               Reporter& reporter) {
+  const int n = g.vertices();
+  UnionFind uf(n);
+  for (const Edge& e : EdgesOf(g)) uf.Unite(e.a, e.b);
+  std::vector<Edge> added;
+  tbb::enumerable_thread_specific<WindowTree::Scratch> scratch;
+  for (int round_number = 1;; ++round_number) {
+    if (reporter.Cancelled()) throw Cancelled();
+    std::vector<int> root(n);
+    std::map<int, std::vector<int>> members;
+    for (int v = 0; v < n; ++v) members[root[v] = uf.Find(v)].push_back(v);
+    if (members.size() <= 1) break;
+    reporter.Progress(0.9, method + ": joining " + WithThousands(static_cast<std::int64_t>(members.size())) +
+                               " components, round " + std::to_string(round_number));
+    for (const Edge& e : ShortestEdgesOut(search, root, members, scratch)) {
+      if (e.a < 0) throw std::logic_error("connectivity repair found no edge between components");
+      if (uf.Unite(e.a, e.b)) added.push_back(e);
+    }
+  }
+  return added;
+}
+
+// Policy "connect": the graph with the joining edges added (the first 100
+// listed in its connectivity record).
+void AddJoiningEdges(const std::vector<Edge>& added, const std::string& found, Reporter& reporter,
+                     NeighbourGraph& g) {
+  std::vector<Edge> edges = EdgesOf(g);
+  edges.insert(edges.end(), added.begin(), added.end());
+  NeighbourGraph joined = ToCsr(g.vertices(), edges);
+  joined.point_index = std::move(g.point_index);
+  joined.correspondences = std::move(g.correspondences);
+  joined.connectivity = std::move(g.connectivity);
+  g = std::move(joined);
+  g.connectivity["action"] = "joined the components with the shortest edges between them";
+  g.connectivity["edges_added"] = static_cast<int>(added.size());
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t t = 0; t < std::min<std::size_t>(added.size(), 100); ++t) {
+    list.push_back({added[t].a, added[t].b, added[t].length});
+  }
+  g.connectivity["added"] = list;
+  reporter.Warn(found + "; joined them with " + std::to_string(added.size()) +
+                " shortest edges between components (neighbours.connect=connect)");
+}
+
 // The connectivity policy on a graph whose vertices are still the rows of
 // `tree` (built on first use). New edges are the closest pairs between
 // components under the graph's own distance (Boruvka rounds until one
@@ -175,90 +281,11 @@ void ApplyConnectivity(NeighbourGraph& g, const std::function<const WindowTree&(
     throw InputError("neighbours.connect",
                      found + "; raise neighbours.k, or set neighbours.connect to connect or largest");
   }
-  const int n = g.vertices();
   if (policy == "largest") {
-    std::vector<int> new_id(n, -1);
-    std::vector<int> kept;
-    for (int v = 0; v < n; ++v) {
-      if (components.of_vertex[v] == 0) {
-        new_id[v] = static_cast<int>(kept.size());
-        kept.push_back(v);
-      }
-    }
-    std::vector<Edge> edges;
-    for (const Edge& e : EdgesOf(g)) {
-      if (new_id[e.a] >= 0 && new_id[e.b] >= 0) edges.push_back({new_id[e.a], new_id[e.b], e.length});
-    }
-    NeighbourGraph kept_graph = ToCsr(static_cast<int>(kept.size()), edges);
-    for (std::size_t v = 0; v < kept.size(); ++v) kept_graph.point_index[v] = g.point_index[kept[v]];
-    for (const auto& [a, b] : g.correspondences) {
-      if (new_id[a] >= 0 && new_id[b] >= 0) kept_graph.correspondences.push_back({new_id[a], new_id[b]});
-    }
-    kept_graph.connectivity = std::move(g.connectivity);
-    g = std::move(kept_graph);
-    g.connectivity["action"] = "kept the largest component";
-    g.connectivity["dropped_points"] = n - static_cast<int>(kept.size());
-    reporter.Warn(found + "; kept the largest (" + WithThousands(static_cast<std::int64_t>(kept.size())) +
-                  " points), dropped " + WithThousands(n - static_cast<std::int64_t>(kept.size())));
-    return;
+    KeepLargestComponent(components, found, reporter, g);
+  } else {
+    AddJoiningEdges(JoiningEdges(g, tree(), method, reporter), found, reporter, g);
   }
-
-  // connect
-  const WindowTree& search = tree();
-  UnionFind uf(n);
-  for (const Edge& e : EdgesOf(g)) uf.Unite(e.a, e.b);
-  std::vector<Edge> added;
-  tbb::enumerable_thread_specific<WindowTree::Scratch> scratch;
-  for (int round_number = 1;; ++round_number) {
-    if (reporter.Cancelled()) throw Cancelled();
-    std::vector<int> root(n);
-    std::map<int, std::vector<int>> members;
-    for (int v = 0; v < n; ++v) members[root[v] = uf.Find(v)].push_back(v);
-    if (members.size() <= 1) break;
-    reporter.Progress(0.9, method + ": joining " + WithThousands(static_cast<std::int64_t>(members.size())) +
-                               " components, round " + std::to_string(round_number));
-    int largest = members.begin()->first;
-    for (const auto& [r, m] : members) {
-      if (m.size() > members[largest].size()) largest = r;
-    }
-    std::vector<const std::vector<int>*> others;
-    for (const auto& [r, m] : members) {
-      if (r != largest) others.push_back(&m);
-    }
-    const std::vector<int> node_label = search.NodeLabels(root);
-    std::vector<Edge> round(others.size(), Edge{-1, -1, 0.0});
-    tbb::parallel_for(std::size_t{0}, others.size(), [&](std::size_t k) {
-      WindowTree::Scratch& s = scratch.local();
-      double best = std::numeric_limits<double>::infinity();
-      for (int p : *others[k]) {
-        const auto [q, d] = search.NearestWithOtherLabel(p, root, node_label, best, s);
-        if (q >= 0) {
-          best = d;
-          round[k] = {p, q, d};
-        }
-      }
-    });
-    for (const Edge& e : round) {
-      if (e.a < 0) throw std::logic_error("connectivity repair found no edge between components");
-      if (uf.Unite(e.a, e.b)) added.push_back(e);
-    }
-  }
-  std::vector<Edge> edges = EdgesOf(g);
-  edges.insert(edges.end(), added.begin(), added.end());
-  NeighbourGraph joined = ToCsr(n, edges);
-  joined.point_index = std::move(g.point_index);
-  joined.correspondences = std::move(g.correspondences);
-  joined.connectivity = std::move(g.connectivity);
-  g = std::move(joined);
-  g.connectivity["action"] = "joined the components with the shortest edges between them";
-  g.connectivity["edges_added"] = static_cast<int>(added.size());
-  nlohmann::json list = nlohmann::json::array();
-  for (std::size_t t = 0; t < std::min<std::size_t>(added.size(), 100); ++t) {
-    list.push_back({added[t].a, added[t].b, added[t].length});
-  }
-  g.connectivity["added"] = list;
-  reporter.Warn(found + "; joined them with " + std::to_string(added.size()) +
-                " shortest edges between components (neighbours.connect=connect)");
 }
 
 // Rows processed between progress reports and cancellation checks.
