@@ -195,6 +195,79 @@ std::vector<int> ProminentPeaks(const Eigen::VectorXd& x, double min_prominence,
   return peaks;
 }
 
+namespace {
+
+// Per sample: whether some channel group moves at least the idle fraction
+// of its reference speed.
+std::vector<bool> ActiveSamples(const std::vector<Eigen::VectorXd>& speed, const std::vector<double>& reference_speed,
+                                double idle_fraction, int n) {
+  std::vector<bool> active(n, false);
+  for (int i = 0; i < n; ++i) {
+    for (std::size_t g = 0; g < speed.size(); ++g) {
+      if (speed[g][i] >= idle_fraction * reference_speed[g] && speed[g][i] > 0) active[i] = true;
+    }
+  }
+  return active;
+}
+
+// Pauses: runs of idle samples inside the active span [begin, end] that
+// last at least idle_min_s (a sample counting dt).
+void MeasurePauses(const Eigen::VectorXd& time_s, const std::vector<bool>& active, int begin, int end, double dt,
+                   double idle_min_s, SessionKinematics* k) {
+  for (int i = begin; i <= end;) {
+    if (active[i]) {
+      ++i;
+      continue;
+    }
+    int j = i;
+    while (j + 1 <= end && !active[j + 1]) ++j;
+    const double length = time_s[j] - time_s[i] + dt;
+    if (length >= idle_min_s) {
+      k->idle_time_s += length;
+      ++k->pauses;
+    }
+    i = j + 1;
+  }
+}
+
+// The group's path length over [begin, end], in its units.
+double GroupPathLength(const Session& session, const ChannelGroup& group, int begin, int end) {
+  double length = 0;
+  for (int i = begin + 1; i <= end; ++i) {
+    double d2 = 0;
+    for (int c : group.channels) d2 += std::pow(session.q(i, c) - session.q(i - 1, c), 2);
+    length += std::sqrt(d2);
+  }
+  return group.to_unit * length;
+}
+
+// The group's samples of the span in its units, resampled at the mean
+// interval when the log is not uniform: the smoothness measures need
+// uniform samples.
+Eigen::MatrixXd UniformSpan(const Session& session, const ChannelGroup& group, int begin, int span, bool uniform) {
+  Eigen::MatrixXd q_span(span, group.channels.size());
+  for (std::size_t c = 0; c < group.channels.size(); ++c) {
+    q_span.col(c) = session.q.col(group.channels[c]).segment(begin, span) * group.to_unit;
+  }
+  if (uniform) return q_span;
+  const Eigen::VectorXd t_span = session.time_s.segment(begin, span);
+  std::vector<double> t(t_span.data(), t_span.data() + span);
+  return ResampleByTime(t, q_span, span);
+}
+
+// Velocity by central differences (one-sided at the ends).
+Eigen::MatrixXd CentralVelocity(const Eigen::MatrixXd& q, double dt) {
+  const int span = static_cast<int>(q.rows());
+  Eigen::MatrixXd velocity(span, q.cols());
+  for (int i = 0; i < span; ++i) {
+    const int a = std::max(0, i - 1), b = std::min(span - 1, i + 1);
+    velocity.row(i) = (q.row(b) - q.row(a)) / ((b - a) * dt);
+  }
+  return velocity;
+}
+
+}  // namespace
+
 SessionKinematics MeasureSession(const Session& session, const std::vector<ChannelGroup>& groups,
                                  const std::vector<double>& reference_speed,
                                  const KinematicsOptions& options) {
@@ -203,12 +276,7 @@ SessionKinematics MeasureSession(const Session& session, const std::vector<Chann
   const int g_count = static_cast<int>(groups.size());
   std::vector<Eigen::VectorXd> speed;
   for (const auto& g : groups) speed.push_back(GroupSpeed(session.time_s, session.q, g));
-  std::vector<bool> active(n, false);
-  for (int i = 0; i < n; ++i) {
-    for (int g = 0; g < g_count; ++g) {
-      if (speed[g][i] >= options.idle_fraction * reference_speed[g] && speed[g][i] > 0) active[i] = true;
-    }
-  }
+  const std::vector<bool> active = ActiveSamples(speed, reference_speed, options.idle_fraction, n);
   int begin = 0, end = n - 1;
   while (begin < n && !active[begin]) ++begin;
   while (end >= 0 && !active[end]) --end;
@@ -224,56 +292,20 @@ SessionKinematics MeasureSession(const Session& session, const std::vector<Chann
   k.active_end = end;
   k.task_time_s = session.time_s[end] - session.time_s[begin];
   const double dt = (end > begin) ? k.task_time_s / (end - begin) : 0.0;
-  // Pauses: runs of idle samples inside the span.
-  for (int i = begin; i <= end;) {
-    if (active[i]) {
-      ++i;
-      continue;
-    }
-    int j = i;
-    while (j + 1 <= end && !active[j + 1]) ++j;
-    const double length = session.time_s[j] - session.time_s[i] + dt;
-    if (length >= options.idle_min_s) {
-      k.idle_time_s += length;
-      ++k.pauses;
-    }
-    i = j + 1;
-  }
+  MeasurePauses(session.time_s, active, begin, end, dt, options.idle_min_s, &k);
   // Per group: path length, smoothness, sub-movements.
   double sparc_sum = 0, ldlj_sum = 0;
   int sparc_count = 0, ldlj_count = 0;
   const int span = end - begin + 1;
-  // The smoothness measures need uniform samples: the span resampled at
-  // its mean interval when the log is not uniform.
-  const Eigen::VectorXd t_span = session.time_s.segment(begin, span);
   bool uniform = true;
-  for (int i = 1; i < span; ++i) {
-    if (std::abs((t_span[i] - t_span[i - 1]) - dt) > 1e-6 * std::max(dt, 1e-12)) uniform = false;
+  for (int i = begin + 1; i <= end; ++i) {
+    const double step = session.time_s[i] - session.time_s[i - 1];
+    if (std::abs(step - dt) > 1e-6 * std::max(dt, 1e-12)) uniform = false;
   }
   for (int g = 0; g < g_count; ++g) {
-    const ChannelGroup& group = groups[g];
-    double length = 0;
-    for (int i = begin + 1; i <= end; ++i) {
-      double d2 = 0;
-      for (int c : group.channels) d2 += std::pow(session.q(i, c) - session.q(i - 1, c), 2);
-      length += std::sqrt(d2);
-    }
-    k.path_length.push_back(group.to_unit * length);
+    k.path_length.push_back(GroupPathLength(session, groups[g], begin, end));
     if (span < 3 || !(dt > 0)) continue;
-    Eigen::MatrixXd q_span(span, group.channels.size());
-    for (std::size_t c = 0; c < group.channels.size(); ++c) {
-      q_span.col(c) = session.q.col(group.channels[c]).segment(begin, span) * group.to_unit;
-    }
-    if (!uniform) {
-      std::vector<double> t(t_span.data(), t_span.data() + span);
-      q_span = ResampleByTime(t, q_span, span);
-    }
-    // Velocity by central differences, the group's speed its norm.
-    Eigen::MatrixXd velocity(span, q_span.cols());
-    for (int i = 0; i < span; ++i) {
-      const int a = std::max(0, i - 1), b = std::min(span - 1, i + 1);
-      velocity.row(i) = (q_span.row(b) - q_span.row(a)) / ((b - a) * dt);
-    }
+    const Eigen::MatrixXd velocity = CentralVelocity(UniformSpan(session, groups[g], begin, span, uniform), dt);
     const Eigen::VectorXd v = velocity.rowwise().norm();
     const double s = Sparc(v, 1.0 / dt, options.sparc_cutoff_hz, options.sparc_amplitude,
                            options.sparc_padding);
