@@ -283,11 +283,10 @@ double OrdinalObjective(const OrdinalModel& model, const Eigen::MatrixXd& x,
   return Evaluate(model.thresholds, model.weights, x, level, lambda, nullptr, nullptr);
 }
 
-OrdinalModel FitOrdinalLogistic(const Eigen::MatrixXd& x, const std::vector<int>& level, int levels,
-                                const OrdinalFitOptions& options) {
-  if (levels < 2) throw std::invalid_argument("FitOrdinalLogistic: fewer than two levels");
-  const int t = levels - 1, f = static_cast<int>(x.cols());
-  const int n = static_cast<int>(x.rows());
+namespace {
+
+// Cases per level; every case's level in range, every level with a case.
+std::vector<int> LevelCounts(const std::vector<int>& level, int levels) {
   std::vector<int> counts(levels, 0);
   for (int y : level) {
     if (y < 0 || y >= levels) throw std::invalid_argument("FitOrdinalLogistic: level out of range");
@@ -296,71 +295,107 @@ OrdinalModel FitOrdinalLogistic(const Eigen::MatrixXd& x, const std::vector<int>
   for (int c : counts) {
     if (c == 0) throw std::invalid_argument("FitOrdinalLogistic: a level has no cases");
   }
+  return counts;
+}
+
+// Start: w = 0, thresholds at the logits of the cumulative proportions.
+OrdinalModel StartingModel(const std::vector<int>& counts, int n, int features, double lambda) {
   OrdinalModel model;
-  model.lambda = options.lambda;
-  // Start: w = 0, thresholds at the logits of the cumulative proportions.
-  model.weights = Eigen::VectorXd::Zero(f);
+  model.lambda = lambda;
+  model.weights = Eigen::VectorXd::Zero(features);
+  const int t = static_cast<int>(counts.size()) - 1;
   model.thresholds.resize(t);
   double cumulative = 0;
   for (int j = 0; j < t; ++j) {
     cumulative += static_cast<double>(counts[j]) / n;
     model.thresholds[j] = std::log(cumulative / (1 - cumulative));
   }
+  return model;
+}
+
+// Bounds: w_j = 0 with the gradient pushing it below is held there.
+// `projected`: the largest gradient entry of the free variables.
+std::vector<bool> HeldAtBound(const OrdinalModel& model, const Eigen::VectorXd& gradient, bool nonnegative,
+                              double* projected) {
+  const int t = static_cast<int>(model.thresholds.size());
+  const int size = static_cast<int>(gradient.size());
+  std::vector<bool> held(size, false);
+  *projected = 0;
+  for (int j = 0; j < size; ++j) {
+    const bool at_bound = nonnegative && j >= t && model.weights[j - t] <= 1e-12;
+    held[j] = at_bound && gradient[j] > 0;
+    if (!held[j]) *projected = std::max(*projected, std::abs(gradient[j]));
+  }
+  return held;
+}
+
+// Newton step on the free variables (0 for the held ones); a gradient step
+// where Newton's is not a descent direction.
+Eigen::VectorXd NewtonDirection(const Eigen::VectorXd& gradient, const Eigen::MatrixXd& hessian,
+                                const std::vector<bool>& held) {
+  std::vector<int> free;
+  for (int j = 0; j < static_cast<int>(held.size()); ++j) {
+    if (!held[j]) free.push_back(j);
+  }
+  Eigen::MatrixXd h_free(free.size(), free.size());
+  Eigen::VectorXd g_free(free.size());
+  for (std::size_t a = 0; a < free.size(); ++a) {
+    g_free[a] = gradient[free[a]];
+    for (std::size_t b = 0; b < free.size(); ++b) h_free(a, b) = hessian(free[a], free[b]);
+  }
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(h_free);
+  Eigen::VectorXd d_free = -ldlt.solve(g_free);
+  if (ldlt.info() != Eigen::Success || !d_free.allFinite() || d_free.dot(g_free) >= 0) d_free = -g_free;
+  Eigen::VectorXd direction = Eigen::VectorXd::Zero(gradient.size());
+  for (std::size_t a = 0; a < free.size(); ++a) direction[free[a]] = d_free[a];
+  return direction;
+}
+
+// Backtracking along the projected path (Armijo); whether the model moved.
+bool BacktrackingStep(const Eigen::MatrixXd& x, const std::vector<int>& level, const OrdinalFitOptions& options,
+                      double objective, const Eigen::VectorXd& gradient, const Eigen::VectorXd& direction,
+                      OrdinalModel* model) {
+  const Eigen::Index t = model->thresholds.size(), f = model->weights.size();
+  double step = 1.0;
+  for (int halvings = 0; halvings < 60; ++halvings, step /= 2) {
+    Eigen::VectorXd theta = model->thresholds + step * direction.head(t);
+    Eigen::VectorXd w = model->weights + step * direction.tail(f);
+    if (options.nonnegative) w = w.cwiseMax(0.0);
+    if (!Increasing(theta)) continue;
+    Eigen::VectorXd change(t + f);
+    change << theta - model->thresholds, w - model->weights;
+    const double trial = Evaluate(theta, w, x, level, options.lambda, nullptr, nullptr);
+    if (trial <= objective + 1e-4 * gradient.dot(change)) {
+      const bool moved = change.lpNorm<Eigen::Infinity>() > 0;
+      model->thresholds = theta;
+      model->weights = w;
+      return moved;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+OrdinalModel FitOrdinalLogistic(const Eigen::MatrixXd& x, const std::vector<int>& level, int levels,
+                                const OrdinalFitOptions& options) {
+  if (levels < 2) throw std::invalid_argument("FitOrdinalLogistic: fewer than two levels");
+  const std::vector<int> counts = LevelCounts(level, levels);
+  OrdinalModel model = StartingModel(counts, static_cast<int>(x.rows()), static_cast<int>(x.cols()), options.lambda);
   Eigen::VectorXd gradient;
   Eigen::MatrixXd hessian;
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     model.iterations = iteration;
     const double objective =
         Evaluate(model.thresholds, model.weights, x, level, options.lambda, &gradient, &hessian);
-    // Bounds: w_j = 0 with the gradient pushing it below is held there.
-    std::vector<bool> held(t + f, false);
     double projected = 0;
-    for (int j = 0; j < t + f; ++j) {
-      const bool at_bound = options.nonnegative && j >= t && model.weights[j - t] <= 1e-12;
-      held[j] = at_bound && gradient[j] > 0;
-      if (!held[j]) projected = std::max(projected, std::abs(gradient[j]));
-    }
+    const std::vector<bool> held = HeldAtBound(model, gradient, options.nonnegative, &projected);
     if (projected < options.tolerance) {
       model.converged = true;
       break;
     }
-    // Newton step on the free variables.
-    std::vector<int> free;
-    for (int j = 0; j < t + f; ++j) {
-      if (!held[j]) free.push_back(j);
-    }
-    Eigen::MatrixXd h_free(free.size(), free.size());
-    Eigen::VectorXd g_free(free.size());
-    for (std::size_t a = 0; a < free.size(); ++a) {
-      g_free[a] = gradient[free[a]];
-      for (std::size_t b = 0; b < free.size(); ++b) h_free(a, b) = hessian(free[a], free[b]);
-    }
-    Eigen::LDLT<Eigen::MatrixXd> ldlt(h_free);
-    Eigen::VectorXd d_free = -ldlt.solve(g_free);
-    if (ldlt.info() != Eigen::Success || !d_free.allFinite() || d_free.dot(g_free) >= 0) {
-      d_free = -g_free;  // not a descent direction: a gradient step
-    }
-    Eigen::VectorXd direction = Eigen::VectorXd::Zero(t + f);
-    for (std::size_t a = 0; a < free.size(); ++a) direction[free[a]] = d_free[a];
-    // Backtracking along the projected path (Armijo).
-    double step = 1.0;
-    bool moved = false;
-    for (int halvings = 0; halvings < 60; ++halvings, step /= 2) {
-      Eigen::VectorXd theta = model.thresholds + step * direction.head(t);
-      Eigen::VectorXd w = model.weights + step * direction.tail(f);
-      if (options.nonnegative) w = w.cwiseMax(0.0);
-      if (!Increasing(theta)) continue;
-      Eigen::VectorXd change(t + f);
-      change << theta - model.thresholds, w - model.weights;
-      const double trial = Evaluate(theta, w, x, level, options.lambda, nullptr, nullptr);
-      if (trial <= objective + 1e-4 * gradient.dot(change)) {
-        moved = change.lpNorm<Eigen::Infinity>() > 0;
-        model.thresholds = theta;
-        model.weights = w;
-        break;
-      }
-    }
-    if (!moved) {
+    const Eigen::VectorXd direction = NewtonDirection(gradient, hessian, held);
+    if (!BacktrackingStep(x, level, options, objective, gradient, direction, &model)) {
       // No further decrease is representable: the optimum to rounding.
       model.converged = projected < 1e-6;
       break;
