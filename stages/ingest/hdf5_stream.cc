@@ -131,86 +131,109 @@ std::string EncodeHdf5Error(const std::string& where, const std::string& problem
   return w.Take();
 }
 
-Hdf5Contents DecodeHdf5Stream(std::string_view bytes, const std::string& path,
-                              const Hdf5Request& request, const IngestOptions& options) {
-  Reader in(bytes, path);
+namespace {
+
+// The magic and version; returns the reply's kind.
+std::uint8_t ReadStreamHeader(Reader& in) {
   if (std::memcmp(in.Take(sizeof kMagic, "the header"), kMagic, sizeof kMagic) != 0) {
     in.Fail("not a demoplan HDF5 stream");
   }
   if (const auto version = in.Get<std::uint32_t>("the header"); version != kHdf5StreamVersion) {
-    in.Fail("stream version " + std::to_string(version) + ", expected " +
-            std::to_string(kHdf5StreamVersion));
+    in.Fail("stream version " + std::to_string(version) + ", expected " + std::to_string(kHdf5StreamVersion));
   }
-  const auto kind = in.Get<std::uint8_t>("the header");
-  const auto finish = [&] {
-    if (std::memcmp(in.Take(sizeof kEnd, "the end marker"), kEnd, sizeof kEnd) != 0) {
-      in.Fail("no end marker");
-    }
-    if (!in.AtEnd()) in.Fail("bytes after the end marker");
-  };
-  if (kind == kError) {
-    const std::string where = in.GetString("the error's place");
-    const std::string problem = in.GetString("the error's message");
-    finish();
-    // The place is the file or a place inside it ("FILE:data/demo_0/obs/q:3:2").
-    if (where.rfind(path, 0) != 0) in.Fail("an error about another file");
-    throw InputError(where, problem);
-  }
-  if (kind != kContents) in.Fail("unknown reply kind " + std::to_string(kind));
-  Hdf5Contents out;
-  const auto demos = in.Get<std::uint32_t>("the demo count");
-  in.CheckCount(demos, sizeof(std::int32_t), "demo");
-  for (std::uint32_t i = 0; i < demos; ++i) {
+  return in.Get<std::uint8_t>("the header");
+}
+
+// The end marker, and nothing after it.
+void ReadStreamEnd(Reader& in) {
+  if (std::memcmp(in.Take(sizeof kEnd, "the end marker"), kEnd, sizeof kEnd) != 0) in.Fail("no end marker");
+  if (!in.AtEnd()) in.Fail("bytes after the end marker");
+}
+
+// An error reply: the reader's InputError, raised here. The place is the
+// file or a place inside it ("FILE:data/demo_0/obs/q:3:2").
+[[noreturn]] void RaiseReadError(Reader& in, const std::string& path) {
+  const std::string where = in.GetString("the error's place");
+  const std::string problem = in.GetString("the error's message");
+  ReadStreamEnd(in);
+  if (where.rfind(path, 0) != 0) in.Fail("an error about another file");
+  throw InputError(where, problem);
+}
+
+// The file's demo indices, ascending, at least one.
+std::vector<int> ReadDemos(Reader& in) {
+  std::vector<int> demos;
+  const auto count = in.Get<std::uint32_t>("the demo count");
+  in.CheckCount(count, sizeof(std::int32_t), "demo");
+  for (std::uint32_t i = 0; i < count; ++i) {
     const auto demo = in.Get<std::int32_t>("the demo list");
-    if (demo < 0 || (!out.demos.empty() && demo <= out.demos.back())) {
-      in.Fail("demo indices not ascending");
-    }
-    out.demos.push_back(demo);
+    if (demo < 0 || (!demos.empty() && demo <= demos.back())) in.Fail("demo indices not ascending");
+    demos.push_back(demo);
   }
-  if (out.demos.empty()) in.Fail("no demos");
-  const auto operators = in.Get<std::uint32_t>("the operator count");
-  in.CheckCount(operators, sizeof(std::int32_t) + 2 * sizeof(std::uint32_t), "operator");
-  for (std::uint32_t i = 0; i < operators; ++i) {
+  if (demos.empty()) in.Fail("no demos");
+  return demos;
+}
+
+// Each demo's operator, at most one.
+std::map<int, Hdf5Operator> ReadOperators(Reader& in) {
+  std::map<int, Hdf5Operator> operators;
+  const auto count = in.Get<std::uint32_t>("the operator count");
+  in.CheckCount(count, sizeof(std::int32_t) + 2 * sizeof(std::uint32_t), "operator");
+  for (std::uint32_t i = 0; i < count; ++i) {
     const auto demo = in.Get<std::int32_t>("an operator");
     Hdf5Operator op;
     op.name = in.GetString("an operator's name");
     op.level = in.GetString("an operator's level");
-    if (!out.operators.emplace(demo, std::move(op)).second) in.Fail("a demo with two operators");
+    if (!operators.emplace(demo, std::move(op)).second) in.Fail("a demo with two operators");
   }
+  return operators;
+}
+
+// One log of the file, within the ingest limits: its place, times and
+// values (row-major in the stream).
+SessionLog ReadLog(Reader& in, const std::string& path, const IngestOptions& options) {
+  SessionLog log;
+  log.where = in.GetString("a log's place");
+  if (log.where.rfind(path, 0) != 0) in.Fail("a log of another file");
+  const auto rows = in.Get<std::uint64_t>("a log's shape");
+  const auto cols = in.Get<std::uint64_t>("a log's shape");
+  if (rows > static_cast<std::uint64_t>(options.max_samples) ||
+      cols > static_cast<std::uint64_t>(options.max_channels) || (cols == 0 && rows != 0)) {
+    in.Fail("a log of " + std::to_string(rows) + " x " + std::to_string(cols) + " values, beyond the ingest limits");
+  }
+  in.CheckCount(rows, (cols + 1) * sizeof(double), "a log's sample");
+  log.time_s.resize(static_cast<long>(rows));
+  std::memcpy(log.time_s.data(), in.Take(rows * sizeof(double), "a log's times"), rows * sizeof(double));
+  log.values.resize(static_cast<long>(rows), static_cast<long>(cols));
+  const char* values = in.Take(rows * cols * sizeof(double), "a log's values");
+  for (std::uint64_t r = 0; r < rows; ++r) {
+    for (std::uint64_t c = 0; c < cols; ++c) {
+      std::memcpy(&log.values(r, c), values + (r * cols + c) * sizeof(double), sizeof(double));
+    }
+  }
+  return log;
+}
+
+}  // namespace
+
+Hdf5Contents DecodeHdf5Stream(std::string_view bytes, const std::string& path,
+                              const Hdf5Request& request, const IngestOptions& options) {
+  Reader in(bytes, path);
+  const std::uint8_t kind = ReadStreamHeader(in);
+  if (kind == kError) RaiseReadError(in, path);
+  if (kind != kContents) in.Fail("unknown reply kind " + std::to_string(kind));
+  Hdf5Contents out;
+  out.demos = ReadDemos(in);
+  out.operators = ReadOperators(in);
   out.columns = in.Get<std::int32_t>("the column count");
   if (request.columns != (out.columns >= 0) || out.columns > options.max_channels) {
     in.Fail("a column count of " + std::to_string(out.columns));
   }
   const auto logs = in.Get<std::uint32_t>("the log count");
   const std::size_t wanted = request.all_logs ? out.demos.size() : request.logs.size();
-  if (logs != wanted) {
-    in.Fail(std::to_string(logs) + " logs, " + std::to_string(wanted) + " asked for");
-  }
-  for (std::uint32_t i = 0; i < logs; ++i) {
-    SessionLog log;
-    log.where = in.GetString("a log's place");
-    if (log.where.rfind(path, 0) != 0) in.Fail("a log of another file");
-    const auto rows = in.Get<std::uint64_t>("a log's shape");
-    const auto cols = in.Get<std::uint64_t>("a log's shape");
-    if (rows > static_cast<std::uint64_t>(options.max_samples) ||
-        cols > static_cast<std::uint64_t>(options.max_channels) || (cols == 0 && rows != 0)) {
-      in.Fail("a log of " + std::to_string(rows) + " x " + std::to_string(cols) +
-              " values, beyond the ingest limits");
-    }
-    in.CheckCount(rows, (cols + 1) * sizeof(double), "a log's sample");
-    log.time_s.resize(static_cast<long>(rows));
-    std::memcpy(log.time_s.data(), in.Take(rows * sizeof(double), "a log's times"),
-                rows * sizeof(double));
-    log.values.resize(static_cast<long>(rows), static_cast<long>(cols));
-    const char* values = in.Take(rows * cols * sizeof(double), "a log's values");
-    for (std::uint64_t r = 0; r < rows; ++r) {
-      for (std::uint64_t c = 0; c < cols; ++c) {
-        std::memcpy(&log.values(r, c), values + (r * cols + c) * sizeof(double), sizeof(double));
-      }
-    }
-    out.logs.push_back(std::move(log));
-  }
-  finish();
+  if (logs != wanted) in.Fail(std::to_string(logs) + " logs, " + std::to_string(wanted) + " asked for");
+  for (std::uint32_t i = 0; i < logs; ++i) out.logs.push_back(ReadLog(in, path, options));
+  ReadStreamEnd(in);
   return out;
 }
 
