@@ -500,35 +500,28 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
   return RobotSafeCells(grid, liftable, lift, trajectories, robot, options, reporter);
 }
 
-RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::uint8_t>& liftable,
-                             const LiftMap& lift, const Trajectories& trajectories,
-                             const RobotModel& robot, const SafeSetOptions& options,
-                             Reporter& reporter) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<int> channel = JointChannels(robot, trajectories);
-  const auto to_robot = [&](const Eigen::VectorXd& values) {
-    Eigen::VectorXd q(robot.dof());
-    for (int j = 0; j < robot.dof(); ++j) q[j] = values[channel[j]];
-    return q;
-  };
+namespace {
+
+// Each demonstration's configurations in the robot's joint order.
+std::vector<Eigen::MatrixXd> RobotDemonstrations(const Trajectories& trajectories, const RobotModel& robot,
+                                                 const std::vector<int>& channel) {
   std::vector<Eigen::MatrixXd> demos;
   for (const auto& session : trajectories.sessions) {
     Eigen::MatrixXd q(session.q.rows(), robot.dof());
     for (Eigen::Index i = 0; i < session.q.rows(); ++i) {
-      q.row(i) = to_robot(session.q.row(i).transpose()).transpose();
+      for (int j = 0; j < robot.dof(); ++j) q(i, j) = session.q(i, channel[j]);
     }
     demos.push_back(std::move(q));
   }
-  reporter.Progress(0.05, "sweeping the robot's collision bodies");
-  const SweptVolume volume(robot, demos, options.octree_resolution_m, options.buffer_m, reporter);
-  const double sweep_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return demos;
+}
 
-  RobotSafeArea area;
-  area.safe.assign(grid.cells(), 0);
-  // Per cell: 0 outside, 1 safe, 2 beyond the joint limits, 3 leaving the
-  // swept volume. The configuration checked is the branch lift at the
-  // centre by local linear regression over its planning-space neighbours.
+// Per cell: 0 outside, 1 safe, 2 beyond the joint limits, 3 leaving the
+// swept volume. The configuration checked is the branch lift at the
+// centre by local linear regression over its planning-space neighbours.
+std::vector<std::uint8_t> CellVerdicts(const PlanningGrid& grid, const std::vector<std::uint8_t>& liftable,
+                                       const LiftMap& lift, const RobotModel& robot, const std::vector<int>& channel,
+                                       const SweptVolume& volume, const SafeSetOptions& options, Reporter& reporter) {
   std::vector<std::uint8_t> verdict(grid.cells(), 0);
   const int chunk = 4096;
   for (int begin = 0; begin < grid.cells(); begin += chunk) {
@@ -537,8 +530,9 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
     const int end = std::min(grid.cells(), begin + chunk);
     tbb::parallel_for(begin, end, [&](int c) {
       if (!liftable[c]) return;
-      const Eigen::Vector2d centre = grid.Centre(c);
-      const Eigen::VectorXd q = to_robot(lift.LiftLocally(centre));
+      const Eigen::VectorXd values = lift.LiftLocally(grid.Centre(c));
+      Eigen::VectorXd q(robot.dof());
+      for (int j = 0; j < robot.dof(); ++j) q[j] = values[channel[j]];
       if (!robot.WithinLimits(q, options.joint_limit_tolerance)) {
         verdict[c] = 2;
       } else {
@@ -546,21 +540,63 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
       }
     });
   }
+  return verdict;
+}
+
+// The cells rejected for each reason, and those checked.
+struct Rejections {
   long long outside = 0, beyond_limits = 0, collides = 0, checked = 0;
-  area.beyond_limits.assign(grid.cells(), 0);
-  for (int c = 0; c < grid.cells(); ++c) {
-    area.beyond_limits[c] = verdict[c] == 2;
+};
+
+Rejections TallyVerdicts(const std::vector<std::uint8_t>& verdict, const std::vector<std::uint8_t>& liftable,
+                         RobotSafeArea* area) {
+  const std::size_t cells = verdict.size();
+  Rejections r;
+  area->safe.assign(cells, 0);
+  area->beyond_limits.assign(cells, 0);
+  for (std::size_t c = 0; c < cells; ++c) {
+    area->beyond_limits[c] = verdict[c] == 2;
     if (!liftable[c]) {
-      ++outside;
+      ++r.outside;
       continue;
     }
-    ++checked;
-    beyond_limits += verdict[c] == 2;
-    collides += verdict[c] == 3;
-    area.safe[c] = verdict[c] == 1;
+    ++r.checked;
+    r.beyond_limits += verdict[c] == 2;
+    r.collides += verdict[c] == 3;
+    area->safe[c] = verdict[c] == 1;
   }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+// "swept 41,230 voxels of 0.02 m over 2,310 configurations; rejected ..."
+std::string RobotBrief(const SweptVolume& volume, const Rejections& r, const SafeSetOptions& options) {
+  std::ostringstream brief;
+  brief << "swept " << WithThousands(volume.swept_voxels()) << " voxels of " << options.octree_resolution_m
+        << " m over " << WithThousands(volume.configurations_sampled()) << " configurations; rejected "
+        << WithThousands(r.outside) << " outside the triangulation, " << WithThousands(r.beyond_limits)
+        << " beyond joint limits, " << WithThousands(r.collides) << " leaving the swept volume ("
+        << WithThousands(volume.collision_queries()) << " collision queries)";
+  return brief.str();
+}
+
+}  // namespace
+
+RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::uint8_t>& liftable,
+                             const LiftMap& lift, const Trajectories& trajectories,
+                             const RobotModel& robot, const SafeSetOptions& options,
+                             Reporter& reporter) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<int> channel = JointChannels(robot, trajectories);
+  const std::vector<Eigen::MatrixXd> demos = RobotDemonstrations(trajectories, robot, channel);
+  reporter.Progress(0.05, "sweeping the robot's collision bodies");
+  const SweptVolume volume(robot, demos, options.octree_resolution_m, options.buffer_m, reporter);
+  const double sweep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const std::vector<std::uint8_t> verdict =
+      CellVerdicts(grid, liftable, lift, robot, channel, volume, options, reporter);
+  RobotSafeArea area;
+  const Rejections r = TallyVerdicts(verdict, liftable, &area);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Timings go to the run output and record, not into the artifact: its
   // content must depend on its inputs alone.
   std::ostringstream timing;
@@ -573,19 +609,12 @@ RobotSafeArea RobotSafeCells(const PlanningGrid& grid, const std::vector<std::ui
                {"swept_voxels", volume.swept_voxels()},
                {"unswept_voxels", volume.complement_voxels()},
                {"octree_nodes", volume.octree_nodes()},
-               {"cells_checked", checked},
+               {"cells_checked", r.checked},
                {"collision_queries", volume.collision_queries()},
-               {"rejected_outside_triangulation", outside},
-               {"rejected_joint_limits", beyond_limits},
-               {"rejected_leaves_swept_volume", collides}};
-  std::ostringstream brief;
-  brief << "swept " << WithThousands(volume.swept_voxels()) << " voxels of "
-        << options.octree_resolution_m << " m over "
-        << WithThousands(volume.configurations_sampled()) << " configurations; rejected "
-        << WithThousands(outside) << " outside the triangulation, " << WithThousands(beyond_limits)
-        << " beyond joint limits, " << WithThousands(collides) << " leaving the swept volume ("
-        << WithThousands(volume.collision_queries()) << " collision queries)";
-  area.brief = brief.str();
+               {"rejected_outside_triangulation", r.outside},
+               {"rejected_joint_limits", r.beyond_limits},
+               {"rejected_leaves_swept_volume", r.collides}};
+  area.brief = RobotBrief(volume, r, options);
   return area;
 }
 
