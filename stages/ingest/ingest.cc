@@ -53,8 +53,6 @@ std::string ChannelPlace(const ReadSession& s, int c) {
   return s.log.where + " (joint " + s.log.channels[c] + ")";
 }
 
-// The sessions of one manifest entry: a CSV file or a bag is one, an HDF5
-// file one per demo.
 // A CSV session or HDF5 file read ahead of its turn (side by side with
 // others), or the error reading it gave, raised when its turn comes.
 struct ReadAhead {
@@ -76,6 +74,8 @@ Hdf5Request Hdf5RequestOf(const Manifest::Entry& entry) {
   return request;
 }
 
+// The sessions of one manifest entry: a CSV file or a bag is one, an HDF5
+// file one per demo.
 std::vector<ReadSession> ReadEntry(const Manifest& manifest, const Manifest::Entry& entry,
                                    const std::string& path,
                                    const std::vector<std::string>& bag_joints,

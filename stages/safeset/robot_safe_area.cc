@@ -27,8 +27,6 @@ namespace demoplan {
 
 namespace {
 
-// 12345 -> "12,345".
-
 // Distance from a point (in the body's own frame) to a primitive body,
 // negative or zero inside. NaN for geometry without a closed form.
 double PrimitiveDistance(const fcl::CollisionGeometryd& g, const Eigen::Vector3d& p) {
