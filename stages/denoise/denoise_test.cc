@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/error.h"
@@ -306,12 +307,8 @@ TEST(Denoise, ManySessionsGiveWhatEachGivesAlone) {
     Eigen::VectorXd& t = bad.sessions[i].time_s;
     t.tail(t.size() / 2).array() += 1e9;  // a gap in the middle of the motion
   }
-  try {
-    Denoise(bad, DenoiseOptions{}, SilentReporter());
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("session " + many.sessions[5].id), std::string::npos) << e.what();
-  }
+  EXPECT_THAT([&] { Denoise(bad, DenoiseOptions{}, SilentReporter()); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("session " + many.sessions[5].id)));
 }
 
 }  // namespace

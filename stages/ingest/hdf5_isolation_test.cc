@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/interrupt.h"
@@ -29,6 +30,20 @@ namespace demoplan {
 namespace {
 
 using testing::Dataset;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Property;
+using ::testing::StrEq;
+using ::testing::Throws;
+using ::testing::ThrowsMessage;
+
+// An InputError at `where` whose message matches `message`.
+template <class Matcher>
+auto InputErrorAt(const std::string& where, const Matcher& message) {
+  return Throws<InputError>(
+      AllOf(Property(&InputError::where, where),
+            Property(&std::exception::what, ::testing::MatcherCast<std::string>(message))));
+}
 
 // Writes a robomimic-layout file: arguments path seed demos rows cols
 // time(0/1) masks(none/fixed/vlen) storage(contiguous/chunked/gzip) key.
@@ -208,19 +223,15 @@ TEST_F(Hdf5Isolation, TheChildsInputErrorsAreTheReadersOwn) {
   options.hdf5_key = "nope";
   Hdf5Request request;
   request.all_logs = true;
-  std::string in_process, isolated;
+  // The in-process message is kept to compare the child's with.
+  std::string in_process;
   try {
     ReadHdf5InProcess(path, request, options);
   } catch (const InputError& e) {
     in_process = e.what();
   }
-  try {
-    ReadHdf5Isolated(path, request, options);
-  } catch (const InputError& e) {
-    isolated = e.what();
-  }
   EXPECT_CONTAINS(in_process, "missing HDF5 key 'nope'");
-  EXPECT_EQ(isolated, in_process);
+  EXPECT_THAT([&] { ReadHdf5Isolated(path, request, options); }, ThrowsMessage<InputError>(StrEq(in_process)));
   // Over a limit: the same.
   options = IngestOptions();
   options.max_samples = 5;
@@ -256,14 +267,9 @@ TEST_F(Hdf5Isolation, AHangingChildIsKilledAtTheTimeout) {
   IngestOptions options;
   options.hdf5_read_s = 0.5;
   const auto start = std::chrono::steady_clock::now();
-  try {
-    ReadHdf5Isolated(path, Hdf5Request{}, options);
-    ADD_FAILURE() << "no timeout";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.where(), path);
-    EXPECT_CONTAINS(e.what(), "did not finish reading this file within 0.5 s");
-    EXPECT_CONTAINS(e.what(), "ingest.hdf5_read_s");
-  }
+  EXPECT_THAT([&] { ReadHdf5Isolated(path, Hdf5Request{}, options); },
+              InputErrorAt(path, AllOf(HasSubstr("did not finish reading this file within 0.5 s"),
+                                       HasSubstr("ingest.hdf5_read_s"))));
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(took, 0.5);
   EXPECT_LT(took, 5.0);
@@ -273,13 +279,9 @@ TEST_F(Hdf5Isolation, AHangingChildIsKilledAtTheTimeout) {
 TEST_F(Hdf5Isolation, ACrashIsAnInputErrorNamingTheSignal) {
   const std::string path = SomeFile();
   FakeReader("kill -SEGV $$");
-  try {
-    ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions());
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.what(), path + ": libhdf5 crashed reading this file (signal 11, SIGSEGV); the "
-                               "file is malformed");
-  }
+  EXPECT_THAT([&] { ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions()); },
+              ThrowsMessage<InputError>(StrEq(path + ": libhdf5 crashed reading this file (signal 11, SIGSEGV); the "
+                                                     "file is malformed")));
   FakeReader("kill -ABRT $$");
   EXPECT_THROW(ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions()), InputError);
 }
@@ -293,13 +295,9 @@ TEST_F(Hdf5Isolation, ATruncatedOrGarbledReplyIsAnErrorNamingTheFile) {
   const std::string good = EncodeHdf5Contents(ReadHdf5InProcess(path, request, options));
   // Every truncation of a good reply, decoded directly: refused, naming the file.
   for (std::size_t size = 0; size < good.size(); ++size) {
-    try {
-      DecodeHdf5Stream(std::string_view(good).substr(0, size), path, request, options);
-      ADD_FAILURE() << "a reply cut at " << size << " bytes decoded";
-    } catch (const InputError& e) {
-      EXPECT_EQ(e.where(), path);
-      EXPECT_CONTAINS(e.what(), "returned a malformed result");
-    }
+    EXPECT_THAT([&] { DecodeHdf5Stream(std::string_view(good).substr(0, size), path, request, options); },
+                InputErrorAt(path, HasSubstr("returned a malformed result")))
+        << "a reply cut at " << size << " bytes";
   }
   // Random bytes flipped: refused or decoded, never a crash or an unbounded
   // allocation (the sanitizer build runs this too).
@@ -318,13 +316,9 @@ TEST_F(Hdf5Isolation, ATruncatedOrGarbledReplyIsAnErrorNamingTheFile) {
   // A child that writes garbage, or a reply cut short, through the pipe.
   const std::string cut = d_.Write("cut.bin", good.substr(0, good.size() / 2));
   FakeReader("cat '" + cut + "'");
-  try {
-    ReadHdf5Isolated(path, request, options);
-    ADD_FAILURE() << "a truncated reply was accepted";
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), path + ": the HDF5 reader (demoplan-read-hdf5) returned a "
-                                     "malformed result (truncated");
-  }
+  EXPECT_THAT([&] { ReadHdf5Isolated(path, request, options); },
+              ThrowsMessage<InputError>(HasSubstr(path + ": the HDF5 reader (demoplan-read-hdf5) returned a "
+                                                         "malformed result (truncated")));
   FakeReader("head -c 100000 /dev/urandom");
   EXPECT_THROW(ReadHdf5Isolated(path, request, options), InputError);
   // A reply for more logs than were asked for.
@@ -336,29 +330,19 @@ TEST_F(Hdf5Isolation, ATruncatedOrGarbledReplyIsAnErrorNamingTheFile) {
 TEST_F(Hdf5Isolation, AnErrorReplyIsThrownAsTheInputErrorItCarries) {
   const std::string path = SomeFile();
   const std::string reply = EncodeHdf5Error(path + ":data/demo_1/obs/qpos:3:2", "NaN");
-  try {
-    DecodeHdf5Stream(reply, path, Hdf5Request{}, IngestOptions());
-    ADD_FAILURE();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.where(), path + ":data/demo_1/obs/qpos:3:2");
-    EXPECT_EQ(e.problem(), "NaN");
-  }
+  EXPECT_THAT([&] { DecodeHdf5Stream(reply, path, Hdf5Request{}, IngestOptions()); },
+              Throws<InputError>(AllOf(Property(&InputError::where, path + ":data/demo_1/obs/qpos:3:2"),
+                                       Property(&InputError::problem, "NaN"))));
   // An error about some other file is not believed.
-  EXPECT_THROW(
-      {
-        try {
-          DecodeHdf5Stream(EncodeHdf5Error("/etc/passwd", "x"), path, Hdf5Request{}, IngestOptions());
-        } catch (const InputError& e) {
-          EXPECT_CONTAINS(e.what(), "malformed result");
-          throw;
-        }
-      },
-      InputError);
+  EXPECT_THAT([&] { DecodeHdf5Stream(EncodeHdf5Error("/etc/passwd", "x"), path, Hdf5Request{}, IngestOptions()); },
+              ThrowsMessage<InputError>(HasSubstr("malformed result")));
 }
 
 TEST_F(Hdf5Isolation, AChildThatFailsOtherwiseIsNotTakenForTheFile) {
   const std::string path = SomeFile();
   FakeReader("echo 'something broke' >&2; exit 1");
+  // A try block: the error must be a runtime_error that is not an
+  // InputError, which a message matcher cannot tell.
   try {
     ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions());
     ADD_FAILURE();
@@ -372,13 +356,9 @@ TEST_F(Hdf5Isolation, AChildThatFailsOtherwiseIsNotTakenForTheFile) {
 TEST_F(Hdf5Isolation, AMissingReaderIsAClearErrorNotAFallback) {
   const std::string path = SomeFile();
   ::setenv("DEMOPLAN_READ_HDF5", d_.Path("no_such_reader").c_str(), 1);
-  try {
-    ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions());
-    ADD_FAILURE();
-  } catch (const InputError& e) {
-    EXPECT_CONTAINS(e.what(), "no_such_reader: not an executable file (demoplan reads HDF5 "
-                              "session files with demoplan-read-hdf5");
-  }
+  EXPECT_THAT([&] { ReadHdf5Isolated(path, Hdf5Request{}, IngestOptions()); },
+              ThrowsMessage<InputError>(HasSubstr("no_such_reader: not an executable file (demoplan reads HDF5 "
+                                                  "session files with demoplan-read-hdf5")));
 }
 
 TEST_F(Hdf5Isolation, AnInterruptKillsTheChildAndCancels) {
