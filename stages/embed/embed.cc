@@ -121,6 +121,43 @@ DEMOPLAN_VECTOR_CLONES void LowerThrough(double through, const double* row, doub
   LowerThroughRow(through, row, dist, n);
 }
 
+// As LowerThroughRow, and returns the largest dist[t] afterwards (0 for an
+// empty row): eight lanes at a time, so that the maximum does not keep the
+// loop from being vectorised.
+template <class T>
+__attribute__((always_inline)) inline double LowerThroughRowMax(double through, const T* row, double* dist,
+                                                                int n) {
+  typedef double Lanes __attribute__((vector_size(64)));
+  typedef T Narrow __attribute__((vector_size(8 * sizeof(T))));
+  const Lanes add = Lanes{} + through;
+  Lanes most = Lanes{};
+  int t = 0;
+  for (; t + 8 <= n; t += 8) {
+    Narrow r;
+    __builtin_memcpy(&r, row + t, sizeof r);
+    const Lanes candidate = __builtin_convertvector(r, Lanes) + add;
+    Lanes d;
+    __builtin_memcpy(&d, dist + t, sizeof d);
+    const Lanes lowered = candidate < d ? candidate : d;
+    __builtin_memcpy(dist + t, &lowered, sizeof lowered);
+    most = lowered > most ? lowered : most;
+  }
+  double result = 0;
+  for (int k = 0; k < 8; ++k) result = most[k] > result ? most[k] : result;
+  for (; t < n; ++t) {
+    const double candidate = through + static_cast<double>(row[t]);
+    dist[t] = candidate < dist[t] ? candidate : dist[t];
+    result = dist[t] > result ? dist[t] : result;
+  }
+  return result;
+}
+DEMOPLAN_VECTOR_CLONES double LowerThroughMax(double through, const float* row, double* dist, int n) {
+  return LowerThroughRowMax(through, row, dist, n);
+}
+DEMOPLAN_VECTOR_CLONES double LowerThroughMax(double through, const double* row, double* dist, int n) {
+  return LowerThroughRowMax(through, row, dist, n);
+}
+
 // y_r(:) += sum_j s_r[j] x(j, :) for four rows r of precomputed squares s_r
 // and a row-major block x of width 8 L: each x row is loaded once for the
 // four rows, each square broadcast once for the whole block. Always inlined,
@@ -181,6 +218,19 @@ DEMOPLAN_VECTOR_CLONES void SquaredRowsTimesBlock(const double* const* rows, int
   SquaredRowsTimesBlockRows(rows, n, x, b, y, squares);
 }
 
+std::int32_t CheckedVertex(std::int32_t v, int n) {
+  if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
+  return v;
+}
+
+// A bound through a finished row carries that row's rounding (float32:
+// 6e-8 relative; float64: sums in another order). An edge that beats it by
+// less would only restore the rounding, yet it would put the vertex back
+// into the heap and with it everything behind, which the bound spared: such
+// a gain is not taken. Distances stay within this of exact.
+constexpr double kFloatKeep = 1 - 2.5e-7;
+constexpr double kDoubleKeep = 1 - 1e-12;
+
 // Dijkstra from one source that reuses finished rows of the geodesic matrix.
 // When a vertex u whose row is finished is settled at distance d(s, u), every
 // vertex t gets d(s, u) + D(u, t) as an upper bound and u's edges are not
@@ -238,13 +288,6 @@ class ReusingShortestPaths {
     double key;
     std::int32_t vertex;
   };
-  // A bound through a finished row carries that row's rounding (float32:
-  // 6e-8 relative; float64: sums in another order). An edge that beats it by
-  // less would only restore the rounding, yet it would put the vertex back
-  // into the heap and with it everything behind, which the bound spared: such
-  // a gain is not taken. Distances stay within this of exact.
-  static constexpr double kFloatKeep = 1 - 2.5e-7;
-  static constexpr double kDoubleKeep = 1 - 1e-12;
   static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
 
   const NeighbourGraph& graph_;
@@ -286,6 +329,214 @@ void ReusingRows(const NeighbourGraph& graph, const std::vector<int>& sources,
       reporter.Progress(static_cast<double>(end) / count, what);
       reported = end;
     }
+  }
+}
+
+// The all-pairs search by symmetry, over a graph whose vertices are the
+// matrix's positions, sources taken in position order. When position
+// `first` starts a batch, the rows of positions [0, first) are finished, and
+// a source s >= first needs only columns [first, n): the rest of its row is
+// their transpose. It searches as ReusingShortestPaths does, lowering through
+// the finished rows over those columns alone, with two more savings:
+// - a finished vertex v reached by an edge is only worth lowering through
+//   when the edge lies on a shortest path to it, which its own row tells at
+//   once (D(v, s) is finished); otherwise a shorter path reaches v through
+//   another finished vertex, whose row already covers v's;
+// - once the vertex popped is at least as far as every wanted column's
+//   bound, nothing left in the heap can shorten one, so the search stops.
+//   Both skip only work that changes no wanted distance.
+class TriangularShortestPaths {
+ public:
+  TriangularShortestPaths(const NeighbourGraph& graph, const GeodesicMatrix& matrix)
+      : graph_(graph), matrix_(matrix),
+        keep_(matrix.single_precision() ? kFloatKeep : kDoubleKeep) {}
+
+  // Distances from position `source` (>= first) to positions [first, n)
+  // into dist[first, n); dist[0, first) is left as scratch. finished[v] is
+  // the distance from v < first to the source, column `source` of the
+  // finished rows (gathered once per batch: read from the rows themselves,
+  // each would cost a cache miss).
+  void From(int source, int first, const float* finished, double* dist) {
+    const int n = graph_.vertices();
+    std::fill(dist, dist + n, kInf);
+    heap_.clear();
+    dist[source] = 0.0;
+    heap_.push(0.0, source);
+    const std::int64_t* indptr = graph_.indptr.data();
+    const std::int32_t* indices = graph_.indices.data();
+    const double* weights = graph_.weights.data();
+    double bound = kInf;  // dist[t] <= bound for every t >= first
+    while (!heap_.empty()) {
+      const RadixHeap::Entry top = heap_.pop();
+      const int u = top.vertex;
+      const double du = RadixHeap::KeyValue(top.key);
+      if (du != dist[u]) continue;  // lowered since it was pushed
+      if (du >= bound) break;
+      if (u < first) {
+        bound = matrix_.single_precision()
+                    ? LowerThroughMax(du, matrix_.RowF(u) + first, dist + first, n - first)
+                    : LowerThroughMax(du, matrix_.RowD(u) + first, dist + first, n - first);
+        continue;
+      }
+      for (std::int64_t e = indptr[u]; e < indptr[u + 1]; ++e) {
+        const std::int32_t v = indices[e];
+        const double candidate = du + weights[e];
+        if (v < first) {
+          if (candidate < dist[v] && candidate <= finished[v] * kTieSlack) {
+            dist[v] = candidate;
+            heap_.push(candidate, v);
+          }
+        } else if (candidate < dist[v] * keep_) {
+          dist[v] = candidate;
+          heap_.push(candidate, v);
+        }
+      }
+    }
+  }
+
+ private:
+  // A candidate within this factor of a finished distance counts as on a
+  // shortest path: far above float32's rounding (a missed vertex would cost
+  // exactness, a spare one only a lowering).
+  static constexpr double kTieSlack = 1 + 1e-5;
+
+  const NeighbourGraph& graph_;
+  const GeodesicMatrix& matrix_;
+  double keep_;
+  RadixHeap heap_;
+};
+
+// The graph with vertex order[p] renamed p. Throws std::logic_error for a
+// negative or non-finite edge weight (the searches' heaps need them).
+NeighbourGraph Relabelled(const NeighbourGraph& graph, const std::vector<int>& order) {
+  const int n = graph.vertices();
+  std::vector<int> rank(n);
+  for (int p = 0; p < n; ++p) rank[order[p]] = p;
+  NeighbourGraph out;
+  out.indptr.reserve(n + 1);
+  out.indices.reserve(graph.indices.size());
+  out.weights.reserve(graph.weights.size());
+  out.indptr.push_back(0);
+  for (int p = 0; p < n; ++p) {
+    const int v = order[p];
+    for (std::int64_t e = graph.indptr[v]; e < graph.indptr[v + 1]; ++e) {
+      const double w = graph.weights[e];
+      if (!(w >= 0) || !std::isfinite(w)) {
+        throw std::logic_error("geodesics: edge weights must be finite and non-negative");
+      }
+      out.indices.push_back(rank[graph.indices[e]]);
+      out.weights.push_back(w);
+    }
+    out.indptr.push_back(static_cast<std::int64_t>(out.indices.size()));
+  }
+  return out;
+}
+
+// Row i's columns [0, first of i's batch) from the finished rows before it:
+// the lower triangle of the batch blocks, as the transpose of the upper.
+template <class T>
+void MirrorEarlierBatches(T* m, int n) {
+  const int blocks = (n + kGeodesicBatch - 1) / kGeodesicBatch;
+  const std::size_t stride = static_cast<std::size_t>(n);
+  tbb::parallel_for(1, blocks, [&](int bi) {
+    const int i_end = std::min(n, (bi + 1) * kGeodesicBatch);
+    for (int bj = 0; bj < bi; ++bj) {
+      for (int i = bi * kGeodesicBatch; i < i_end; ++i) {
+        for (int j = bj * kGeodesicBatch; j < (bj + 1) * kGeodesicBatch; ++j) m[i * stride + j] = m[j * stride + i];
+      }
+    }
+  });
+}
+
+// The all-pairs search's order of sources: breadth-first patches of one
+// batch each, grown from seeds taken in the scattered order (a patch takes
+// only vertices not in an earlier one). The finished rows are then spread
+// over the graph as the scattered order spreads them, while the sources of
+// one batch are neighbours: their searches lower through mostly the same
+// finished rows, which stay in cache between them (reading those rows from
+// memory is most of the search's time).
+std::vector<int> PatchOrder(const NeighbourGraph& graph) {
+  const int n = graph.vertices();
+  std::vector<char> taken(n, 0);
+  std::vector<int> order, queue;
+  order.reserve(n);
+  for (int seed : ScatteredOrder(n)) {
+    if (taken[seed]) continue;
+    queue.assign(1, seed);
+    taken[seed] = 1;
+    std::size_t head = 0;
+    while (head < queue.size() && head < static_cast<std::size_t>(kGeodesicBatch)) {
+      const int u = queue[head++];
+      order.push_back(u);
+      for (std::int64_t e = graph.indptr[u]; e < graph.indptr[u + 1]; ++e) {
+        const int v = CheckedVertex(graph.indices[e], n);
+        if (!taken[v]) {
+          taken[v] = 1;
+          queue.push_back(v);
+        }
+      }
+    }
+    // Reached but not taken: free for later patches.
+    for (std::size_t k = head; k < queue.size(); ++k) taken[queue[k]] = 0;
+  }
+  return order;
+}
+
+// Every row of `matrix` (positions as the vertices of `graph`), by
+// TriangularShortestPaths over batches of sources in position order.
+void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, const std::string& what,
+                        Reporter& reporter) {
+  const int n = graph.vertices();
+  tbb::enumerable_thread_specific<TriangularShortestPaths> paths(
+      [&] { return TriangularShortestPaths(graph, matrix); });
+  tbb::enumerable_thread_specific<std::vector<double>> rows([n] { return std::vector<double>(n); });
+  const int report_every = std::max(kGeodesicBatch, n / 50);
+  // columns[k * n + v] = D(v, first + k) for the finished v < first.
+  std::vector<float> columns(static_cast<std::size_t>(kGeodesicBatch) * n);
+  for (int first = 0, reported = 0; first < n; first += kGeodesicBatch) {
+    ThrowIfCancelled(reporter);
+    const int end = std::min(n, first + kGeodesicBatch);
+    tbb::parallel_for(tbb::blocked_range<int>(0, first, 256), [&](const tbb::blocked_range<int>& r) {
+      for (int v = r.begin(); v < r.end(); ++v) {
+        for (int k = 0; k < end - first; ++k) {
+          columns[static_cast<std::size_t>(k) * n + v] = static_cast<float>(
+              matrix.single_precision() ? matrix.RowF(v)[first + k] : matrix.RowD(v)[first + k]);
+        }
+      }
+    });
+    tbb::parallel_for(tbb::blocked_range<int>(first, end, 1), [&](const tbb::blocked_range<int>& r) {
+      TriangularShortestPaths& sp = paths.local();
+      std::vector<double>& row = rows.local();
+      for (int s = r.begin(); s < r.end(); ++s) {
+        sp.From(s, first, columns.data() + static_cast<std::size_t>(s - first) * n, row.data());
+        matrix.SetRowFrom(s, first, row.data());
+      }
+    });
+    // Pairs within the batch were searched from both ends, summed along
+    // different paths or in a different order; both bound the same distance
+    // from above (up to rounding), so the smaller is kept.
+    for (int s = first; s < end; ++s) {
+      for (int t = s + 1; t < end; ++t) {
+        if (matrix.single_precision()) {
+          float& a = matrix.MutableRowF(s)[t];
+          float& b = matrix.MutableRowF(t)[s];
+          a = b = std::min(a, b);
+        } else {
+          double& a = matrix.MutableRowD(s)[t];
+          double& b = matrix.MutableRowD(t)[s];
+          a = b = std::min(a, b);
+        }
+      }
+    }
+    if (end - reported >= report_every || end == n) {
+      reporter.Progress(static_cast<double>(end) / n, what);
+      reported = end;
+    }
+  }
+  if (matrix.single_precision()) {
+    MirrorEarlierBatches(matrix.MutableRowF(0), n);
+  } else {
+    MirrorEarlierBatches(matrix.MutableRowD(0), n);
   }
 }
 
@@ -350,11 +601,6 @@ MdsResult DenseMds(const GeodesicMatrix& distances, int dims) {
   const Eigen::VectorXd values = eig.eigenvalues().reverse();
   const Eigen::MatrixXd vectors = eig.eigenvectors().rowwise().reverse();
   return MdsFromEigenpairs(values, vectors, dims, "dense");
-}
-
-std::int32_t CheckedVertex(std::int32_t v, int n) {
-  if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
-  return v;
 }
 
 }  // namespace
@@ -616,6 +862,26 @@ GeodesicMatrix::GeodesicMatrix(int rows, int n, bool single_precision)
   }
 }
 
+GeodesicMatrix::GeodesicMatrix(std::vector<int> order, bool single_precision)
+    : GeodesicMatrix(static_cast<int>(order.size()), single_precision) {
+  rank_.assign(order.size(), -1);
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    const int v = order[p];
+    if (v < 0 || v >= n_ || rank_[v] >= 0) throw std::logic_error("GeodesicMatrix: order is not a permutation");
+    rank_[v] = static_cast<int>(p);
+  }
+  order_ = std::move(order);
+}
+
+void GeodesicMatrix::SetRowFrom(int i, int begin, const double* dist) {
+  const std::size_t at = static_cast<std::size_t>(i) * n_;
+  if (single_) {
+    for (int j = begin; j < n_; ++j) f_[at + j] = static_cast<float>(dist[j]);
+  } else {
+    std::copy(dist + begin, dist + n_, d_.begin() + at + begin);
+  }
+}
+
 void GeodesicMatrix::SetRow(int i, const double* dist) {
   const std::size_t at = static_cast<std::size_t>(i) * n_;
   if (single_) {
@@ -625,42 +891,14 @@ void GeodesicMatrix::SetRow(int i, const double* dist) {
   }
 }
 
-void GeodesicMatrix::SymmetriseByMinimum() {
-  constexpr int kBlock = 64;
-  const int blocks = (n_ + kBlock - 1) / kBlock;
-  auto symmetrise = [this](auto* m, int bi, int bj) {
-    const std::size_t n = static_cast<std::size_t>(n_);
-    for (int i = bi * kBlock; i < std::min(n_, (bi + 1) * kBlock); ++i) {
-      const int j_begin = bj * kBlock, j_end = std::min(bi == bj ? i : n_, (bj + 1) * kBlock);
-      for (int j = j_begin; j < j_end; ++j) {
-        auto& a = m[i * n + j];
-        auto& b = m[j * n + i];
-        a = b = std::min(a, b);
-      }
-    }
-  };
-  tbb::parallel_for(0, blocks, [&](int bi) {
-    for (int bj = 0; bj <= bi; ++bj) {
-      if (single_) {
-        symmetrise(f_.data(), bi, bj);
-      } else {
-        symmetrise(d_.data(), bi, bj);
-      }
-    }
-  });
-}
-
 GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
                                  Reporter& reporter) {
   RequireConnected(graph, method);
   const int n = graph.vertices();
-  GeodesicMatrix matrix(n, n > kDoublePrecisionGeodesicLimit);
-  const std::vector<int> sources = ScatteredOrder(n);
-  ReusingRows(graph, sources, sources, matrix, method + ": geodesic distances", reporter, {});
-  // (i, j) and (j, i) were summed along different paths or in a different
-  // order; both bound the same distance from above (up to rounding), so the
-  // smaller is kept.
-  matrix.SymmetriseByMinimum();
+  std::vector<int> sources = PatchOrder(graph);
+  const NeighbourGraph by_position = Relabelled(graph, sources);
+  GeodesicMatrix matrix(std::move(sources), n > kDoublePrecisionGeodesicLimit);
+  TriangularAllPairs(by_position, matrix, method + ": geodesic distances", reporter);
   return matrix;
 }
 
@@ -709,7 +947,11 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
   solver << "block Krylov (" << block << " vectors, " << eig.passes
          << " passes over the matrix; largest relative residual " << std::setprecision(2)
          << eig.residual << ")";
-  MdsResult result = MdsFromEigenpairs(eig.values, eig.vectors, dims, solver.str());
+  // The operator's rows are the matrix's positions: back to vertices.
+  Eigen::MatrixXd vectors(eig.vectors.rows(), eig.vectors.cols());
+  const std::vector<int>& order = distances.order();
+  for (int p = 0; p < n; ++p) vectors.row(order.empty() ? p : order[p]) = eig.vectors.row(p);
+  MdsResult result = MdsFromEigenpairs(eig.values, vectors, dims, solver.str());
   result.residual = eig.residual;
   return result;
 }

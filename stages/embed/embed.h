@@ -141,7 +141,9 @@ struct LargeBlockAllocator {
 };
 
 // A dense symmetric matrix of geodesic distances, stored as float32 (large
-// N) or float64. Row-major; element (i, j) of an n x n matrix. A new
+// N) or float64. Row-major. Its rows and columns are positions, position p
+// holding vertex order()[p] (the identity when order() is empty);
+// operator() takes vertices, RowF / RowD and SetRow positions. A new
 // matrix's elements are unset until its rows are written.
 class GeodesicMatrix {
  public:
@@ -149,25 +151,36 @@ class GeodesicMatrix {
   GeodesicMatrix(int n, bool single_precision);
   // `rows` rows of n distances each (rows of a subset of sources).
   GeodesicMatrix(int rows, int n, bool single_precision);
+  // n x n with position p holding vertex order[p] (a permutation of 0..n-1).
+  GeodesicMatrix(std::vector<int> order, bool single_precision);
 
   int size() const { return n_; }
   int rows() const { return rows_; }
   bool single_precision() const { return single_; }
+  const std::vector<int>& order() const { return order_; }
+  // The distance between vertices i and j.
   double operator()(int i, int j) const {
+    if (!rank_.empty()) {
+      i = rank_[i];
+      j = rank_[j];
+    }
     const std::size_t at = static_cast<std::size_t>(i) * n_ + j;
     return single_ ? f_[at] : d_[at];
   }
   const float* RowF(int i) const { return f_.data() + static_cast<std::size_t>(i) * n_; }
   const double* RowD(int i) const { return d_.data() + static_cast<std::size_t>(i) * n_; }
+  float* MutableRowF(int i) { return f_.data() + static_cast<std::size_t>(i) * n_; }
+  double* MutableRowD(int i) { return d_.data() + static_cast<std::size_t>(i) * n_; }
   // Copies a row of double distances in.
   void SetRow(int i, const double* dist);
-  // Sets (i, j) and (j, i) to the smaller of the two.
-  void SymmetriseByMinimum();
+  // Columns [begin, n) of row i from dist[begin, n).
+  void SetRowFrom(int i, int begin, const double* dist);
   std::size_t Bytes() const { return f_.size() * sizeof(float) + d_.size() * sizeof(double); }
 
  private:
   int n_ = 0, rows_ = 0;
   bool single_ = false;
+  std::vector<int> order_, rank_;
   std::vector<float, LargeBlockAllocator<float>> f_;
   std::vector<double, LargeBlockAllocator<double>> d_;
 };
@@ -177,15 +190,21 @@ class GeodesicMatrix {
 constexpr int kDoublePrecisionGeodesicLimit = 4096;
 
 // Every pairwise geodesic distance: Dijkstra from each vertex, in parallel
-// (TBB) over batches of sources taken in a fixed scattered order, each
-// search reusing the rows of earlier batches (a settled vertex with a
-// finished row bounds every distance through it at once, so once finished
-// rows surround a source only the vertices between them are settled).
+// (TBB) over batches of sources, each search reusing the rows of earlier
+// batches (a settled vertex with a finished row bounds every distance
+// through it at once, so once finished rows surround a source only the
+// vertices between them are settled). Each batch is a breadth-first patch
+// of neighbours, the patches grown from seeds in a fixed scattered order:
+// finished rows spread over the graph, and one batch's searches share the
+// rows they read. Symmetry halves the rows' work: the matrix's positions are
+// the sources in order, and a source searches only for the columns of
+// sources not yet finished (the others are the transpose of finished rows);
+// it stops as soon as no vertex left can shorten them.
 // Exact: the reuse changes which sums are formed, not the distances, beyond
 // rounding; with float32 storage the reused rows carry its rounding (relative
-// differences of a few 1e-7 from float64 Dijkstra). Deterministic, and
-// independent of the thread count. Throws InputError when the graph is
-// disconnected; `method` names the graph in that message.
+// differences of a few 1e-7 from float64 Dijkstra). Exactly symmetric,
+// deterministic, and independent of the thread count. Throws InputError when
+// the graph is disconnected; `method` names the graph in that message.
 GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string& method,
                                  Reporter& reporter);
 

@@ -214,6 +214,99 @@ TEST(Embed, AllPairsGeodesicsEqualFloydWarshallOnAFamilyOfGraphs) {
   }
 }
 
+// Strokes that cross one another (points along random segments of a thin
+// slab, with k-NN edges where they cross), each joined to the next of its
+// group end to start, in three groups far apart that only one edge each
+// joins: the shape of recorded demonstrations, large enough for many
+// batches of the all-pairs search (float64 storage).
+NeighbourGraph CrossingStrokesJoined(unsigned seed) {
+  constexpr int kGroups = 3, kStrokes = 4, kSamples = 140;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd x(kGroups * kStrokes * kSamples, 3);
+  for (int g = 0; g < kGroups; ++g) {
+    for (int k = 0; k < kStrokes; ++k) {
+      const Eigen::Vector3d a(u(rng), u(rng), 0.02 * u(rng)), b(u(rng), u(rng), 0.02 * u(rng));
+      for (int i = 0; i < kSamples; ++i) {
+        const Eigen::Vector3d noise(u(rng), u(rng), u(rng));
+        const Eigen::Vector3d p = a + (b - a) * (i / (kSamples - 1.0)) + 0.01 * noise;
+        x.row((g * kStrokes + k) * kSamples + i) = (p.array() + 40.0 * g).matrix().transpose();
+      }
+    }
+  }
+  const NeighbourGraph apart = KnnGraph(x, 5);
+  std::vector<std::tuple<int, int, double>> edges;
+  for (int i = 0; i < apart.vertices(); ++i) {
+    for (auto e = apart.indptr[i]; e < apart.indptr[i + 1]; ++e) {
+      if (i < apart.indices[e]) edges.push_back({i, apart.indices[e], apart.weights[e]});
+    }
+  }
+  const int group = kStrokes * kSamples;
+  for (int k = 0; k < kGroups * kStrokes; ++k) {
+    if (k % kStrokes == kStrokes - 1) continue;
+    const int a = (k + 1) * kSamples - 1, b = (k + 1) * kSamples;
+    edges.push_back({a, b, (x.row(a) - x.row(b)).norm()});
+  }
+  for (int g = 0; g + 1 < kGroups; ++g) {
+    const int a = g * group + static_cast<int>(rng() % group);
+    const int b = (g + 1) * group + static_cast<int>(rng() % group);
+    edges.push_back({a, b, (x.row(a) - x.row(b)).norm()});
+  }
+  return FromEdges(apart.vertices(), edges);
+}
+
+// The symmetric search (only the unfinished sources' columns, the early
+// stop, finished vertices judged by their own rows) against plain Dijkstra
+// from every vertex, and exactly symmetric.
+TEST(Embed, AllPairsGeodesicsEqualPlainDijkstraOnCrossingStrokes) {
+  for (unsigned seed : {31u, 32u}) {
+    const NeighbourGraph g = CrossingStrokesJoined(seed);
+    const int n = g.vertices();
+    ASSERT_LE(n, kDoublePrecisionGeodesicLimit);
+    ASSERT_GT(n, 20 * 64);
+    const GeodesicMatrix d = AllPairsGeodesics(g, "stisomap", SilentReporter());
+    ASSERT_FALSE(d.single_precision());
+    ShortestPaths paths(g);
+    std::vector<double> row(n);
+    for (int s = 0; s < n; ++s) {
+      paths.From(s, row.data());
+      for (int j = 0; j < n; ++j) {
+        ASSERT_NEAR(d(s, j), row[j], 1e-12 * (1 + row[j])) << "seed " << seed << ": (" << s << ", " << j << ")";
+        ASSERT_EQ(d(s, j), d(j, s));
+      }
+    }
+  }
+}
+
+// A matrix whose positions are a permutation of the vertices reads and
+// embeds as the same matrix stored in vertex order.
+TEST(Embed, ReorderedGeodesicMatrixReadsAndEmbedsByVertex) {
+  const int n = 800;
+  Eigen::MatrixXd x = RandomPoints(n, 3, 41);
+  x.col(0) *= 3;
+  x.col(1) *= 2;
+  std::vector<int> order(n);
+  for (int p = 0; p < n; ++p) order[p] = p;
+  std::shuffle(order.begin(), order.end(), std::mt19937(42));
+  GeodesicMatrix plain(n, false), reordered(order, false);
+  std::vector<double> row(n);
+  for (int p = 0; p < n; ++p) {
+    for (int q = 0; q < n; ++q) row[q] = (x.row(order[p]) - x.row(order[q])).norm();
+    reordered.SetRow(p, row.data());
+    for (int j = 0; j < n; ++j) row[j] = (x.row(p) - x.row(j)).norm();
+    plain.SetRow(p, row.data());
+  }
+  for (int i = 0; i < n; i += 7) {
+    for (int j = 0; j < n; ++j) ASSERT_EQ(reordered(i, j), plain(i, j));
+  }
+  const MdsResult a = ClassicalMds(plain, 3, SilentReporter());
+  const MdsResult b = ClassicalMds(reordered, 3, SilentReporter());
+  ASSERT_EQ(b.solver.rfind("block Krylov", 0), 0u);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.eigenvalues[k], b.eigenvalues[k], 1e-9 * a.eigenvalues[0]);
+  EXPECT_LT((a.coords - b.coords).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_THROW(GeodesicMatrix(std::vector<int>{0, 2, 2}, false), std::logic_error);
+}
+
 // Rows from a subset of sources, in the order given, are the Floyd-Warshall
 // rows of those sources, whatever the thread count.
 TEST(Embed, GeodesicRowsFromEqualFloydWarshallRows) {
