@@ -10,6 +10,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
+#include "common/interrupt.h"
+#include "common/reporter.h"
+
 namespace demoplan {
 namespace {
 
@@ -74,6 +77,9 @@ BlockEigenpairs BlockKrylovEigenpairs(int n, int count, int block, const BlockPr
       if (s == 0 && current_image.size() > 0) {
         images.middleCols(filled, block) = current_image;
       } else {
+        // A pass over a large operator takes a while: a requested
+        // interrupt stops the solver before the next one.
+        if (InterruptRequested()) throw Cancelled();
         x = current;
         product(x, &y);
         ++result.passes;

@@ -20,9 +20,12 @@ struct BlockEigenpairs {
   Eigen::MatrixXd vectors;  // n x count, orthonormal columns
   // Passes over the operator (block products) taken.
   int passes = 0;
-  // The certificate: max_i ||A v_i - l_i v_i|| / max(|l_i|, 1e-2 ||A||),
-  // with ||A|| estimated by the largest |Ritz value| seen. Each l_i is then
-  // within residual * max(|l_i|, 1e-2 ||A||) of an eigenvalue of A.
+  // The residual check on the returned pairs:
+  // max_i ||A v_i - l_i v_i|| / max(|l_i|, 1e-2 ||A||), with ||A|| estimated
+  // by the largest |Ritz value| seen. Each l_i is then within
+  // residual * max(|l_i|, 1e-2 ||A||) of some eigenvalue of A. It does not
+  // show that no larger eigenvalue was missed: that rests on the Krylov
+  // space from a random start block containing its direction.
   double residual = 0;
 };
 
@@ -33,7 +36,8 @@ struct BlockEigenpairs {
 // pass for all of them. The start block is a fixed pseudo-random one, so the
 // result is deterministic. Stops when every wanted Ritz pair's residual norm
 // is at most `tolerance` (relative as in BlockEigenpairs::residual); throws
-// std::runtime_error after `max_passes` passes without that.
+// std::runtime_error after `max_passes` passes without that, and Cancelled
+// (common/reporter.h) before a pass once an interrupt was requested.
 BlockEigenpairs BlockKrylovEigenpairs(int n, int count, int block, const BlockProduct& product,
                                       double tolerance = 1e-10, int max_passes = 400);
 

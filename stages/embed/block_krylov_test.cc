@@ -9,6 +9,9 @@
 #include <Eigen/QR>
 #include <gtest/gtest.h>
 
+#include "common/interrupt.h"
+#include "common/reporter.h"
+
 namespace demoplan {
 namespace {
 
@@ -45,7 +48,7 @@ void ExpectTopEigenpairs(const Eigen::MatrixXd& a, int count, int block, const s
   for (int i = 0; i < count; ++i) {
     const double want = l[n - 1 - i];
     EXPECT_NEAR(got.values[i], want, 1e-10 * scale) << what << ", eigenvalue " << i;
-    // The certificate is what it says: the residual norm of the pair.
+    // The residual check is what it says: the residual norm of the pair.
     const double r = (a * got.vectors.col(i) - got.values[i] * got.vectors.col(i)).norm();
     EXPECT_LE(r, 1.01e-10 * std::max(std::abs(got.values[i]), 1e-2 * scale) + 1e-14 * scale) << what;
     const double gap = std::min(i > 0 ? l[n - i] - want : INFINITY, want - l[n - 2 - i]);
@@ -118,6 +121,21 @@ TEST(BlockKrylov, IsDeterministicAndSaysWhenItDoesNotConverge) {
   EXPECT_EQ(x.passes, y.passes);
   EXPECT_THROW(BlockKrylovEigenpairs(300, 4, 8, Dense(a), 1e-10, 2), std::runtime_error);
   EXPECT_THROW(BlockKrylovEigenpairs(10, 4, 8, Dense(a)), std::logic_error);
+}
+
+TEST(BlockKrylov, StopsWhenAnInterruptIsRequested) {
+  const Eigen::MatrixXd a = WithSpectrum(Eigen::VectorXd::LinSpaced(300, 0, 1), 10);
+  int passes = 0;
+  const BlockProduct counting = [&](const VectorBlock& x, VectorBlock* y) {
+    ++passes;
+    *y = a * x;
+  };
+  SetInterruptRequested(true);
+  EXPECT_THROW(BlockKrylovEigenpairs(300, 4, 8, counting), Cancelled);
+  SetInterruptRequested(false);
+  EXPECT_EQ(passes, 0);
+  EXPECT_NO_THROW(BlockKrylovEigenpairs(300, 4, 8, counting));
+  EXPECT_GT(passes, 0);
 }
 
 }  // namespace

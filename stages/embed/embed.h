@@ -227,9 +227,9 @@ struct MdsResult {
   Eigen::MatrixXd coords;       // n x dims, column i = sqrt(max(l_i, 0)) v_i
   Eigen::VectorXd eigenvalues;  // dims, descending
   std::string solver;           // "dense", "block Krylov (b vectors, k passes ...)"
-  // Iterative solver: its certificate, the largest ||B v - l v|| relative
-  // to max(|l|, 1e-2 ||B||) over the returned pairs (BlockEigenpairs);
-  // 0 for the dense solver.
+  // Iterative solver: its residual check, the largest ||B v - l v||
+  // relative to max(|l|, 1e-2 ||B||) over the returned pairs
+  // (BlockEigenpairs); 0 for the dense solver.
   double residual = 0;
 };
 
