@@ -20,7 +20,7 @@
 
 namespace demoplan {
 
-constexpr int kAssessStageVersion = 4;
+constexpr int kAssessStageVersion = 5;
 
 // The skill assessment. Each demonstrator is described by skill features
 // (FeatureCatalogue: the paper's residual variance, Melchior & Simmons

@@ -19,7 +19,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 4;
+constexpr int kEmbedStageVersion = 5;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
