@@ -13,11 +13,11 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
+#include "common/error.h"
 #include "datasets/bimanual.h"
 #include "datasets/sim_common.h"
 #include "datasets/skill_traits.h"
 #include "datasets/strokes.h"
-#include "common/error.h"
 #include "robot/robot_model.h"
 
 namespace demoplan {

@@ -9,13 +9,13 @@
 #include <string>
 #include <thread>
 
+#include "common/error.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
 #include "pipeline/store.h"
 #include "schemas/assessment.h"
-#include "common/error.h"
 #include "stages/assess/assess.h"
 #include "stages/denoise/denoise.h"
 #include "stages/ingest/ingest.h"

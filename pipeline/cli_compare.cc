@@ -4,13 +4,13 @@
 #include <iostream>
 #include <memory>
 
+#include "common/error.h"
+#include "common/file_io.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/run_compare.h"
 #include "pipeline/store.h"
-#include "common/error.h"
-#include "common/file_io.h"
 
 namespace demoplan {
 

@@ -16,16 +16,16 @@
 #include <memory>
 #include <set>
 
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/hash.h"
+#include "common/params.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/run_compare.h"
 #include "reports/sweep_figure.h"
 #include "schemas/artifact.h"
-#include "common/error.h"
-#include "common/file_io.h"
-#include "common/hash.h"
-#include "common/params.h"
 
 namespace demoplan {
 

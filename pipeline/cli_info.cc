@@ -5,12 +5,12 @@
 #include <iostream>
 #include <memory>
 
+#include "common/error.h"
+#include "common/format.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/store.h"
-#include "common/error.h"
-#include "common/format.h"
 
 namespace demoplan {
 

@@ -5,13 +5,13 @@
 #include <iostream>
 #include <memory>
 
+#include "common/error.h"
+#include "common/file_io.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
 #include "pipeline/stage_graph.h"
-#include "common/error.h"
-#include "common/file_io.h"
 #include "stages/ingest/ingest.h"
 
 namespace demoplan {

@@ -13,13 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/format.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/log.h"
 #include "pipeline/store.h"
-#include "common/error.h"
-#include "common/file_io.h"
-#include "common/format.h"
 #include "schemas/liftmap.h"
 #include "schemas/regions.h"
 #include "schemas/trajectories.h"

@@ -7,11 +7,11 @@
 #include <memory>
 #include <thread>
 
+#include "common/format.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
-#include "common/format.h"
 
 namespace demoplan {
 

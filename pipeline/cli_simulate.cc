@@ -5,10 +5,10 @@
 #include <map>
 #include <memory>
 
-#include "datasets/simulator.h"
-#include "pipeline/cli.h"
 #include "common/error.h"
 #include "common/params.h"
+#include "datasets/simulator.h"
+#include "pipeline/cli.h"
 
 namespace demoplan {
 

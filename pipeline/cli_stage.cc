@@ -5,14 +5,14 @@
 #include <iostream>
 #include <memory>
 
-#include "pipeline/cli.h"
-#include "pipeline/cli_common.h"
-#include "pipeline/driver.h"
-#include "pipeline/log.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/interrupt.h"
 #include "common/reporter.h"
+#include "pipeline/cli.h"
+#include "pipeline/cli_common.h"
+#include "pipeline/driver.h"
+#include "pipeline/log.h"
 
 namespace demoplan {
 

@@ -17,15 +17,15 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
-#include "pipeline/lock.h"
-#include "pipeline/run_compare.h"
-#include "pipeline/run_facts.h"
-#include "pipeline/store.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/hash.h"
 #include "common/interrupt.h"
 #include "common/time.h"
+#include "pipeline/lock.h"
+#include "pipeline/run_compare.h"
+#include "pipeline/run_facts.h"
+#include "pipeline/store.h"
 
 namespace demoplan {
 

@@ -11,9 +11,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "pipeline/lock.h"
 #include "pipeline/store.h"
-#include "common/error.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <set>
 
-#include "reports/html.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/format.h"
 #include "common/params.h"
+#include "reports/html.h"
 
 namespace demoplan {
 

@@ -9,10 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "schemas/artifact.h"
 #include "common/error.h"
 #include "common/params.h"
 #include "common/reporter.h"
+#include "schemas/artifact.h"
 
 namespace demoplan {
 

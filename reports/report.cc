@@ -10,12 +10,12 @@
 #include <map>
 #include <set>
 
+#include "common/error.h"
+#include "common/format.h"
 #include "reports/figures.h"
 #include "reports/html.h"
 #include "reports/plot.h"
 #include "reports/report_assessment.h"
-#include "common/error.h"
-#include "common/format.h"
 
 namespace demoplan {
 namespace {

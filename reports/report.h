@@ -6,16 +6,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/artifact.h"
 #include "schemas/assessment.h"
 #include "schemas/embedding.h"
 #include "schemas/graph.h"
 #include "schemas/liftmap.h"
-#include "common/params.h"
 #include "schemas/plans.h"
 #include "schemas/regions.h"
 #include "schemas/report.h"
-#include "common/reporter.h"
 #include "schemas/residual.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"

@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "testing/synthetic_world.h"
 #include "schemas/schema.h"
+#include "testing/synthetic_world.h"
 
 namespace demoplan {
 namespace {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <set>
 
-#include "reports/figures.h"
 #include "common/params.h"
+#include "reports/figures.h"
 
 namespace demoplan {
 namespace {

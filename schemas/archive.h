@@ -31,8 +31,8 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "schemas/artifact.h"
 #include "common/error.h"
+#include "schemas/artifact.h"
 
 namespace demoplan {
 

@@ -5,8 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "schemas/embedding.h"
 #include "common/error.h"
+#include "schemas/embedding.h"
 #include "schemas/plans.h"
 #include "schemas/schema.h"
 #include "schemas/trajectories.h"

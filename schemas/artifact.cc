@@ -15,8 +15,8 @@
 #include "common/file_io.h"
 #include "common/hash.h"
 #include "common/hdf5_file.h"
-#include "schemas/schema.h"
 #include "common/time.h"
+#include "schemas/schema.h"
 
 namespace demoplan {
 namespace {

@@ -7,11 +7,11 @@
 #include <regex>
 #include <stdexcept>
 
+#include "common/error.h"
 #include "schemas/archive.h"
 #include "schemas/artifact.h"
 #include "schemas/assessment.h"
 #include "schemas/embedding.h"
-#include "common/error.h"
 #include "schemas/graph.h"
 #include "schemas/liftmap.h"
 #include "schemas/plans.h"

@@ -7,10 +7,10 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "schemas/assessment.h"
-#include "schemas/embedding.h"
 #include "common/params.h"
 #include "common/reporter.h"
+#include "schemas/assessment.h"
+#include "schemas/embedding.h"
 #include "schemas/trajectories.h"
 #include "stages/assess/features.h"
 #include "stages/assess/statistics.h"

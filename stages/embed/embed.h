@@ -11,10 +11,10 @@
 
 #include <Eigen/Core>
 
-#include "schemas/embedding.h"
-#include "schemas/graph.h"
 #include "common/params.h"
 #include "common/reporter.h"
+#include "schemas/embedding.h"
+#include "schemas/graph.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

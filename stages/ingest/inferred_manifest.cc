@@ -13,8 +13,8 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
-#include "stages/ingest/ingest.h"
 #include "stages/ingest/hdf5_isolation.h"
+#include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"
 #include "stages/ingest/manifest.h"
 

@@ -14,10 +14,10 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/format.h"
+#include "robot/robot_model.h"
 #include "stages/ingest/hdf5_isolation.h"
 #include "stages/ingest/input_file.h"
 #include "stages/ingest/manifest.h"
-#include "robot/robot_model.h"
 
 namespace demoplan {
 namespace {

@@ -12,9 +12,9 @@
 #include "common/file_io.h"
 #include "common/format.h"
 #include "common/yaml_strict.h"
+#include "robot/robot_model.h"
 #include "stages/ingest/ingest.h"
 #include "stages/ingest/input_file.h"
-#include "robot/robot_model.h"
 
 namespace demoplan {
 namespace {

@@ -10,11 +10,11 @@
 
 #include <Eigen/Core>
 
+#include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/artifact.h"
 #include "schemas/embedding.h"
 #include "schemas/liftmap.h"
-#include "common/params.h"
-#include "common/reporter.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

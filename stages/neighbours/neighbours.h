@@ -6,9 +6,9 @@
 
 #include <Eigen/Core>
 
-#include "schemas/graph.h"
 #include "common/params.h"
 #include "common/reporter.h"
+#include "schemas/graph.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {

@@ -8,9 +8,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "schemas/embedding.h"
 #include "common/error.h"
 #include "common/format.h"
+#include "schemas/embedding.h"
 
 namespace demoplan {
 

@@ -8,9 +8,9 @@
 #include <Eigen/Core>
 
 #include "common/params.h"
+#include "common/reporter.h"
 #include "schemas/plans.h"
 #include "schemas/regions.h"
-#include "common/reporter.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"

@@ -14,9 +14,9 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/convex_hull_2.h>
 
-#include "schemas/embedding.h"
 #include "common/error.h"
 #include "common/format.h"
+#include "schemas/embedding.h"
 #include "stages/regions/grid_geometry.h"
 #include "stages/regions/region_polygons.h"
 

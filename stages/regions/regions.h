@@ -8,8 +8,8 @@
 #include <Eigen/Core>
 
 #include "common/params.h"
-#include "schemas/regions.h"
 #include "common/reporter.h"
+#include "schemas/regions.h"
 #include "schemas/safeset.h"
 
 namespace demoplan {

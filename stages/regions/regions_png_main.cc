@@ -11,8 +11,8 @@
 #include <random>
 #include <string>
 
-#include "schemas/artifact.h"
 #include "common/error.h"
+#include "schemas/artifact.h"
 #include "stages/regions/regions.h"
 #include "stages/regions/regions_png.h"
 

@@ -1,6 +1,6 @@
+#include "common/error.h"
 #include "pipeline/stages.h"
 #include "schemas/embedding.h"
-#include "common/error.h"
 #include "schemas/safeset.h"
 #include "stages/regions/regions.h"
 

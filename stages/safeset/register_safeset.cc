@@ -1,9 +1,9 @@
 #include "pipeline/stages.h"
+#include "robot/robot_model.h"
 #include "schemas/embedding.h"
 #include "schemas/liftmap.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"
-#include "robot/robot_model.h"
 #include "stages/safeset/robot_safe_area.h"
 #include "stages/safeset/safeset.h"
 

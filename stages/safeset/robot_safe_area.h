@@ -11,10 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/reporter.h"
+#include "robot/robot_model.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"
-#include "robot/robot_model.h"
 
 namespace octomap {
 class OcTree;

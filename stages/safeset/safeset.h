@@ -7,9 +7,9 @@
 
 #include <Eigen/Core>
 
-#include "schemas/embedding.h"
 #include "common/params.h"
 #include "common/reporter.h"
+#include "schemas/embedding.h"
 #include "schemas/safeset.h"
 #include "schemas/trajectories.h"
 #include "stages/lift/lift.h"

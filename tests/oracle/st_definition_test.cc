@@ -16,11 +16,11 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include "common/format.h"
 #include "datasets/simulator.h"
 #include "stages/denoise/denoise.h"
 #include "stages/ingest/ingest.h"
 #include "stages/neighbours/neighbours.h"
-#include "common/format.h"
 #include "testing/recorded.h"
 #include "testing/st_brute_force.h"
 
