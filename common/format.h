@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include <fmt/format.h>
+#include <fmt/printf.h>
 
 namespace demoplan {
 
@@ -38,6 +39,12 @@ inline std::string Fixed(double v, int decimals = 3) { return fmt::format("{:.{}
 // Fixed, or "-" where there is no number to show (NaN, infinity).
 inline std::string FixedOrDash(double v, int decimals = 3) {
   return std::isfinite(v) ? Fixed(v, decimals) : "-";
+}
+
+// `v` through one printf conversion ("%.3f", "%+.3f", "%.4g"), for tables
+// whose columns each pick theirs; "-" where there is no number to show.
+inline std::string ConvertedOrDash(double v, const char* conversion) {
+  return std::isfinite(v) ? fmt::sprintf(conversion, v) : "-";
 }
 
 // `v` to `digits` significant digits, as printf's "%.*g" (and a stream's

@@ -26,13 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Number(double v, const char* format = "%.3f") {
-  if (!std::isfinite(v)) return "-";
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, format, v);
-  return buffer;
-}
-
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 // The score features, in the assessment's feature order.
@@ -72,9 +65,9 @@ void PrintDemonstrators(const Assessment& a, std::ostream& out) {
   std::vector<std::vector<std::string>> rows{header};
   for (const auto& d : a.demonstrators) {
     std::vector<std::string> row{std::to_string(d.rank), d.demonstrator, d.label.empty() ? "-" : d.label,
-                                 d.level, std::to_string(d.sessions.size()), Number(d.score)};
-    if (supervised) row.push_back(Number(d.supervised_score));
-    for (int j : columns) row.push_back(Number(d.features[j], "%.4g"));
+                                 d.level, std::to_string(d.sessions.size()), FixedOrDash(d.score)};
+    if (supervised) row.push_back(FixedOrDash(d.supervised_score));
+    for (int j : columns) row.push_back(ConvertedOrDash(d.features[j], "%.4g"));
     rows.push_back(row);
   }
   PrintColumns(rows, 4, out);
@@ -86,8 +79,8 @@ void PrintBreakdown(const Assessment& a, std::ostream& out) {
   for (int j : columns) header.push_back(a.feature_names[j]);
   std::vector<std::vector<std::string>> rows{header};
   for (const auto& d : a.demonstrators) {
-    std::vector<std::string> row{d.demonstrator, Number(d.score)};
-    for (int j : columns) row.push_back(Number(d.contributions[j], "%+.3f"));
+    std::vector<std::string> row{d.demonstrator, FixedOrDash(d.score)};
+    for (int j : columns) row.push_back(ConvertedOrDash(d.contributions[j], "%+.3f"));
     rows.push_back(row);
   }
   out << "\neach feature's share of the score (they add up to it):\n";
@@ -98,14 +91,14 @@ void PrintAgreement(const Assessment& a, std::ostream& out) {
   std::vector<std::vector<std::string>> rows{
       {"feature", "in score", "reliability", "weight", "AUC", "rho(level)", "rho(rating)", "supervised w"}};
   for (const auto& g : a.agreement) {
-    rows.push_back({g.name, g.in_score ? "yes" : "-", Number(g.reliability), g.in_score ? Number(g.weight) : "-",
-                    Number(g.auc), Number(g.spearman_level), Number(g.spearman_rating),
-                    Number(g.supervised_weight)});
+    rows.push_back({g.name, g.in_score ? "yes" : "-", FixedOrDash(g.reliability), g.in_score ? FixedOrDash(g.weight) : "-",
+                    FixedOrDash(g.auc), FixedOrDash(g.spearman_level), FixedOrDash(g.spearman_rating),
+                    FixedOrDash(g.supervised_weight)});
   }
-  rows.push_back({"combined score", "", "", "", Number(a.auc), Number(a.spearman_level), Number(a.spearman_rating), ""});
+  rows.push_back({"combined score", "", "", "", FixedOrDash(a.auc), FixedOrDash(a.spearman_level), FixedOrDash(a.spearman_rating), ""});
   if (a.folds > 0) {
-    rows.push_back({"supervised (held out)", "", "", "", Number(a.supervised_auc),
-                    Number(a.supervised_spearman_level), Number(a.supervised_spearman_rating), ""});
+    rows.push_back({"supervised (held out)", "", "", "", FixedOrDash(a.supervised_auc),
+                    FixedOrDash(a.supervised_spearman_level), FixedOrDash(a.supervised_spearman_rating), ""});
   }
   out << "\neach feature alone and combined";
   if (a.labelled()) {
@@ -125,8 +118,8 @@ void PrintSessions(const Assessment& a, std::ostream& out) {
   }
   std::vector<std::vector<std::string>> rows{header};
   for (const auto& s : a.sessions) {
-    std::vector<std::string> row{s.id, s.demonstrator, Number(s.rating, "%.3g"), Number(s.score)};
-    for (int j : columns) row.push_back(Number(s.features[j], "%.4g"));
+    std::vector<std::string> row{s.id, s.demonstrator, ConvertedOrDash(s.rating, "%.3g"), FixedOrDash(s.score)};
+    for (int j : columns) row.push_back(ConvertedOrDash(s.features[j], "%.4g"));
     rows.push_back(row);
   }
   out << "\nsessions:\n";
@@ -141,7 +134,7 @@ void PrintAssessment(const Assessment& a, bool sessions, std::ostream& out) {
   out << "\n" << a.summary << "\n";
   if (a.folds > 0) {
     out << "supervised: ordinal logistic model, leave one demonstrator out: accuracy "
-        << Number(a.accuracy) << " over " << a.folds << " held-out demonstrators\n";
+        << FixedOrDash(a.accuracy) << " over " << a.folds << " held-out demonstrators\n";
   }
   if (!a.verdict.empty()) out << a.verdict << "\n";
   out << a.score_rule << "\n";
@@ -249,21 +242,21 @@ int ScoreSessions(const std::string& workdir, const Assessment& a, const std::ve
   for (int j : columns) header.push_back(a.feature_names[j]);
   std::vector<std::vector<std::string>> rows{header};
   for (const auto& k : s.sessions) {
-    std::vector<std::string> row{k.id, Number(k.score)};
-    for (int j : columns) row.push_back(Number(k.features[j], "%.4g"));
+    std::vector<std::string> row{k.id, FixedOrDash(k.score)};
+    for (int j : columns) row.push_back(ConvertedOrDash(k.features[j], "%.4g"));
     rows.push_back(row);
   }
-  std::vector<std::string> total{d.demonstrator + " (all)", Number(d.score)};
-  for (int j : columns) total.push_back(Number(d.features[j], "%.4g"));
+  std::vector<std::string> total{d.demonstrator + " (all)", FixedOrDash(d.score)};
+  for (int j : columns) total.push_back(ConvertedOrDash(d.features[j], "%.4g"));
   rows.push_back(total);
   std::vector<std::string> share{"share of the score", ""};
-  for (int j : columns) share.push_back(Number(d.contributions[j], "%+.3f"));
+  for (int j : columns) share.push_back(ConvertedOrDash(d.contributions[j], "%+.3f"));
   rows.push_back(share);
   PrintColumns(rows, 1, std::cout);
-  std::cout << "\n" << d.demonstrator << ": score " << Number(d.score) << ", would rank " << s.rank_among << " of "
+  std::cout << "\n" << d.demonstrator << ": score " << FixedOrDash(d.score) << ", would rank " << s.rank_among << " of "
             << a.demonstrators.size() + 1 << " among the assessed demonstrators";
   if (std::isfinite(d.supervised_score)) {
-    std::cout << "; supervised score " << Number(d.supervised_score) << ", level " << d.level;
+    std::cout << "; supervised score " << FixedOrDash(d.supervised_score) << ", level " << d.level;
   }
   std::cout << "\n";
   for (const auto& n : s.notes) std::cout << "note: " << n << "\n";

@@ -26,12 +26,6 @@ std::vector<double> Column(const Eigen::MatrixX2d& m, int c) {
   return std::vector<double>(m.col(c).data(), m.col(c).data() + m.rows());
 }
 
-std::string Format(const char* format, double v) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, v);
-  return buffer;
-}
-
 Style StartStyle(Color colour) {
   Style s = plot::MarkerStyle(colour, Marker::kCircle, 8);
   s.marker_edge_width = 1.0;
@@ -653,7 +647,7 @@ void LabelChannel(Axes& ax, const LiftedPlanFigureData& data, int c, const Chann
   std::string title = data.channel_names[c];
   const std::string unit = c < static_cast<int>(data.channel_units.size()) ? data.channel_units[c] : "";
   if (std::isfinite(view.lower) && std::isfinite(view.upper)) {
-    title += "  (limits " + Format("%.2f", view.lower) + " .. " + Format("%.2f", view.upper) +
+    title += "  (limits " + Fixed(view.lower, 2) + " .. " + Fixed(view.upper, 2) +
              (unit.empty() ? "" : " " + unit) + ")";
   }
   ax.SetTitle(title);

@@ -22,20 +22,13 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string Num(double v, int decimals = 3) {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
-  return buffer;
-}
-
 std::string JsonNum(const nlohmann::json& j, int decimals = 3) {
-  return j.is_number() ? Num(j.get<double>(), decimals) : "-";
+  return j.is_number() ? FixedOrDash(j.get<double>(), decimals) : "-";
 }
 
 nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-std::string Percent(double fraction) { return std::isfinite(fraction) ? Num(100 * fraction, 1) + " %" : "-"; }
+std::string Percent(double fraction) { return std::isfinite(fraction) ? FixedOrDash(100 * fraction, 1) + " %" : "-"; }
 
 std::string SessionLabel(const Session& s) {
   std::string label = s.id;
@@ -378,7 +371,7 @@ std::optional<FigureJob> Fig5Embeddings(const ReportContext& c) {
                      for (const auto& m : kMethods) {
                        if (!c.HasMethod(m)) continue;
                        const double r = c.R2(m);
-                       panels.push_back({MethodTitle(m) + (std::isfinite(r) ? "  (R(2) = " + Num(r) + ")" : ""), c.Paths(m)});
+                       panels.push_back({MethodTitle(m) + (std::isfinite(r) ? "  (R(2) = " + FixedOrDash(r) + ")" : ""), c.Paths(m)});
                      }
                      return EmbeddingsFigure(panels, SessionLabels(*c.in.trajectories));
                    }};
@@ -612,8 +605,8 @@ void ReportPage::ResidualTable() {
     if (it == res.methods.end()) continue;
     const ResidualCurve& overall = it->second.overall;
     const double se = overall.standard_error.size() >= 2 ? overall.standard_error[1] : kNaN;
-    std::vector<std::string> row{MethodTitle(m), Num(c_.R2(m), 4), se > 0 ? Num(se, 4) : "exact"};
-    for (const auto& g : res.groups) row.push_back(Num(c_.R2(m, g), 4));
+    std::vector<std::string> row{MethodTitle(m), FixedOrDash(c_.R2(m), 4), se > 0 ? FixedOrDash(se, 4) : "exact"};
+    for (const auto& g : res.groups) row.push_back(FixedOrDash(c_.R2(m, g), 4));
     row.push_back(std::to_string(overall.elbow));
     row.push_back(WithThousands(overall.pairs) + (overall.sampled ? " (sampled)" : ""));
     rows.push_back(row);
@@ -661,8 +654,8 @@ void ReportPage::EveryPlanTable() {
   if (c_.in.plans == nullptr || c_.in.plans->plans.empty()) return;
   std::vector<std::vector<std::string>> rows;
   for (const Plan& p : c_.in.plans->plans) {
-    rows.push_back({p.start_kind, p.start_label, p.outcome, p.reason, WithThousands(p.samples()), Num(p.margin),
-                    Num(p.path_length), Num(p.duration_s, 2)});
+    rows.push_back({p.start_kind, p.start_label, p.outcome, p.reason, WithThousands(p.samples()), FixedOrDash(p.margin),
+                    FixedOrDash(p.path_length), FixedOrDash(p.duration_s, 2)});
   }
   page_.Table({"start", "from", "outcome", "reason", "samples", "margin", "length", "duration (s)"}, rows,
               {false, false, false, false, true, true, true, true}, "Every plan");

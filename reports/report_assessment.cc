@@ -8,13 +8,6 @@
 namespace demoplan {
 namespace {
 
-std::string Num(double v, const char* format = "%.3f") {
-  if (!std::isfinite(v)) return "-";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, v);
-  return buffer;
-}
-
 std::vector<int> ScoreColumns(const Assessment& a) {
   std::vector<int> columns;
   for (std::size_t j = 0; j < a.agreement.size(); ++j) {
@@ -37,9 +30,9 @@ void WriteAssessmentSection(const Assessment& a, HtmlPage& page) {
     std::vector<std::vector<std::string>> rows;
     for (const auto& d : a.demonstrators) {
       std::vector<std::string> row{std::to_string(d.rank), d.demonstrator, std::to_string(d.sessions.size()),
-                                   d.label.empty() ? "-" : d.label, d.level, Num(d.score)};
-      if (supervised) row.push_back(Num(d.supervised_score));
-      for (int j : columns) row.push_back(Num(d.features[j], "%.4g"));
+                                   d.label.empty() ? "-" : d.label, d.level, FixedOrDash(d.score)};
+      if (supervised) row.push_back(FixedOrDash(d.supervised_score));
+      for (int j : columns) row.push_back(ConvertedOrDash(d.features[j], "%.4g"));
       rows.push_back(row);
     }
     page.Table(header, rows, numeric, "Demonstrators, most skilled first, with the features of the score");
@@ -51,8 +44,8 @@ void WriteAssessmentSection(const Assessment& a, HtmlPage& page) {
     numeric[0] = false;
     std::vector<std::vector<std::string>> rows;
     for (const auto& d : a.demonstrators) {
-      std::vector<std::string> row{d.demonstrator, Num(d.score)};
-      for (int j : columns) row.push_back(Num(d.contributions[j], "%+.3f"));
+      std::vector<std::string> row{d.demonstrator, FixedOrDash(d.score)};
+      for (int j : columns) row.push_back(ConvertedOrDash(d.contributions[j], "%+.3f"));
       rows.push_back(row);
     }
     page.Table(header, rows, numeric, "Each feature's share of each demonstrator's score (the shares add up to it)");
@@ -60,13 +53,13 @@ void WriteAssessmentSection(const Assessment& a, HtmlPage& page) {
   {
     std::vector<std::vector<std::string>> rows;
     for (const auto& g : a.agreement) {
-      rows.push_back({g.name, g.in_score ? "yes" : "-", Num(g.reliability), g.in_score ? Num(g.weight) : "-",
-                      Num(g.auc), Num(g.spearman_level), Num(g.spearman_rating), Num(g.supervised_weight)});
+      rows.push_back({g.name, g.in_score ? "yes" : "-", FixedOrDash(g.reliability), g.in_score ? FixedOrDash(g.weight) : "-",
+                      FixedOrDash(g.auc), FixedOrDash(g.spearman_level), FixedOrDash(g.spearman_rating), FixedOrDash(g.supervised_weight)});
     }
-    rows.push_back({"combined score", "", "", "", Num(a.auc), Num(a.spearman_level), Num(a.spearman_rating), ""});
+    rows.push_back({"combined score", "", "", "", FixedOrDash(a.auc), FixedOrDash(a.spearman_level), FixedOrDash(a.spearman_rating), ""});
     if (supervised) {
-      rows.push_back({"supervised model (held out)", "", "", "", Num(a.supervised_auc),
-                      Num(a.supervised_spearman_level), Num(a.supervised_spearman_rating), ""});
+      rows.push_back({"supervised model (held out)", "", "", "", FixedOrDash(a.supervised_auc),
+                      FixedOrDash(a.supervised_spearman_level), FixedOrDash(a.supervised_spearman_rating), ""});
     }
     const std::string against =
         a.labelled() ? " (AUC: " + a.positive_label + " against " + a.levels.front() + ")" : "";
@@ -78,7 +71,7 @@ void WriteAssessmentSection(const Assessment& a, HtmlPage& page) {
   page.Paragraph(a.summary + ".");
   if (supervised) {
     page.Paragraph("Supervised: a proportional-odds logistic model of the levels, evaluated leave one demonstrator "
-                   "out: accuracy " + Num(a.accuracy) + " over " + std::to_string(a.folds) +
+                   "out: accuracy " + FixedOrDash(a.accuracy) + " over " + std::to_string(a.folds) +
                    " held-out demonstrators.");
   }
   if (!a.verdict.empty()) page.Paragraph(a.verdict);
@@ -99,7 +92,7 @@ AssessmentFeaturesData AssessmentFeaturesOf(const Assessment& a) {
   data.levels = a.levels;
   for (const auto& d : a.demonstrators) data.labels.push_back(d.label);
   auto titled = [&](const std::string& name, double auc) {
-    return std::isfinite(auc) ? name + ", AUC " + Num(auc, "%.2f") : name;
+    return std::isfinite(auc) ? name + ", AUC " + ConvertedOrDash(auc, "%.2f") : name;
   };
   for (int j : ScoreColumns(a)) {
     FeaturePanel panel;
