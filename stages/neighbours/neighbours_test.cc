@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "testing/graphs.h"
 #include "testing/st_brute_force.h"
 
 namespace demoplan {
@@ -22,6 +23,7 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Property;
 using ::testing::Throws;
+using testing::RandomPoints;
 
 const char* const kJointNames[] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
 
@@ -36,16 +38,6 @@ std::map<std::pair<int, int>, double> EdgeMap(const NeighbourGraph& g) {
   }
   EXPECT_EQ(half, other) << "the CSR is not symmetric";
   return half;
-}
-
-Eigen::MatrixXd RandomPoints(int n, int dims, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  Eigen::MatrixXd x(n, dims);
-  for (int i = 0; i < n; ++i) {
-    for (int c = 0; c < dims; ++c) x(i, c) = u(rng);
-  }
-  return x;
 }
 
 // Smooth 7-D demonstrations of one task with per-session variation: the
