@@ -197,6 +197,333 @@ int ElbowDimension(const std::vector<double>& r, double drop) {
   return dmax;
 }
 
+namespace {
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Each point's place in one seeded random order of every point: a sampled
+// set's sources are its first members in it, so that sets share sources
+// (and rows).
+std::vector<int> RandomRank(int n, int seed) {
+  std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 0x9E3779B97F4A7C15ull);
+  std::vector<int> order(n);
+  for (int p = 0; p < n; ++p) order[p] = p;
+  for (int k = 0; k + 1 < n; ++k) {
+    std::swap(order[k], order[k + static_cast<int>(Below(rng, static_cast<std::uint64_t>(n - k)))]);
+  }
+  std::vector<int> rank(n);
+  for (int k = 0; k < n; ++k) rank[order[k]] = k;
+  return rank;
+}
+
+// Per point, its row of FixedPairs::distances as a source and its column
+// as a partner; -1 where it is neither (everywhere without fixed pairs).
+struct FixedIndex {
+  std::vector<int> row, column;
+};
+
+FixedIndex IndexFixedPairs(const FixedPairs* fixed, int n) {
+  FixedIndex index{std::vector<int>(n, -1), std::vector<int>(n, -1)};
+  if (!fixed) return index;
+  if (fixed->distances.rows() != static_cast<Eigen::Index>(fixed->sources.size()) ||
+      fixed->distances.cols() != static_cast<Eigen::Index>(fixed->partners.size())) {
+    throw std::logic_error("ResidualVarianceCurves: fixed pairs are not sources x partners");
+  }
+  for (std::size_t k = 0; k < fixed->sources.size(); ++k) index.row.at(fixed->sources[k]) = static_cast<int>(k);
+  for (std::size_t c = 0; c < fixed->partners.size(); ++c) index.column.at(fixed->partners[c]) = static_cast<int>(c);
+  return index;
+}
+
+// Which rows each point set needs, and in which mode: its curve (points,
+// pairs, sampled), a sampled set's partners, and one task per source,
+// filed under the point whose reference row it needs or under its row of
+// the fixed pairs.
+struct SamplingPlan {
+  std::vector<ResidualCurve> curves;
+  std::vector<std::vector<Partner>> partners;           // sampled sets
+  std::map<int, std::vector<SourceTask>> by_source;     // point -> tasks needing its row
+  std::vector<std::pair<int, SourceTask>> fixed_tasks;  // (fixed row, task)
+};
+
+// Sources of a sampled set of m points: `sources` for the largest set, a
+// proportional share (at least two per jackknife group) for a smaller one.
+std::int64_t SourceShare(std::int64_t m, std::size_t largest, const ResidualOptions& options) {
+  return std::max<std::int64_t>(
+      2 * kJackknifeGroups,
+      (static_cast<std::int64_t>(options.sources) * m + static_cast<std::int64_t>(largest) - 1) /
+          static_cast<std::int64_t>(largest));
+}
+
+// Every pair: each member but the last is a source, paired with the
+// members after it.
+void PlanEveryPair(int s, const std::vector<int>& set, SamplingPlan* plan) {
+  const std::int64_t m = static_cast<std::int64_t>(set.size());
+  plan->curves[s].pairs = m * (m - 1) / 2;
+  for (int a = 0; a + 1 < m; ++a) plan->by_source[set[a]].push_back({s, a, 0});
+}
+
+// The fixed pairs, when the set holds at least two of their sources per
+// jackknife group: those sources, in their row order, against the set's
+// members among the fixed partners. False (and nothing planned) otherwise.
+bool PlanFixedPairs(int s, const std::vector<int>& set, const FixedIndex& fixed,
+                    SamplingPlan* plan, std::vector<std::vector<int>>* sampled_sources) {
+  const int m = static_cast<int>(set.size());
+  std::vector<int> fixed_sources;  // positions in the set
+  for (int a = 0; a < m; ++a) {
+    if (fixed.row[set[a]] >= 0) fixed_sources.push_back(a);
+  }
+  std::sort(fixed_sources.begin(), fixed_sources.end(),
+            [&](int a, int b) { return fixed.row[set[a]] < fixed.row[set[b]]; });
+  if (static_cast<int>(fixed_sources.size()) < 2 * kJackknifeGroups) return false;
+  std::vector<Partner>& partners = plan->partners[s];
+  for (int b = 0; b < m; ++b) {
+    if (fixed.column[set[b]] >= 0) partners.push_back({b, fixed.column[set[b]]});
+  }
+  ResidualCurve& curve = plan->curves[s];
+  curve.pairs = 0;
+  for (int k = 0; k < static_cast<int>(fixed_sources.size()); ++k) {
+    const int a = fixed_sources[k];
+    plan->fixed_tasks.push_back({fixed.row[set[a]], {s, a, k % kJackknifeGroups}});
+    curve.pairs += static_cast<std::int64_t>(partners.size()) - (fixed.column[set[a]] >= 0);
+    if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
+  }
+  return true;
+}
+
+// Sampled sources and partners: the set's first `share` members in the
+// random order, each paired with a seeded draw of `partners` members.
+void PlanSampledPairs(int s, const std::vector<int>& set, std::int64_t share,
+                      const std::vector<int>& rank, const ResidualOptions& options,
+                      SamplingPlan* plan, std::vector<std::vector<int>>* sampled_sources) {
+  const std::int64_t m = static_cast<std::int64_t>(set.size());
+  std::vector<int> by_rank(m);
+  for (int a = 0; a < m; ++a) by_rank[a] = a;
+  std::sort(by_rank.begin(), by_rank.end(), [&](int a, int b) { return rank[set[a]] < rank[set[b]]; });
+  by_rank.resize(share);
+  // Partners: a seeded draw from the set.
+  const std::int64_t wanted = options.partners > 0 ? std::min<std::int64_t>(options.partners, m) : m;
+  std::vector<int> pool(m);
+  for (int a = 0; a < m; ++a) pool[a] = a;
+  if (wanted < m) {
+    std::mt19937_64 draw(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 1 + s);
+    for (std::int64_t k = 0; k < wanted; ++k) {
+      std::swap(pool[k], pool[k + static_cast<std::int64_t>(Below(draw, static_cast<std::uint64_t>(m - k)))]);
+    }
+    pool.resize(wanted);
+    std::sort(pool.begin(), pool.end());
+  }
+  std::vector<Partner>& partners = plan->partners[s];
+  std::vector<char> is_partner(m, 0);
+  for (int b : pool) {
+    partners.push_back({b, -1});
+    is_partner[b] = 1;
+  }
+  ResidualCurve& curve = plan->curves[s];
+  curve.pairs = 0;
+  for (int k = 0; k < static_cast<int>(share); ++k) {
+    const int a = by_rank[k];
+    plan->by_source[set[a]].push_back({s, a, k % kJackknifeGroups});
+    curve.pairs += static_cast<std::int64_t>(partners.size()) - is_partner[a];
+    if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
+  }
+}
+
+// Every pair while a set is small enough (pairs and rows, see
+// ResidualVarianceCurves), else the fixed pairs when they cover it, else
+// sampled sources and partners.
+SamplingPlan PlanPointSets(const std::vector<std::vector<int>>& point_sets, int n,
+                           const std::vector<int>& rank, const FixedPairs* fixed,
+                           const FixedIndex& fixed_index, const ResidualOptions& options,
+                           std::vector<std::vector<int>>* sampled_sources) {
+  const int sets = static_cast<int>(point_sets.size());
+  SamplingPlan plan;
+  plan.curves.resize(sets);
+  plan.partners.resize(sets);
+  std::size_t largest = 0;
+  for (const auto& set : point_sets) largest = std::max(largest, set.size());
+  if (sampled_sources) sampled_sources->assign(sets, {});
+  for (int s = 0; s < sets; ++s) {
+    const auto& set = point_sets[s];
+    const std::int64_t m = static_cast<std::int64_t>(set.size());
+    if (m < 3) throw std::logic_error("ResidualVarianceCurves: a point set needs 3 points");
+    for (int p : set) {
+      if (p < 0 || p >= n) throw std::logic_error("ResidualVarianceCurves: point out of range");
+    }
+    plan.curves[s].points = m;
+    const std::int64_t all_pairs = m * (m - 1) / 2;
+    const std::int64_t share = SourceShare(m, largest, options);
+    const bool affordable = m * static_cast<std::int64_t>(n) <= 2 * static_cast<std::int64_t>(options.pair_limit);
+    if ((all_pairs <= options.pair_limit && affordable) || m <= share) {
+      PlanEveryPair(s, set, &plan);
+      continue;
+    }
+    plan.curves[s].sampled = true;
+    if (fixed && PlanFixedPairs(s, set, fixed_index, &plan, sampled_sources)) continue;
+    PlanSampledPairs(s, set, share, rank, options, &plan, sampled_sources);
+  }
+  return plan;
+}
+
+// Tasks: those needing a row of the reference, in the random order (their
+// searches then reuse one another best), then those on fixed pairs. Each
+// task's moments are kept apart and merged in task order afterwards, so
+// that the result does not depend on the threads.
+struct TaskOrder {
+  std::vector<int> sources;             // points whose reference rows are needed
+  std::vector<std::size_t> first_task;  // sources[k]'s tasks: first_task[k] .. first_task[k + 1]
+  std::vector<SourceTask> tasks;
+  std::size_t row_tasks = 0;            // tasks[row_tasks ..) are on fixed pairs
+};
+
+TaskOrder OrderTasks(const SamplingPlan& plan, const std::vector<int>& rank) {
+  TaskOrder order;
+  for (const auto& [point, list] : plan.by_source) order.sources.push_back(point);
+  std::sort(order.sources.begin(), order.sources.end(), [&](int a, int b) { return rank[a] < rank[b]; });
+  for (int point : order.sources) {
+    order.first_task.push_back(order.tasks.size());
+    const auto& list = plan.by_source.at(point);
+    order.tasks.insert(order.tasks.end(), list.begin(), list.end());
+  }
+  order.first_task.push_back(order.tasks.size());
+  order.row_tasks = order.tasks.size();
+  for (const auto& [row, task] : plan.fixed_tasks) order.tasks.push_back(task);
+  return order;
+}
+
+// What measuring a task reads: the embedding's coordinates (a row per
+// point), the point sets and their plan.
+struct TaskInputs {
+  const RowMajorMatrix& y;
+  const std::vector<std::vector<int>>& point_sets;
+  const SamplingPlan& plan;
+};
+
+// The moments of one task at every d = 1..dmax into moments[0 .. dmax):
+// its source i against the set's members after it (every pair) or against
+// its partners (sampled). distance(j, column) gives the reference distance
+// to member j (column: the partner's column of the fixed pairs, or -1);
+// sums is the calling thread's scratch, dmax long.
+template <typename Distance>
+void MeasureTask(const SourceTask& task, int i, const Distance& distance, const TaskInputs& in,
+                 std::vector<RowSums>* sums, Moments* moments) {
+  const int dmax = static_cast<int>(in.y.cols());
+  const auto& set = in.point_sets[task.set];
+  const double* yi = in.y.row(i).data();
+  std::vector<RowSums>& acc = *sums;
+  std::fill(acc.begin(), acc.end(), RowSums{});
+  // The reference distance's sums are the same at every d: kept once and
+  // copied to each d at the end (the same additions in the same order).
+  double n_x = 0, sx = 0, sxx = 0;
+  auto pair_with = [&](int b, int column) {
+    const int j = set[b];
+    const double x = distance(j, column);
+    if (!std::isfinite(x)) {
+      throw InputError("residual", "point " + std::to_string(j) + " cannot be reached from point " +
+                                       std::to_string(i) + " (disconnected graph)");
+    }
+    const double* yj = in.y.row(j).data();
+    n_x += 1;
+    sx += x;
+    sxx += x * x;
+    double squared = 0;
+    for (int d = 0; d < dmax; ++d) {
+      const double diff = yi[d] - yj[d];
+      squared += diff * diff;
+      const double e = std::sqrt(squared);
+      RowSums& r = acc[d];
+      r.sy += e;
+      r.syy += e * e;
+      r.sxy += x * e;
+    }
+  };
+  if (in.plan.curves[task.set].sampled) {
+    for (const Partner& p : in.plan.partners[task.set]) {
+      if (p.position != task.position) pair_with(p.position, p.column);
+    }
+  } else {
+    for (int b = task.position + 1; b < static_cast<int>(set.size()); ++b) pair_with(b, -1);
+  }
+  for (int d = 0; d < dmax; ++d) {
+    acc[d].n = n_x;
+    acc[d].sx = sx;
+    acc[d].sxx = sxx;
+    moments[d] = acc[d].ToMoments();
+  }
+}
+
+// Every task's moments, dmax per task in task order: the row tasks as the
+// reference hands on their sources' rows, then the fixed-pair tasks.
+std::vector<Moments> MeasureTasks(const ReferenceDistances& reference, const TaskOrder& order,
+                                  const TaskInputs& in, const FixedPairs* fixed, Reporter& reporter) {
+  const int dmax = static_cast<int>(in.y.cols());
+  std::vector<Moments> task_moments(order.tasks.size() * dmax);
+  tbb::enumerable_thread_specific<std::vector<RowSums>> sums([dmax] { return std::vector<RowSums>(dmax); });
+  if (!order.sources.empty()) {
+    reference.Rows(order.sources, [&](int k, const double* row) {
+      for (std::size_t t = order.first_task[k]; t < order.first_task[k + 1]; ++t) {
+        MeasureTask(order.tasks[t], order.sources[k], [row](int j, int) { return row[j]; }, in,
+                    &sums.local(), &task_moments[t * dmax]);
+      }
+    }, reporter);
+  }
+  tbb::parallel_for(std::size_t{0}, in.plan.fixed_tasks.size(), [&](std::size_t f) {
+    const int row = in.plan.fixed_tasks[f].first;
+    const std::size_t t = order.row_tasks + f;
+    MeasureTask(order.tasks[t], fixed->sources[row],
+                [&](int, int column) { return static_cast<double>(fixed->distances(row, column)); }, in,
+                &sums.local(), &task_moments[t * dmax]);
+  });
+  return task_moments;
+}
+
+// The tasks' moments merged per set and jackknife group, in task order:
+// blocks[s][g * dmax + d].
+std::vector<std::vector<Moments>> MergeByGroup(const std::vector<SourceTask>& tasks,
+                                               const std::vector<Moments>& task_moments, int sets,
+                                               int dmax) {
+  std::vector<std::vector<Moments>> blocks(
+      sets, std::vector<Moments>(static_cast<std::size_t>(kJackknifeGroups) * dmax));
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    for (int d = 0; d < dmax; ++d) {
+      blocks[tasks[t].set][tasks[t].block * dmax + d].Merge(task_moments[t * dmax + d]);
+    }
+  }
+  return blocks;
+}
+
+// Delete-a-group jackknife over the source groups of R at dimension d.
+double JackknifeStandardError(const std::vector<Moments>& blocks, int d, int dmax) {
+  std::vector<double> leave_out(kJackknifeGroups);
+  double mean = 0;
+  for (int g = 0; g < kJackknifeGroups; ++g) {
+    Moments rest;
+    for (int h = 0; h < kJackknifeGroups; ++h) {
+      if (h != g) rest.Merge(blocks[h * dmax + d]);
+    }
+    leave_out[g] = rest.Residual();
+    mean += leave_out[g] / kJackknifeGroups;
+  }
+  double ss = 0;
+  for (double v : leave_out) ss += (v - mean) * (v - mean);
+  return std::sqrt(ss * (kJackknifeGroups - 1) / kJackknifeGroups);
+}
+
+// A set's R(d) from all its groups, the standard error when it was
+// sampled, and the elbow.
+void FinishCurve(const std::vector<Moments>& blocks, int dmax, double elbow_drop, ResidualCurve* curve) {
+  curve->r.assign(dmax, 1.0);
+  curve->standard_error.assign(dmax, 0.0);
+  for (int d = 0; d < dmax; ++d) {
+    Moments total;
+    for (int g = 0; g < kJackknifeGroups; ++g) total.Merge(blocks[g * dmax + d]);
+    curve->r[d] = total.Residual();
+    if (curve->sampled) curve->standard_error[d] = JackknifeStandardError(blocks, d, dmax);
+  }
+  curve->elbow = ElbowDimension(curve->r, elbow_drop);
+}
+
+}  // namespace
+
 std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& reference,
                                                   const Eigen::MatrixXd& coords,
                                                   const std::vector<std::vector<int>>& point_sets,
@@ -209,228 +536,17 @@ std::vector<ResidualCurve> ResidualVarianceCurves(const ReferenceDistances& refe
   if (coords.rows() != n) {
     throw std::logic_error("ResidualVarianceCurves: coordinates and reference disagree in size");
   }
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> y = coords;
-
-  // One seeded random order of every point: a sampled set's sources are its
-  // first members in it, so that sets share sources (and rows).
-  std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull);
-  std::vector<int> order(n);
-  for (int p = 0; p < n; ++p) order[p] = p;
-  for (int k = 0; k + 1 < n; ++k) {
-    std::swap(order[k], order[k + static_cast<int>(Below(rng, static_cast<std::uint64_t>(n - k)))]);
-  }
-  std::vector<int> rank(n);
-  for (int k = 0; k < n; ++k) rank[order[k]] = k;
-
-  // Fixed pairs: the row of each fixed source, the column of each partner.
-  std::vector<int> fixed_row(n, -1), fixed_column(n, -1);
-  if (fixed) {
-    if (fixed->distances.rows() != static_cast<Eigen::Index>(fixed->sources.size()) ||
-        fixed->distances.cols() != static_cast<Eigen::Index>(fixed->partners.size())) {
-      throw std::logic_error("ResidualVarianceCurves: fixed pairs are not sources x partners");
-    }
-    for (std::size_t k = 0; k < fixed->sources.size(); ++k) fixed_row.at(fixed->sources[k]) = static_cast<int>(k);
-    for (std::size_t c = 0; c < fixed->partners.size(); ++c) fixed_column.at(fixed->partners[c]) = static_cast<int>(c);
-  }
-
-  // Which rows each set needs, and in which mode.
+  const RowMajorMatrix y = coords;
+  const std::vector<int> rank = RandomRank(n, options.seed);
+  const FixedIndex fixed_index = IndexFixedPairs(fixed, n);
+  SamplingPlan plan = PlanPointSets(point_sets, n, rank, fixed, fixed_index, options, sampled_sources);
+  const TaskOrder order = OrderTasks(plan, rank);
+  const std::vector<Moments> task_moments =
+      MeasureTasks(reference, order, {y, point_sets, plan}, fixed, reporter);
   const int sets = static_cast<int>(point_sets.size());
-  std::vector<ResidualCurve> curves(sets);
-  std::vector<std::vector<Partner>> partners(sets);  // sampled sets
-  std::map<int, std::vector<SourceTask>> by_source;  // point -> tasks needing its row
-  std::vector<std::pair<int, SourceTask>> fixed_tasks;  // (fixed row, task)
-  std::size_t largest = 0;
-  for (const auto& set : point_sets) largest = std::max(largest, set.size());
-  if (sampled_sources) sampled_sources->assign(sets, {});
-  for (int s = 0; s < sets; ++s) {
-    const auto& set = point_sets[s];
-    const std::int64_t m = static_cast<std::int64_t>(set.size());
-    if (m < 3) throw std::logic_error("ResidualVarianceCurves: a point set needs 3 points");
-    for (int p : set) {
-      if (p < 0 || p >= n) throw std::logic_error("ResidualVarianceCurves: point out of range");
-    }
-    ResidualCurve& curve = curves[s];
-    curve.points = m;
-    const std::int64_t all_pairs = m * (m - 1) / 2;
-    // Sources: `sources` for the largest set, a proportional share (at
-    // least two per jackknife group) for a smaller one.
-    const std::int64_t share = std::max<std::int64_t>(
-        2 * kJackknifeGroups,
-        (static_cast<std::int64_t>(options.sources) * m + static_cast<std::int64_t>(largest) - 1) /
-            static_cast<std::int64_t>(largest));
-    const bool affordable = m * static_cast<std::int64_t>(n) <= 2 * static_cast<std::int64_t>(options.pair_limit);
-    if ((all_pairs <= options.pair_limit && affordable) || m <= share) {
-      curve.pairs = all_pairs;
-      for (int a = 0; a + 1 < m; ++a) by_source[set[a]].push_back({s, a, 0});
-      continue;
-    }
-    curve.sampled = true;
-    // Fixed pairs, when the set holds enough of their sources.
-    std::vector<int> fixed_sources;  // positions in the set
-    if (fixed) {
-      for (int a = 0; a < m; ++a) {
-        if (fixed_row[set[a]] >= 0) fixed_sources.push_back(a);
-      }
-      std::sort(fixed_sources.begin(), fixed_sources.end(),
-                [&](int a, int b) { return fixed_row[set[a]] < fixed_row[set[b]]; });
-    }
-    if (static_cast<int>(fixed_sources.size()) >= 2 * kJackknifeGroups) {
-      for (int b = 0; b < m; ++b) {
-        if (fixed_column[set[b]] >= 0) partners[s].push_back({b, fixed_column[set[b]]});
-      }
-      curve.pairs = 0;
-      for (int k = 0; k < static_cast<int>(fixed_sources.size()); ++k) {
-        const int a = fixed_sources[k];
-        fixed_tasks.push_back({fixed_row[set[a]], {s, a, k % kJackknifeGroups}});
-        curve.pairs += static_cast<std::int64_t>(partners[s].size()) - (fixed_column[set[a]] >= 0);
-        if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
-      }
-      continue;
-    }
-    std::vector<int> by_rank(m);
-    for (int a = 0; a < m; ++a) by_rank[a] = a;
-    std::sort(by_rank.begin(), by_rank.end(), [&](int a, int b) { return rank[set[a]] < rank[set[b]]; });
-    by_rank.resize(share);
-    // Partners: a seeded draw from the set.
-    const std::int64_t wanted = options.partners > 0 ? std::min<std::int64_t>(options.partners, m) : m;
-    std::vector<int> pool(m);
-    for (int a = 0; a < m; ++a) pool[a] = a;
-    if (wanted < m) {
-      std::mt19937_64 draw(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 1 + s);
-      for (std::int64_t k = 0; k < wanted; ++k) {
-        std::swap(pool[k], pool[k + static_cast<std::int64_t>(Below(draw, static_cast<std::uint64_t>(m - k)))]);
-      }
-      pool.resize(wanted);
-      std::sort(pool.begin(), pool.end());
-    }
-    std::vector<char> is_partner(m, 0);
-    for (int b : pool) {
-      partners[s].push_back({b, -1});
-      is_partner[b] = 1;
-    }
-    curve.pairs = 0;
-    for (int k = 0; k < static_cast<int>(share); ++k) {
-      const int a = by_rank[k];
-      by_source[set[a]].push_back({s, a, k % kJackknifeGroups});
-      curve.pairs += static_cast<std::int64_t>(partners[s].size()) - is_partner[a];
-      if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
-    }
-  }
-
-  // Tasks: those needing a row of the reference, in the random order (their
-  // searches then reuse one another best), then those on fixed pairs. Each
-  // task's moments are kept apart and merged in task order afterwards, so
-  // that the result does not depend on the threads.
-  std::vector<int> sources;
-  for (const auto& [point, list] : by_source) sources.push_back(point);
-  std::sort(sources.begin(), sources.end(), [&](int a, int b) { return rank[a] < rank[b]; });
-  std::vector<std::size_t> first_task;
-  std::vector<SourceTask> tasks;
-  for (int point : sources) {
-    first_task.push_back(tasks.size());
-    const auto& list = by_source[point];
-    tasks.insert(tasks.end(), list.begin(), list.end());
-  }
-  first_task.push_back(tasks.size());
-  const std::size_t row_tasks = tasks.size();
-  for (const auto& [row, task] : fixed_tasks) tasks.push_back(task);
-  std::vector<Moments> task_moments(tasks.size() * dmax);
-  tbb::enumerable_thread_specific<std::vector<RowSums>> sums([dmax] { return std::vector<RowSums>(dmax); });
-  // Moments of one task; distance(b, column) gives the reference distance
-  // to set member b.
-  auto accumulate = [&](std::size_t t, int i, auto distance) {
-    std::vector<RowSums>& acc = sums.local();
-    const SourceTask& task = tasks[t];
-    const auto& set = point_sets[task.set];
-    const double* yi = y.row(i).data();
-    std::fill(acc.begin(), acc.end(), RowSums{});
-    // The reference distance's sums are the same at every d: kept once and
-    // copied to each d at the end (the same additions in the same order).
-    double n_x = 0, sx = 0, sxx = 0;
-    auto pair_with = [&](int b, int column) {
-      const int j = set[b];
-      const double x = distance(j, column);
-      if (!std::isfinite(x)) {
-        throw InputError("residual", "point " + std::to_string(j) + " cannot be reached from point " +
-                                         std::to_string(i) + " (disconnected graph)");
-      }
-      const double* yj = y.row(j).data();
-      n_x += 1;
-      sx += x;
-      sxx += x * x;
-      double squared = 0;
-      for (int d = 0; d < dmax; ++d) {
-        const double diff = yi[d] - yj[d];
-        squared += diff * diff;
-        const double e = std::sqrt(squared);
-        RowSums& r = acc[d];
-        r.sy += e;
-        r.syy += e * e;
-        r.sxy += x * e;
-      }
-    };
-    if (curves[task.set].sampled) {
-      for (const Partner& p : partners[task.set]) {
-        if (p.position != task.position) pair_with(p.position, p.column);
-      }
-    } else {
-      for (int b = task.position + 1; b < static_cast<int>(set.size()); ++b) pair_with(b, -1);
-    }
-    for (int d = 0; d < dmax; ++d) {
-      acc[d].n = n_x;
-      acc[d].sx = sx;
-      acc[d].sxx = sxx;
-      task_moments[t * dmax + d] = acc[d].ToMoments();
-    }
-  };
-  if (!sources.empty()) {
-    reference.Rows(sources, [&](int k, const double* row) {
-      for (std::size_t t = first_task[k]; t < first_task[k + 1]; ++t) {
-        accumulate(t, sources[k], [row](int j, int) { return row[j]; });
-      }
-    }, reporter);
-  }
-  tbb::parallel_for(std::size_t{0}, fixed_tasks.size(), [&](std::size_t f) {
-    const int row = fixed_tasks[f].first;
-    accumulate(row_tasks + f, fixed->sources[row],
-               [&](int, int column) { return static_cast<double>(fixed->distances(row, column)); });
-  });
-
-  // Merge: per set, per jackknife group, in task order.
-  std::vector<std::vector<Moments>> blocks(
-      sets, std::vector<Moments>(static_cast<std::size_t>(kJackknifeGroups) * dmax));
-  for (std::size_t t = 0; t < tasks.size(); ++t) {
-    for (int d = 0; d < dmax; ++d) {
-      blocks[tasks[t].set][tasks[t].block * dmax + d].Merge(task_moments[t * dmax + d]);
-    }
-  }
-  for (int s = 0; s < sets; ++s) {
-    ResidualCurve& curve = curves[s];
-    curve.r.assign(dmax, 1.0);
-    curve.standard_error.assign(dmax, 0.0);
-    for (int d = 0; d < dmax; ++d) {
-      Moments total;
-      for (int g = 0; g < kJackknifeGroups; ++g) total.Merge(blocks[s][g * dmax + d]);
-      curve.r[d] = total.Residual();
-      if (!curve.sampled) continue;
-      // Delete-a-group jackknife over the source groups.
-      std::vector<double> leave_out(kJackknifeGroups);
-      double mean = 0;
-      for (int g = 0; g < kJackknifeGroups; ++g) {
-        Moments rest;
-        for (int h = 0; h < kJackknifeGroups; ++h) {
-          if (h != g) rest.Merge(blocks[s][h * dmax + d]);
-        }
-        leave_out[g] = rest.Residual();
-        mean += leave_out[g] / kJackknifeGroups;
-      }
-      double ss = 0;
-      for (double v : leave_out) ss += (v - mean) * (v - mean);
-      curve.standard_error[d] = std::sqrt(ss * (kJackknifeGroups - 1) / kJackknifeGroups);
-    }
-    curve.elbow = ElbowDimension(curve.r, options.elbow_drop);
-  }
-  return curves;
+  const std::vector<std::vector<Moments>> blocks = MergeByGroup(order.tasks, task_moments, sets, dmax);
+  for (int s = 0; s < sets; ++s) FinishCurve(blocks[s], dmax, options.elbow_drop, &plan.curves[s]);
+  return plan.curves;
 }
 
 ResidualCurve ResidualVariance(const ReferenceDistances& reference, const Eigen::MatrixXd& coords,
