@@ -577,126 +577,189 @@ ResidualCurve SvdResidualVariance(const Eigen::MatrixXd& points, const MethodEmb
   return ResidualVariance(EuclideanDistances(points), embedding.coords, options, reporter);
 }
 
-Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
-                      const Embeddings& embeddings, const ResidualOptions& options,
-                      Reporter& reporter) {
-  const Eigen::MatrixXd stacked = trajectories.Stacked();
-  const std::vector<int> session_of = trajectories.SessionOfSample();
+namespace {
+
+// The sessions' skill labels, sorted; a session without one counts only
+// overall.
+std::set<std::string> SkillLabels(const Trajectories& trajectories) {
   std::set<std::string> labels;
   for (const auto& s : trajectories.sessions) {
     if (!s.skill.empty()) labels.insert(s.skill);
   }
+  return labels;
+}
 
-  Residuals result;
-  result.dmax = embeddings.dmax;
-  std::vector<std::string> small_groups;
-  nlohmann::json samples = nlohmann::json::object();
-  int method_index = 0;
-  for (const auto& [method, e] : embeddings.methods) {
-    ++method_index;
-    const Eigen::Index n = e.coords.rows();
-    if (e.coords.cols() != embeddings.dmax) {
-      throw InputError("embedding", "'" + method + "' has " + std::to_string(e.coords.cols()) +
-                                        " dimensions, dmax is " + std::to_string(embeddings.dmax));
-    }
-    if (n < 3) throw InputError("embedding", "'" + method + "' has fewer than 3 points");
-    for (std::int64_t row : e.point_index) {
-      if (row < 0 || row >= stacked.rows()) {
-        throw InputError("embedding", "'" + method + "' refers to trajectory row " +
-                                          std::to_string(row) + ", but the trajectories have " +
-                                          std::to_string(stacked.rows()));
-      }
-    }
-    // Point sets: every point, then each skill label's.
-    std::vector<std::vector<int>> point_sets(1);
-    for (int i = 0; i < n; ++i) point_sets[0].push_back(i);
-    std::vector<std::string> set_labels;
-    for (const auto& label : labels) {
-      std::vector<int> members;
-      for (int i = 0; i < n; ++i) {
-        if (trajectories.sessions[session_of[e.point_index[i]]].skill == label) members.push_back(i);
-      }
-      if (members.size() < 3) {
-        small_groups.push_back(label);
-        continue;
-      }
-      set_labels.push_back(label);
-      point_sets.push_back(std::move(members));
-    }
+// What every method's curves are measured from.
+struct ResidualInputs {
+  const Trajectories& trajectories;
+  const Graphs& graphs;
+  const Eigen::MatrixXd stacked;        // the trajectories' rows
+  const std::vector<int> session_of;    // per row of stacked
+  const std::set<std::string> labels;   // SkillLabels
+  const int dmax;
+  const ResidualOptions& options;
+};
 
-    std::vector<ResidualCurve> curves;
-    std::vector<std::vector<int>> sources;
-    bool fixed_used = false;
-    std::vector<std::int64_t> landmark_rows;
-    for (std::int64_t l : e.landmarks) landmark_rows.push_back(e.point_index.at(l));
-    std::sort(landmark_rows.begin(), landmark_rows.end());
-    if (method == "svd") {
-      Eigen::MatrixXd original(n, stacked.cols());
-      for (int i = 0; i < n; ++i) original.row(i) = stacked.row(e.point_index[i]);
-      curves = ResidualVarianceCurves(EuclideanDistances(original), e.coords, point_sets, options,
-                                      reporter, &sources);
-    } else {
-      auto g = graphs.methods.find(method);
-      if (g == graphs.methods.end()) {
-        throw InputError("graph", "has no '" + method + "' graph for the '" + method +
-                                      "' embedding");
-      }
-      if (g->second.point_index != e.point_index) {
-        throw InputError("embedding", "'" + method + "' was not computed from this '" + method +
-                                          "' graph (its points differ)");
-      }
-      RequireConnected(g->second, method);
-      // Landmark MDS kept its random landmarks' distances to a random
-      // sample of points: those pairs need no search of the graph.
-      FixedPairs landmark_pairs;
-      if (!e.landmark_partners.empty()) {
-        landmark_pairs.sources.assign(e.landmarks.begin(), e.landmarks.end());
-        landmark_pairs.partners.assign(e.landmark_partners.begin(), e.landmark_partners.end());
-        landmark_pairs.distances = e.landmark_distances;
-      }
-      curves = ResidualVarianceCurves(GraphGeodesics(g->second, method), e.coords, point_sets,
-                                      options, reporter, &sources,
-                                      e.landmark_partners.empty() ? nullptr : &landmark_pairs);
-      fixed_used = !e.landmark_partners.empty();
-    }
-    // Which pairs were sampled: each sampled set's sources (trajectory rows)
-    // and partners per source.
-    for (std::size_t k = 0; k < curves.size(); ++k) {
-      if (!curves[k].sampled) continue;
-      std::vector<std::int64_t> rows;
-      for (int p : sources[k]) rows.push_back(e.point_index[p]);
-      const std::string set = k == 0 ? "overall" : set_labels[k - 1];
-      samples[method][set] = {{"source_rows", rows},
-                              {"sources", rows.size()},
-                              {"pairs", curves[k].pairs}};
-      if (fixed_used && !rows.empty() &&
-          std::binary_search(landmark_rows.begin(), landmark_rows.end(), rows.front())) {
-        samples[method][set]["from"] =
-            "the embed stage's random landmarks and their distances to its " +
-            std::to_string(e.landmark_partners.size()) + " random points";
-      } else {
-        samples[method][set]["from"] = "graph searches from the sources";
-      }
-    }
-    MethodResidual res;
-    res.overall = curves[0];
-    for (std::size_t k = 0; k < set_labels.size(); ++k) res.by_group[set_labels[k]] = curves[k + 1];
-    result.methods[method] = std::move(res);
-    reporter.Progress(static_cast<double>(method_index) / embeddings.methods.size(),
-                      "residual variance: " + method);
+// An embedding of dmax coordinates and at least 3 points, each a row of
+// the trajectories.
+void CheckEmbedding(const std::string& method, const MethodEmbedding& e, const ResidualInputs& in) {
+  if (e.coords.cols() != in.dmax) {
+    throw InputError("embedding", "'" + method + "' has " + std::to_string(e.coords.cols()) +
+                                      " dimensions, dmax is " + std::to_string(in.dmax));
   }
-  // A label with too few points in some method is left out everywhere, so
-  // that every method has the same groups.
+  if (e.coords.rows() < 3) throw InputError("embedding", "'" + method + "' has fewer than 3 points");
+  for (std::int64_t row : e.point_index) {
+    if (row < 0 || row >= in.stacked.rows()) {
+      throw InputError("embedding", "'" + method + "' refers to trajectory row " +
+                                        std::to_string(row) + ", but the trajectories have " +
+                                        std::to_string(in.stacked.rows()));
+    }
+  }
+}
+
+// An embedding's point sets: every point, then each skill label's with at
+// least 3 points (a label with fewer goes to small_groups).
+struct LabelledSets {
+  std::vector<std::vector<int>> point_sets;
+  std::vector<std::string> labels;  // of point_sets[1 ..]
+};
+
+LabelledSets PointSetsByLabel(const MethodEmbedding& e, const ResidualInputs& in,
+                              std::vector<std::string>* small_groups) {
+  const Eigen::Index n = e.coords.rows();
+  LabelledSets sets;
+  sets.point_sets.resize(1);
+  for (int i = 0; i < n; ++i) sets.point_sets[0].push_back(i);
+  for (const auto& label : in.labels) {
+    std::vector<int> members;
+    for (int i = 0; i < n; ++i) {
+      if (in.trajectories.sessions[in.session_of[e.point_index[i]]].skill == label) members.push_back(i);
+    }
+    if (members.size() < 3) {
+      small_groups->push_back(label);
+      continue;
+    }
+    sets.labels.push_back(label);
+    sets.point_sets.push_back(std::move(members));
+  }
+  return sets;
+}
+
+// The trajectory rows of an embedding's landmarks, sorted.
+std::vector<std::int64_t> LandmarkRows(const MethodEmbedding& e) {
+  std::vector<std::int64_t> rows;
+  for (std::int64_t l : e.landmarks) rows.push_back(e.point_index.at(l));
+  std::sort(rows.begin(), rows.end());
+  return rows;
+}
+
+// One method's curves, each sampled set's sources, and whether the
+// landmark distances kept by the embed stage served as fixed pairs.
+struct MethodCurves {
+  std::vector<ResidualCurve> curves;
+  std::vector<std::vector<int>> sources;
+  bool fixed_used = false;
+};
+
+// SVD: the original points, in the embedding's order, by their Euclidean
+// distances.
+MethodCurves SvdCurves(const MethodEmbedding& e, const LabelledSets& sets, const ResidualInputs& in,
+                       Reporter& reporter) {
+  const Eigen::Index n = e.coords.rows();
+  Eigen::MatrixXd original(n, in.stacked.cols());
+  for (int i = 0; i < n; ++i) original.row(i) = in.stacked.row(e.point_index[i]);
+  MethodCurves measured;
+  measured.curves = ResidualVarianceCurves(EuclideanDistances(original), e.coords, sets.point_sets,
+                                           in.options, reporter, &measured.sources);
+  return measured;
+}
+
+// An Isomap variant: the geodesics of the method's own graph, which must
+// be connected and hold the embedding's points.
+MethodCurves GraphCurves(const std::string& method, const MethodEmbedding& e, const LabelledSets& sets,
+                         const ResidualInputs& in, Reporter& reporter) {
+  auto g = in.graphs.methods.find(method);
+  if (g == in.graphs.methods.end()) {
+    throw InputError("graph", "has no '" + method + "' graph for the '" + method + "' embedding");
+  }
+  if (g->second.point_index != e.point_index) {
+    throw InputError("embedding", "'" + method + "' was not computed from this '" + method +
+                                      "' graph (its points differ)");
+  }
+  RequireConnected(g->second, method);
+  // Landmark MDS kept its random landmarks' distances to a random
+  // sample of points: those pairs need no search of the graph.
+  FixedPairs landmark_pairs;
+  if (!e.landmark_partners.empty()) {
+    landmark_pairs.sources.assign(e.landmarks.begin(), e.landmarks.end());
+    landmark_pairs.partners.assign(e.landmark_partners.begin(), e.landmark_partners.end());
+    landmark_pairs.distances = e.landmark_distances;
+  }
+  MethodCurves measured;
+  measured.curves = ResidualVarianceCurves(GraphGeodesics(g->second, method), e.coords, sets.point_sets,
+                                           in.options, reporter, &measured.sources,
+                                           e.landmark_partners.empty() ? nullptr : &landmark_pairs);
+  measured.fixed_used = !e.landmark_partners.empty();
+  return measured;
+}
+
+// Which pairs were sampled: each sampled set's sources (trajectory rows)
+// and partners per source, under samples[method][set].
+void DescribeSamples(const std::string& method, const MethodEmbedding& e, const LabelledSets& sets,
+                     const MethodCurves& measured, const std::vector<std::int64_t>& landmark_rows,
+                     nlohmann::json* samples) {
+  for (std::size_t k = 0; k < measured.curves.size(); ++k) {
+    if (!measured.curves[k].sampled) continue;
+    std::vector<std::int64_t> rows;
+    for (int p : measured.sources[k]) rows.push_back(e.point_index[p]);
+    const std::string set = k == 0 ? "overall" : sets.labels[k - 1];
+    nlohmann::json& sample = (*samples)[method][set];
+    sample = {{"source_rows", rows}, {"sources", rows.size()}, {"pairs", measured.curves[k].pairs}};
+    if (measured.fixed_used && !rows.empty() &&
+        std::binary_search(landmark_rows.begin(), landmark_rows.end(), rows.front())) {
+      sample["from"] = "the embed stage's random landmarks and their distances to its " +
+                       std::to_string(e.landmark_partners.size()) + " random points";
+    } else {
+      sample["from"] = "graph searches from the sources";
+    }
+  }
+}
+
+// One method: its curve over every point and per label, its samples noted
+// in `samples`, its too small labels in small_groups.
+MethodResidual MeasureMethod(const std::string& method, const MethodEmbedding& e, const ResidualInputs& in,
+                             Reporter& reporter, nlohmann::json* samples,
+                             std::vector<std::string>* small_groups) {
+  CheckEmbedding(method, e, in);
+  const LabelledSets sets = PointSetsByLabel(e, in, small_groups);
+  const std::vector<std::int64_t> landmark_rows = LandmarkRows(e);
+  const MethodCurves measured =
+      method == "svd" ? SvdCurves(e, sets, in, reporter) : GraphCurves(method, e, sets, in, reporter);
+  DescribeSamples(method, e, sets, measured, landmark_rows, samples);
+  MethodResidual res;
+  res.overall = measured.curves[0];
+  for (std::size_t k = 0; k < sets.labels.size(); ++k) res.by_group[sets.labels[k]] = measured.curves[k + 1];
+  return res;
+}
+
+// A label with too few points in some method is left out everywhere, so
+// that every method has the same groups.
+void KeepCommonGroups(const std::set<std::string>& labels, const std::vector<std::string>& small_groups,
+                      Residuals* result) {
   for (const auto& label : labels) {
     if (std::find(small_groups.begin(), small_groups.end(), label) == small_groups.end()) {
-      result.groups.push_back(label);
+      result->groups.push_back(label);
     }
   }
-  for (auto& [method, res] : result.methods) {
+  for (auto& [method, res] : result->methods) {
     for (const auto& label : small_groups) res.by_group.erase(label);
   }
+}
 
-  result.info = {
+// How the curves were computed: the rules, the options and the samples.
+nlohmann::json DescribeResidual(const ResidualOptions& options, const nlohmann::json& samples,
+                                const std::vector<std::string>& small_groups) {
+  return {
       {"elbow_rule", "the smallest d with R(d) - R(d+1) < residual.elbow_drop = " +
                          Fixed(options.elbow_drop, 3) + "; dmax when none"},
       {"pairs", "distinct pairs {i, j}, i != j, of the point set"},
@@ -720,7 +783,10 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
       {"seed", options.seed},
       {"samples", samples},
       {"groups_left_out", small_groups}};
+}
 
+// R at d = 2 (or dmax) and the elbow of each method, and the group count.
+std::string ResidualSummary(const Residuals& result) {
   std::ostringstream summary;
   summary << "residual variance at d = " << std::min(2, result.dmax) << ":";
   bool first = true;
@@ -736,7 +802,30 @@ Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
     first = false;
   }
   summary << "; " << result.groups.size() << (result.groups.size() == 1 ? " group" : " groups");
-  result.summary = summary.str();
+  return summary.str();
+}
+
+}  // namespace
+
+Residuals RunResidual(const Trajectories& trajectories, const Graphs& graphs,
+                      const Embeddings& embeddings, const ResidualOptions& options,
+                      Reporter& reporter) {
+  const ResidualInputs in{trajectories, graphs, trajectories.Stacked(), trajectories.SessionOfSample(),
+                          SkillLabels(trajectories), embeddings.dmax, options};
+  Residuals result;
+  result.dmax = embeddings.dmax;
+  std::vector<std::string> small_groups;
+  nlohmann::json samples = nlohmann::json::object();
+  int method_index = 0;
+  for (const auto& [method, e] : embeddings.methods) {
+    ++method_index;
+    result.methods[method] = MeasureMethod(method, e, in, reporter, &samples, &small_groups);
+    reporter.Progress(static_cast<double>(method_index) / embeddings.methods.size(),
+                      "residual variance: " + method);
+  }
+  KeepCommonGroups(in.labels, small_groups, &result);
+  result.info = DescribeResidual(options, samples, small_groups);
+  result.summary = ResidualSummary(result);
   return result;
 }
 
