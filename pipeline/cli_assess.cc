@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "common/error.h"
+#include "common/format.h"
 #include "pipeline/cli.h"
 #include "pipeline/cli_common.h"
 #include "pipeline/driver.h"

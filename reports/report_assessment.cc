@@ -1,9 +1,10 @@
 #include "reports/report_assessment.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
+
+#include "common/format.h"
 
 namespace demoplan {
 namespace {
