@@ -307,7 +307,7 @@ void Million(const fs::path& root) {
   PrintStages(record, "embed");
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   std::printf("  embed process: %.2f s wall, %.2f s CPU, %.2f of %u cores busy, peak %.0f MiB "
-              "(DESIGN.md: < 4096 MiB: %s)\n",
+              "(docs/design.md: < 4096 MiB: %s)\n",
               run.seconds, run.cpu_seconds, run.cpu_seconds / run.seconds, cores, run.peak_mib,
               Met(run.peak_mib < 4096));
   std::printf("  landmark embedding, the embed process's wall time: %.2f s (target < 30 s: %s, ratio "

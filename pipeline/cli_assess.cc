@@ -16,6 +16,7 @@
 #include "pipeline/driver.h"
 #include "pipeline/log.h"
 #include "pipeline/store.h"
+#include "schemas/archive.h"
 #include "schemas/assessment.h"
 #include "stages/assess/assess.h"
 #include "stages/denoise/denoise.h"
@@ -27,7 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 // The score features, in the assessment's feature order.
 std::vector<int> ScoreColumns(const Assessment& a) {

@@ -15,6 +15,7 @@
 #include "reports/html.h"
 #include "reports/plot.h"
 #include "reports/report_assessment.h"
+#include "schemas/archive.h"
 
 namespace demoplan {
 namespace {
@@ -25,7 +26,6 @@ std::string JsonNum(const nlohmann::json& j, int decimals = 3) {
   return j.is_number() ? FixedOrDash(j.get<double>(), decimals) : "-";
 }
 
-nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 std::string Percent(double fraction) { return std::isfinite(fraction) ? FixedOrDash(100 * fraction, 1) + " %" : "-"; }
 

@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/format.h"
+#include "schemas/archive.h"
 #include "schemas/embedding.h"
 
 namespace demoplan {
@@ -156,8 +157,6 @@ double Largest(const std::vector<double>& values) {
   }
   return best;
 }
-
-nlohmann::json Number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
 }  // namespace
 
@@ -759,8 +758,8 @@ nlohmann::json PlanMetrics(const PlanTally& tally, const PathMeasures& demos,
   };
   metrics["demonstration_starts"] = kind_counts("demonstration");
   metrics["random_starts"] = kind_counts("random-cell");
-  metrics["length_ratio_to_own_demonstration"] = {{"median", Number(cmp.ratio_median)},
-                                                  {"max", Number(cmp.ratio_max)},
+  metrics["length_ratio_to_own_demonstration"] = {{"median", NumberOrNull(cmp.ratio_median)},
+                                                  {"max", NumberOrNull(cmp.ratio_max)},
                                                   {"plans", static_cast<long long>(cmp.ratios.size())}};
   metrics["max_joint_step"] = {{"plans", cmp.plan_step}, {"demonstrations", cmp.demo_step}};
   metrics["joint_limits"] =
@@ -769,25 +768,25 @@ nlohmann::json PlanMetrics(const PlanTally& tally, const PathMeasures& demos,
   metrics["succeeded"] = tally.succeeded;
   metrics["refused"] = tally.refused;
   metrics["failed"] = tally.failed;
-  metrics["success_rate"] = Number(attempted > 0 ? double(tally.succeeded) / attempted : kNaN);
+  metrics["success_rate"] = NumberOrNull(attempted > 0 ? double(tally.succeeded) / attempted : kNaN);
   metrics["by_start_kind"] = tally.by_kind;
   metrics["policy"] = planner.options().policy;
   metrics["samples_checked"] = tally.samples;
   metrics["spacing"] = planner.spacing();
   metrics["start_tolerance"] = planner.start_tolerance();
-  metrics["margin"] = {{"plans_mean", Number(Mean(plans.margin))},
-                       {"plans_min", Number(Smallest(plans.margin))},
-                       {"demonstrations_mean", Number(Mean(demos.margin))},
-                       {"demonstrations_min", Number(Smallest(demos.margin))}};
-  metrics["margin_fraction"] = {{"plans_mean", Number(Mean(plans.fraction))},
-                                {"plans_min", Number(Smallest(plans.fraction))},
-                                {"demonstrations_mean", Number(Mean(demos.fraction))},
-                                {"demonstrations_min", Number(Smallest(demos.fraction))}};
-  metrics["path_length"] = {{"plans_mean", Number(Mean(plans.length))},
-                            {"demonstrations_mean", Number(Mean(demos.length))}};
-  metrics["max_acceleration"] = {{"plans_max", Number(Largest(plans.accel))},
-                                 {"plans_mean", Number(Mean(plans.accel))},
-                                 {"demonstrations_mean", Number(Mean(demos.accel))}};
+  metrics["margin"] = {{"plans_mean", NumberOrNull(Mean(plans.margin))},
+                       {"plans_min", NumberOrNull(Smallest(plans.margin))},
+                       {"demonstrations_mean", NumberOrNull(Mean(demos.margin))},
+                       {"demonstrations_min", NumberOrNull(Smallest(demos.margin))}};
+  metrics["margin_fraction"] = {{"plans_mean", NumberOrNull(Mean(plans.fraction))},
+                                {"plans_min", NumberOrNull(Smallest(plans.fraction))},
+                                {"demonstrations_mean", NumberOrNull(Mean(demos.fraction))},
+                                {"demonstrations_min", NumberOrNull(Smallest(demos.fraction))}};
+  metrics["path_length"] = {{"plans_mean", NumberOrNull(Mean(plans.length))},
+                            {"demonstrations_mean", NumberOrNull(Mean(demos.length))}};
+  metrics["max_acceleration"] = {{"plans_max", NumberOrNull(Largest(plans.accel))},
+                                 {"plans_mean", NumberOrNull(Mean(plans.accel))},
+                                 {"demonstrations_mean", NumberOrNull(Mean(demos.accel))}};
   return metrics;
 }
 
