@@ -19,6 +19,16 @@ TEST(WithThousands, GroupsEveryThreeDigits) {
   EXPECT_EQ(WithThousands(-1234567), "-1,234,567");
 }
 
+TEST(ConvertedOrDash, AppliesThePrintfConversionOrShowsADash) {
+  EXPECT_EQ(ConvertedOrDash(0.123456, "%.4g"), "0.1235");
+  EXPECT_EQ(ConvertedOrDash(12345.678, "%.4g"), "1.235e+04");
+  EXPECT_EQ(ConvertedOrDash(0.25, "%+.3f"), "+0.250");
+  EXPECT_EQ(ConvertedOrDash(-0.25, "%+.3f"), "-0.250");
+  EXPECT_EQ(ConvertedOrDash(2.0 / 3.0, "%.3g"), "0.667");
+  EXPECT_EQ(ConvertedOrDash(std::nan(""), "%.3f"), "-");
+  EXPECT_EQ(ConvertedOrDash(-INFINITY, "%+.3f"), "-");
+}
+
 TEST(Decimal, SignificantDigitsWithoutAnExponent) {
   EXPECT_EQ(Decimal(0.000359872, 3), "0.00036");
   EXPECT_EQ(Decimal(1.065e-06), "0.000001065");

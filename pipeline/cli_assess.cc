@@ -28,7 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-
 // The score features, in the assessment's feature order.
 std::vector<int> ScoreColumns(const Assessment& a) {
   std::vector<int> columns;

@@ -16,8 +16,9 @@ const std::vector<std::string>& StGraphParams();
 bool StGraphReads(const std::string& name, const nlohmann::json& params);
 
 // The stages of the default graph, <Folder>[<Variant>]Stage() each defined
-// in stages/<folder>/register_<folder>.cc; the list is generated from
-// DEMOPLAN_STAGES in stages/CMakeLists.txt.
+// in stages/<folder>/register_<folder>.cc (the report's in
+// reports/register_report.cc); the list is generated from DEMOPLAN_STAGES in
+// stages/CMakeLists.txt.
 #define DEMOPLAN_STAGE(function) StageDef function();
 #include "pipeline/stage_list.h"
 #undef DEMOPLAN_STAGE

@@ -26,7 +26,6 @@ std::string JsonNum(const nlohmann::json& j, int decimals = 3) {
   return j.is_number() ? FixedOrDash(j.get<double>(), decimals) : "-";
 }
 
-
 std::string Percent(double fraction) { return std::isfinite(fraction) ? FixedOrDash(100 * fraction, 1) + " %" : "-"; }
 
 std::string SessionLabel(const Session& s) {

@@ -65,20 +65,22 @@ Hdf5Contents ReadHdf5Isolated(const std::string& path, const Hdf5Request& reques
 Hdf5Contents ReadHdf5InProcess(const std::string& path, const Hdf5Request& request,
                                const IngestOptions& options);
 
-// The memory that session readings in flight may hold, in megabytes. Each
-// child may use up to ingest.hdf5_read_mb, and the parent holds up to as
-// much of its reply, so a reading's share is twice that. Readings side by
-// side (one per TBB thread) could otherwise ask for threads x 2 x
-// hdf5_read_mb on a many-core machine and wake the out-of-memory killer. A
-// reading waits until its share fits; one that exceeds the whole budget
-// runs alone rather than never.
+// The memory that session readings in flight may hold, in megabytes. While
+// a file is read, its child may use up to ingest.hdf5_read_mb and the
+// parent collects up to as much of its reply, so a reading's share is twice
+// that. Readings side by side (one per TBB thread) could otherwise ask for
+// threads x 2 x hdf5_read_mb on a many-core machine and wake the
+// out-of-memory killer. A reading waits until its share fits; one that
+// exceeds the whole budget runs alone rather than never. The share ends
+// when the reading does: contents the read-ahead keeps for later are the
+// decoded samples, bounded by ingest.max_samples per session.
 class ReadingBudget {
  public:
   explicit ReadingBudget(std::size_t megabytes) : megabytes_(megabytes) {}
   ReadingBudget(const ReadingBudget&) = delete;
   ReadingBudget& operator=(const ReadingBudget&) = delete;
 
-  // The machine's physical memory.
+  // A budget of MachineMemoryMegabytes() (below), made once.
   static ReadingBudget& ForThisMachine();
 
   // Blocks until `megabytes` fit beside what is held, or nothing is held.
@@ -95,6 +97,10 @@ class ReadingBudget {
   std::condition_variable released_;
   std::size_t held_ = 0;
 };
+
+// The machine's physical memory in megabytes, or where lower the memory
+// limit of this process's cgroup or of a group above it (v1 or v2).
+std::size_t MachineMemoryMegabytes();
 
 // Holds a share of a ReadingBudget for its lifetime.
 class ReadingShare {

@@ -10,11 +10,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include "common/error.h"
@@ -223,13 +225,40 @@ std::string Hdf5ReaderExecutable() {
   throw InputError(beside.string(), "not found" + how);
 }
 
+std::size_t MachineMemoryMegabytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page_size = ::sysconf(_SC_PAGE_SIZE);
+  std::size_t megabytes =
+      pages > 0 && page_size > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(page_size) >> 20 : 8192;
+  // A container's limit, on this process's group and every group above it:
+  // cgroup v2's memory.max ("0::/path"; a byte count, or "max" for none) or
+  // v1's memory.limit_in_bytes ("N:memory:/path").
+  std::ifstream groups("/proc/self/cgroup");
+  std::string line;
+  while (std::getline(groups, line)) {
+    fs::path root, file;
+    std::size_t path_at = 0;
+    if (line.rfind("0::", 0) == 0) {
+      root = "/sys/fs/cgroup", file = "memory.max", path_at = 3;
+    } else if (const auto at = line.find(":memory:"); at != std::string::npos) {
+      root = "/sys/fs/cgroup/memory", file = "memory.limit_in_bytes", path_at = at + 8;
+    } else {
+      continue;
+    }
+    for (fs::path group = line.substr(path_at);; group = group.parent_path()) {
+      std::ifstream limit(root / group.relative_path() / file);
+      unsigned long long bytes = 0;
+      if (limit >> bytes && bytes > 0) {
+        megabytes = std::min<std::size_t>(megabytes, std::max<std::size_t>(1, bytes >> 20));
+      }
+      if (group == group.parent_path()) break;
+    }
+  }
+  return megabytes;
+}
+
 ReadingBudget& ReadingBudget::ForThisMachine() {
-  static ReadingBudget budget([] {
-    const long pages = ::sysconf(_SC_PHYS_PAGES);
-    const long page_size = ::sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || page_size <= 0) return std::size_t{8192};
-    return static_cast<std::size_t>(pages) * static_cast<std::size_t>(page_size) >> 20;
-  }());
+  static ReadingBudget budget(MachineMemoryMegabytes());
   return budget;
 }
 
