@@ -673,43 +673,6 @@ const ParamTable<EmbedOptions>& EmbedParams() {
 
 // ---------------------------------------------------------------------------
 
-void RadixHeap::clear() {
-  for (auto& bucket : buckets_) bucket.clear();
-  last_ = 0;
-  size_ = 0;
-}
-
-void RadixHeap::push(double key, std::int32_t vertex) {
-  std::uint64_t bits;
-  std::memcpy(&bits, &key, sizeof bits);
-  buckets_[Bucket(bits, last_)].push_back({bits, vertex});
-  ++size_;
-}
-
-RadixHeap::Entry RadixHeap::pop() {
-  if (buckets_[0].empty()) {
-    int b = 1;
-    while (buckets_[b].empty()) ++b;
-    std::uint64_t least = buckets_[b][0].key;
-    for (const Entry& e : buckets_[b]) least = std::min(least, e.key);
-    last_ = least;
-    // Every entry of bucket b shares more leading bits with the new last
-    // key than with the old one: each moves to a lower bucket.
-    for (const Entry& e : buckets_[b]) buckets_[Bucket(e.key, last_)].push_back(e);
-    buckets_[b].clear();
-  }
-  const Entry top = buckets_[0].back();
-  buckets_[0].pop_back();
-  --size_;
-  return top;
-}
-
-double RadixHeap::KeyValue(std::uint64_t key) {
-  double value;
-  std::memcpy(&value, &key, sizeof value);
-  return value;
-}
-
 ShortestPaths::ShortestPaths(const NeighbourGraph& graph) : graph_(graph) {
   for (double w : graph.weights) {
     if (!(w >= 0) || !std::isfinite(w)) {

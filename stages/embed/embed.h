@@ -15,6 +15,7 @@
 #include "common/reporter.h"
 #include "schemas/embedding.h"
 #include "schemas/graph.h"
+#include "stages/embed/radix_heap.h"
 #include "schemas/trajectories.h"
 
 namespace demoplan {
@@ -60,34 +61,8 @@ const ParamTable<EmbedOptions>& EmbedParams();
 // Geodesic distances over a neighbour graph (Tenenbaum et al. 2000: the
 // shortest path through the graph approximates the manifold distance).
 
-// A monotone priority queue of (non-negative double key, vertex): a radix
-// heap (Ahuja, Mehlhorn, Orlin & Tarjan 1990) over the keys' IEEE bit
-// patterns, which order non-negative doubles as the numbers do. Keys pushed
-// must not be below the last key popped, which Dijkstra with non-negative
-// weights guarantees; each entry then moves between buckets at most 64
-// times, and no decrease-key is needed (a stale entry is skipped by the
-// caller).
-class RadixHeap {
- public:
-  struct Entry {
-    std::uint64_t key;
-    std::int32_t vertex;
-  };
-  bool empty() const { return size_ == 0; }
-  void clear();
-  void push(double key, std::int32_t vertex);
-  // Removes and returns an entry of the smallest key.
-  Entry pop();
-  static double KeyValue(std::uint64_t key);
-
- private:
-  static int Bucket(std::uint64_t key, std::uint64_t last) {
-    return key == last ? 0 : 64 - __builtin_clzll(key ^ last);
-  }
-  std::vector<Entry> buckets_[65];
-  std::uint64_t last_ = 0;
-  std::size_t size_ = 0;
-};
+// The exact searches' heap (radix_heap.h), over double keys.
+using RadixHeap = BasicRadixHeap<double>;
 
 // Dijkstra from one vertex at a time over the CSR graph. One object per
 // thread: it owns the heap it works in.

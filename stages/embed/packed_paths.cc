@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -99,49 +98,6 @@ PackedGraph::PackedGraph(const NeighbourGraph& graph, const std::vector<int>& or
 }
 
 // ---------------------------------------------------------------------------
-
-void FloatRadixHeap::clear() {
-  for (std::uint64_t mask = occupied_; mask != 0; mask &= mask - 1) {
-    buckets_[__builtin_ctzll(mask)].clear();
-  }
-  occupied_ = 0;
-  last_ = 0;
-  size_ = 0;
-}
-
-FloatRadixHeap::Entry FloatRadixHeap::pop() {
-  if (buckets_[0].empty()) {
-    const int b = __builtin_ctzll(occupied_ & ~std::uint64_t{1});
-    std::vector<Entry>& from = buckets_[b];
-    std::uint32_t least = from[0].key;
-    for (const Entry& e : from) least = std::min(least, e.key);
-    last_ = least;
-    // Every entry of bucket b shares more leading bits with the new last
-    // key than with the old one: each moves to a lower bucket.
-    occupied_ &= ~(std::uint64_t{1} << b);
-    size_ -= from.size();
-    for (const Entry& e : from) Insert(e);
-    from.clear();
-  }
-  std::vector<Entry>& least = buckets_[0];
-  const Entry top = least.back();
-  least.pop_back();
-  if (least.empty()) occupied_ &= ~std::uint64_t{1};
-  --size_;
-  return top;
-}
-
-std::uint32_t FloatRadixHeap::Bits(float key) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &key, sizeof bits);
-  return bits;
-}
-
-float FloatRadixHeap::KeyValue(std::uint32_t key) {
-  float value;
-  std::memcpy(&value, &key, sizeof value);
-  return value;
-}
 
 // ---------------------------------------------------------------------------
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "schemas/graph.h"
+#include "stages/embed/radix_heap.h"
 
 namespace demoplan {
 
@@ -51,45 +52,8 @@ class PackedGraph {
   double bucket_width_ = 0;
 };
 
-// A monotone priority queue of (non-negative float key, vertex): a radix
-// heap (Ahuja, Mehlhorn, Orlin & Tarjan 1990) over the keys' IEEE bit
-// patterns, which order non-negative floats as the numbers do. Keys pushed
-// must not be below the last key popped (Dijkstra with non-negative lengths
-// guarantees it); each entry then moves between buckets at most 32 times,
-// and no decrease-key is needed (the caller skips a stale entry). A bit
-// mask of the non-empty buckets finds the next one in one instruction.
-class FloatRadixHeap {
- public:
-  struct Entry {
-    std::uint32_t key;
-    std::int32_t vertex;
-  };
-
-  bool empty() const { return size_ == 0; }
-  void clear();
-  void push(float key, std::int32_t vertex) { Insert({Bits(key), vertex}); }
-  // Removes and returns an entry of the smallest key.
-  Entry pop();
-
-  static std::uint32_t Bits(float key);
-  static float KeyValue(std::uint32_t key);
-
- private:
-  static int Bucket(std::uint32_t key, std::uint32_t last) {
-    return key == last ? 0 : 32 - __builtin_clz(key ^ last);
-  }
-  void Insert(const Entry& e) {
-    const int b = Bucket(e.key, last_);
-    buckets_[b].push_back(e);
-    occupied_ |= std::uint64_t{1} << b;
-    ++size_;
-  }
-
-  std::vector<Entry> buckets_[33];
-  std::uint64_t occupied_ = 0;  // bit b: bucket b is not empty
-  std::uint32_t last_ = 0;
-  std::size_t size_ = 0;
-};
+// The fallback of the packed searches (radix_heap.h), over float keys.
+using FloatRadixHeap = BasicRadixHeap<float>;
 
 // A monotone bucket queue (Dial 1969) of (non-negative float key, vertex):
 // bucket i holds the keys in [i w, (i + 1) w) for a width w, kept in a
