@@ -32,11 +32,15 @@ void Embeddings::Serialize(Archive& ar) {
   ar.OptionalData("components", e.components, svd, {"D", "C"}, "svd: principal axes (rows)");
   ar.OptionalData("landmarks", e.landmarks, !e.landmarks.empty(), {"L"},
                   "landmark MDS: the landmark points (indices into point_index)");
-  const bool partners = !e.landmark_partners.empty();
-  ar.OptionalData("landmark_partners", e.landmark_partners, partners, {"P"},
-                  "landmark MDS: a seeded sample of points (indices into point_index)");
-  ar.OptionalData("landmark_distances", e.landmark_distances, partners, {"L", "P"},
-                  "geodesic distance from each landmark to each sampled point");
+  const bool kept = !e.kept_sources.empty();
+  ar.OptionalData("kept_sources", e.kept_sources, kept, {"K"},
+                  "points whose geodesic distances are kept for the residual stage: the random "
+                  "landmarks (landmark MDS) or a seeded sample (exact MDS); indices into point_index");
+  ar.OptionalData("kept_partners", e.kept_partners, kept, {"P"},
+                  "the points they are kept to: a seeded sample (landmark MDS) or every point "
+                  "(exact MDS); indices into point_index");
+  ar.OptionalData("kept_distances", e.kept_distances, kept, {"K", "P"},
+                  "geodesic distance from each kept source to each kept partner");
   ar.Meta("dmax", dmax, "largest dimension embedded");
   ar.Meta("info", e.info, "exact or landmark, landmark count, eigensolver, sign convention");
   ar.Meta("summary", summary, "one line on what the stage did");
@@ -58,14 +62,23 @@ Embeddings Embeddings::FromArtifact(const Artifact& a) {
   if (a.Has("mean") != a.Has("components")) {
     throw InputError(a.source(), "embedding '" + m + "': mean and components go together");
   }
-  if (a.Has("landmark_partners") != a.Has("landmark_distances")) {
+  if (a.Has("kept_sources") != a.Has("kept_partners") || a.Has("kept_sources") != a.Has("kept_distances")) {
     throw InputError(a.source(),
-                     "embedding '" + m + "': landmark_partners and landmark_distances go together");
+                     "embedding '" + m + "': kept_sources, kept_partners and kept_distances go together");
   }
-  if (a.Has("landmark_partners") &&
-      (e.landmark_distances.rows() != static_cast<Eigen::Index>(e.landmarks.size()) ||
-       e.landmark_distances.cols() != static_cast<Eigen::Index>(e.landmark_partners.size()))) {
-    throw InputError(a.source(), "embedding '" + m + "': landmark_distances is not landmarks x partners");
+  if (a.Has("kept_sources") &&
+      (e.kept_distances.rows() != static_cast<Eigen::Index>(e.kept_sources.size()) ||
+       e.kept_distances.cols() != static_cast<Eigen::Index>(e.kept_partners.size()))) {
+    throw InputError(a.source(), "embedding '" + m + "': kept_distances is not kept_sources x kept_partners");
+  }
+  const auto points = static_cast<std::int64_t>(e.point_index.size());
+  for (const auto* list : {&e.kept_sources, &e.kept_partners}) {
+    for (std::int64_t p : *list) {
+      if (p < 0 || p >= points) {
+        throw InputError(a.source(), "embedding '" + m + "': a kept point " + std::to_string(p) +
+                                         " is not a point of the embedding");
+      }
+    }
   }
   if (static_cast<std::int64_t>(e.point_index.size()) != e.coords.rows()) {
     throw InputError(a.source(), "embedding '" + m + "': point_index and coords disagree");

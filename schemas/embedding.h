@@ -38,11 +38,15 @@ struct MethodEmbedding {
   Eigen::MatrixXd components;
   // Landmark MDS only: the landmarks, as indices into point_index.
   std::vector<std::int64_t> landmarks;
-  // Landmark MDS only: a seeded sample of points (indices into point_index)
-  // and the geodesic distances from each landmark to each of them
-  // (landmarks x partners), for the residual stage's sampled pairs.
-  std::vector<std::int64_t> landmark_partners;
-  Eigen::MatrixXf landmark_distances;
+  // Isomap variants: geodesic distances kept for the residual stage's
+  // sampled pairs, from each of a random sample of points (the random
+  // landmarks in landmark mode, a seeded draw in exact mode) to each of
+  // another (a seeded draw in landmark mode, every point in exact mode);
+  // indices into point_index, distances sources x partners. Empty when none
+  // are kept.
+  std::vector<std::int64_t> kept_sources;
+  std::vector<std::int64_t> kept_partners;
+  Eigen::MatrixXf kept_distances;
   // How it was computed: "exact" or "landmark", landmark count, solver.
   nlohmann::json info = nlohmann::json::object();
 };
@@ -52,7 +56,7 @@ struct MethodEmbedding {
 // parameter only one method reads re-runs only that method.
 struct Embeddings {
   static constexpr const char* kType = "embedding";
-  static constexpr int kVersion = 2;
+  static constexpr int kVersion = 3;
   static const char* const kDescription;
 
   int dmax = 0;

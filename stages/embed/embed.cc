@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <numeric>
 #include <random>
 #include <iomanip>
 #include <sstream>
@@ -666,8 +667,11 @@ const ParamTable<EmbedOptions>& EmbedParams() {
           .Int("seed", &EmbedOptions::seed, 0, 2'147'483'647,
                "seed of the random landmarks and of the sampled points kept for the residual")
           .Int("landmark_partners", &EmbedOptions::landmark_partners, 0, 100'000'000,
-               "landmark mode: points drawn at random whose distances to every landmark are "
-               "kept for the residual stage; 0: none");
+               "landmark mode (random landmarks): points drawn at random whose distances to "
+               "every landmark are kept for the residual stage; 0: none")
+          .Int("residual_sources", &EmbedOptions::residual_sources, 0, 1'000'000,
+               "exact mode: points drawn at random whose distances to every point are kept for "
+               "the residual stage; 0: none");
   return table;
 }
 
@@ -1091,6 +1095,47 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter) 
   return result;
 }
 
+namespace {
+
+// Landmark mode: every random landmark against a seeded sample of
+// options.landmark_partners points.
+void KeepLandmarkPairs(const Landmarks& chosen, const EmbedOptions& options, int n,
+                       MethodEmbedding* embedding, nlohmann::json* info) {
+  const int partners = std::min(options.landmark_partners, n);
+  if (partners == 0) return;
+  std::vector<int> sample = SeededSample(n, partners, static_cast<std::uint64_t>(options.seed) + 1);
+  std::sort(sample.begin(), sample.end());
+  embedding->kept_sources.assign(chosen.vertices.begin(), chosen.vertices.end());
+  embedding->kept_partners.assign(sample.begin(), sample.end());
+  embedding->kept_distances.resize(static_cast<Eigen::Index>(chosen.vertices.size()), partners);
+  for (Eigen::Index k = 0; k < embedding->kept_distances.rows(); ++k) {
+    for (int p = 0; p < partners; ++p) {
+      embedding->kept_distances(k, p) = chosen.Distance(static_cast<int>(k), sample[p]);
+    }
+  }
+  (*info)["landmark_partners"] = partners;
+}
+
+// Exact mode: the rows of a seeded sample of options.residual_sources
+// points, against every point.
+void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
+                   MethodEmbedding* embedding, nlohmann::json* info) {
+  const int n = geodesics.size();
+  const int sources = std::min(options.residual_sources, n);
+  if (sources == 0) return;
+  const std::vector<int> sample = SeededSample(n, sources, static_cast<std::uint64_t>(options.seed) + 2);
+  embedding->kept_sources.assign(sample.begin(), sample.end());
+  embedding->kept_partners.resize(n);
+  std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
+  embedding->kept_distances.resize(sources, n);
+  tbb::parallel_for(0, sources, [&](int k) {
+    for (int j = 0; j < n; ++j) embedding->kept_distances(k, j) = static_cast<float>(geodesics(sample[k], j));
+  });
+  (*info)["residual_sources"] = sources;
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------------------
 
 MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,
@@ -1114,6 +1159,7 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
     mds = ClassicalMds(geodesics, options.dims, reporter);
     info["mode"] = "exact";
     info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
+    KeepExactRows(geodesics, options, &embedding, &info);
   } else {
     const bool random = options.landmark_rule == "random";
     const Landmarks chosen = random ? RandomLandmarks(graph, landmarks, options.seed, reporter)
@@ -1126,18 +1172,9 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
     info["landmark_rule"] = random ? "uniform at random, embed.seed = " + std::to_string(options.seed)
                                    : "farthest point, starting from the vertex farthest from vertex 0";
     info["geodesic_storage"] = "float32";
-    // The residual stage's pairs: landmark x a seeded sample of points.
-    const int partners = std::min(options.landmark_partners, n);
-    if (partners > 0) {
-      std::vector<int> sample = SeededSample(n, partners, static_cast<std::uint64_t>(options.seed) + 1);
-      std::sort(sample.begin(), sample.end());
-      embedding.landmark_partners.assign(sample.begin(), sample.end());
-      embedding.landmark_distances.resize(static_cast<Eigen::Index>(chosen.vertices.size()), partners);
-      for (Eigen::Index k = 0; k < embedding.landmark_distances.rows(); ++k) {
-        for (int p = 0; p < partners; ++p) embedding.landmark_distances(k, p) = chosen.Distance(static_cast<int>(k), sample[p]);
-      }
-      info["landmark_partners"] = partners;
-    }
+    // The residual stage's pairs: random landmark x a seeded sample of
+    // points (farthest-point landmarks are no random sample of sources).
+    if (random) KeepLandmarkPairs(chosen, options, n, &embedding, &info);
   }
   info["solver"] = mds.solver;
   if (mds.residual > 0) info["eigen_residual"] = mds.residual;

@@ -20,7 +20,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 5;
+constexpr int kEmbedStageVersion = 6;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
@@ -49,12 +49,17 @@ struct EmbedOptions {
   // residual stage samples its pairs from them instead of searching the
   // graph again; 0 keeps none.
   int landmark_partners = 20'000;
+  // Exact mode: the geodesic distances from this many points drawn at random
+  // (seeded) to every point are kept in the artifact, so that the residual
+  // stage takes its sampled pairs from them instead of searching the graph
+  // again; 0 keeps none.
+  int residual_sources = 400;
 
   bool Check(std::string* error) const;
 };
 
 // Declares embed.dims, embed.landmarks, embed.exact_limit, embed.auto_landmarks,
-// embed.landmark_rule, embed.seed, embed.landmark_partners.
+// embed.landmark_rule, embed.seed, embed.landmark_partners, embed.residual_sources.
 const ParamTable<EmbedOptions>& EmbedParams();
 
 // ---------------------------------------------------------------------------
@@ -276,8 +281,10 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
 
 // Isomap / ST-Isomap from the method's graph: geodesics and classical MDS,
 // exact or landmark as the options say. point_index is the graph's. In
-// landmark mode the landmarks' distances to a seeded sample of points are
-// kept (MethodEmbedding::landmark_partners, landmark_distances).
+// landmark mode with random landmarks, their distances to a seeded sample of
+// points are kept for the residual stage, and in exact mode the rows of a
+// seeded sample of sources (MethodEmbedding::kept_sources, kept_partners,
+// kept_distances).
 // Throws InputError for a disconnected graph. `method` names it in
 // messages and info.
 MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,

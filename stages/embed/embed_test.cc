@@ -367,19 +367,59 @@ TEST(Embed, RandomLandmarksAndTheirKeptPartnersAreGeodesicRows) {
   o.seed = 5;
   const MethodEmbedding e = EmbedGraph(g, o, SilentReporter());
   ASSERT_EQ(e.landmarks.size(), 40u);
-  ASSERT_EQ(e.landmark_partners.size(), 120u);
-  ASSERT_EQ(e.landmark_distances.rows(), 40);
-  ASSERT_EQ(e.landmark_distances.cols(), 120);
-  EXPECT_TRUE(std::is_sorted(e.landmark_partners.begin(), e.landmark_partners.end()));
-  EXPECT_EQ(std::set<std::int64_t>(e.landmark_partners.begin(), e.landmark_partners.end()).size(), 120u);
+  EXPECT_EQ(e.kept_sources, e.landmarks);
+  ASSERT_EQ(e.kept_partners.size(), 120u);
+  ASSERT_EQ(e.kept_distances.rows(), 40);
+  ASSERT_EQ(e.kept_distances.cols(), 120);
+  EXPECT_TRUE(std::is_sorted(e.kept_partners.begin(), e.kept_partners.end()));
+  EXPECT_EQ(std::set<std::int64_t>(e.kept_partners.begin(), e.kept_partners.end()).size(), 120u);
   for (int k = 0; k < 40; ++k) {
-    paths.From(static_cast<int>(e.landmarks[k]), row.data());
+    paths.From(static_cast<int>(e.kept_sources[k]), row.data());
     for (int p = 0; p < 120; ++p) {
-      ASSERT_NEAR(e.landmark_distances(k, p), row[e.landmark_partners[p]], 1e-6 * (1 + row[e.landmark_partners[p]]));
+      ASSERT_NEAR(e.kept_distances(k, p), row[e.kept_partners[p]], 1e-6 * (1 + row[e.kept_partners[p]]));
     }
   }
+  // Farthest-point landmarks are no random sample of sources: none kept.
+  o.landmark_rule = "farthest";
+  EXPECT_TRUE(EmbedGraph(g, o, SilentReporter()).kept_sources.empty());
+  o.landmark_rule = "random";
   o.landmark_partners = 0;
-  EXPECT_TRUE(EmbedGraph(g, o, SilentReporter()).landmark_partners.empty());
+  const MethodEmbedding none = EmbedGraph(g, o, SilentReporter());
+  EXPECT_TRUE(none.kept_sources.empty());
+  EXPECT_TRUE(none.kept_partners.empty());
+  EXPECT_EQ(none.kept_distances.size(), 0);
+}
+
+// Exact mode keeps the Dijkstra rows of a seeded sample of sources, against
+// every point, for the residual stage.
+TEST(Embed, ExactModeKeepsTheRowsOfASeededSampleOfSources) {
+  const NeighbourGraph g = KnnGraph(RandomPoints(700, 3, 12), 8);
+  EmbedOptions o;
+  o.dims = 3;
+  o.landmarks = 0;
+  o.residual_sources = 50;
+  o.seed = 5;
+  const MethodEmbedding e = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(e.info.at("mode"), "exact");
+  ASSERT_EQ(e.kept_sources.size(), 50u);
+  EXPECT_EQ(std::set<std::int64_t>(e.kept_sources.begin(), e.kept_sources.end()).size(), 50u);
+  ASSERT_EQ(e.kept_partners.size(), 700u);
+  for (int j = 0; j < 700; ++j) ASSERT_EQ(e.kept_partners[j], j);
+  ASSERT_EQ(e.kept_distances.rows(), 50);
+  ASSERT_EQ(e.kept_distances.cols(), 700);
+  ShortestPaths paths(g);
+  std::vector<double> row(700);
+  for (int k = 0; k < 50; ++k) {
+    paths.From(static_cast<int>(e.kept_sources[k]), row.data());
+    for (int j = 0; j < 700; ++j) ASSERT_NEAR(e.kept_distances(k, j), row[j], 1e-6 * (1 + row[j]));
+  }
+  EXPECT_EQ(EmbedGraph(g, o, SilentReporter()).kept_sources, e.kept_sources);
+  o.seed = 6;
+  EXPECT_NE(EmbedGraph(g, o, SilentReporter()).kept_sources, e.kept_sources);
+  o.residual_sources = 5000;
+  EXPECT_EQ(EmbedGraph(g, o, SilentReporter()).kept_sources.size(), 700u);
+  o.residual_sources = 0;
+  EXPECT_TRUE(EmbedGraph(g, o, SilentReporter()).kept_sources.empty());
 }
 
 TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {

@@ -262,11 +262,33 @@ void PlanEveryPair(int s, const std::vector<int>& set, SamplingPlan* plan) {
   for (int a = 0; a + 1 < m; ++a) plan->by_source[set[a]].push_back({s, a, 0});
 }
 
+// A seeded draw of `wanted` of 0..m-1, sorted (all of them when wanted >= m):
+// set s's partner positions under residual.seed.
+std::vector<int> DrawPartners(int s, std::int64_t m, std::int64_t wanted, const ResidualOptions& options) {
+  std::vector<int> pool(m);
+  for (int a = 0; a < m; ++a) pool[a] = a;
+  if (wanted >= m) return pool;
+  std::mt19937_64 draw(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 1 + s);
+  for (std::int64_t k = 0; k < wanted; ++k) {
+    std::swap(pool[k], pool[k + static_cast<std::int64_t>(Below(draw, static_cast<std::uint64_t>(m - k)))]);
+  }
+  pool.resize(wanted);
+  std::sort(pool.begin(), pool.end());
+  return pool;
+}
+
+// residual.partners's bound on a set of m: 0 means every member.
+std::int64_t WantedPartners(std::int64_t m, const ResidualOptions& options) {
+  return options.partners > 0 ? std::min<std::int64_t>(options.partners, m) : m;
+}
+
 // The fixed pairs, when the set holds at least two of their sources per
 // jackknife group: those sources, in their row order, against the set's
-// members among the fixed partners. False (and nothing planned) otherwise.
+// members among the fixed partners (at most residual.partners of them, a
+// seeded draw). False (and nothing planned) otherwise.
 bool PlanFixedPairs(int s, const std::vector<int>& set, const FixedIndex& fixed,
-                    SamplingPlan* plan, std::vector<std::vector<int>>* sampled_sources) {
+                    const ResidualOptions& options, SamplingPlan* plan,
+                    std::vector<std::vector<int>>* sampled_sources) {
   const int m = static_cast<int>(set.size());
   std::vector<int> fixed_sources;  // positions in the set
   for (int a = 0; a < m; ++a) {
@@ -275,16 +297,23 @@ bool PlanFixedPairs(int s, const std::vector<int>& set, const FixedIndex& fixed,
   std::sort(fixed_sources.begin(), fixed_sources.end(),
             [&](int a, int b) { return fixed.row[set[a]] < fixed.row[set[b]]; });
   if (static_cast<int>(fixed_sources.size()) < 2 * kJackknifeGroups) return false;
-  std::vector<Partner>& partners = plan->partners[s];
+  std::vector<Partner> candidates;
   for (int b = 0; b < m; ++b) {
-    if (fixed.column[set[b]] >= 0) partners.push_back({b, fixed.column[set[b]]});
+    if (fixed.column[set[b]] >= 0) candidates.push_back({b, fixed.column[set[b]]});
   }
+  const auto available = static_cast<std::int64_t>(candidates.size());
+  std::vector<Partner>& partners = plan->partners[s];
+  for (int c : DrawPartners(s, available, WantedPartners(available, options), options)) {
+    partners.push_back(candidates[c]);
+  }
+  std::vector<char> is_partner(m, 0);
+  for (const Partner& p : partners) is_partner[p.position] = 1;
   ResidualCurve& curve = plan->curves[s];
   curve.pairs = 0;
   for (int k = 0; k < static_cast<int>(fixed_sources.size()); ++k) {
     const int a = fixed_sources[k];
     plan->fixed_tasks.push_back({fixed.row[set[a]], {s, a, k % kJackknifeGroups}});
-    curve.pairs += static_cast<std::int64_t>(partners.size()) - (fixed.column[set[a]] >= 0);
+    curve.pairs += static_cast<std::int64_t>(partners.size()) - is_partner[a];
     if (sampled_sources) (*sampled_sources)[s].push_back(set[a]);
   }
   return true;
@@ -301,20 +330,9 @@ void PlanSampledPairs(int s, const std::vector<int>& set, std::int64_t share,
   std::sort(by_rank.begin(), by_rank.end(), [&](int a, int b) { return rank[set[a]] < rank[set[b]]; });
   by_rank.resize(share);
   // Partners: a seeded draw from the set.
-  const std::int64_t wanted = options.partners > 0 ? std::min<std::int64_t>(options.partners, m) : m;
-  std::vector<int> pool(m);
-  for (int a = 0; a < m; ++a) pool[a] = a;
-  if (wanted < m) {
-    std::mt19937_64 draw(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 1 + s);
-    for (std::int64_t k = 0; k < wanted; ++k) {
-      std::swap(pool[k], pool[k + static_cast<std::int64_t>(Below(draw, static_cast<std::uint64_t>(m - k)))]);
-    }
-    pool.resize(wanted);
-    std::sort(pool.begin(), pool.end());
-  }
   std::vector<Partner>& partners = plan->partners[s];
   std::vector<char> is_partner(m, 0);
-  for (int b : pool) {
+  for (int b : DrawPartners(s, m, WantedPartners(m, options), options)) {
     partners.push_back({b, -1});
     is_partner[b] = 1;
   }
@@ -358,7 +376,7 @@ SamplingPlan PlanPointSets(const std::vector<std::vector<int>>& point_sets, int 
       continue;
     }
     plan.curves[s].sampled = true;
-    if (fixed && PlanFixedPairs(s, set, fixed_index, &plan, sampled_sources)) continue;
+    if (fixed && PlanFixedPairs(s, set, fixed_index, options, &plan, sampled_sources)) continue;
     PlanSampledPairs(s, set, share, rank, options, &plan, sampled_sources);
   }
   return plan;
@@ -645,16 +663,26 @@ LabelledSets PointSetsByLabel(const MethodEmbedding& e, const ResidualInputs& in
   return sets;
 }
 
-// The trajectory rows of an embedding's landmarks, sorted.
-std::vector<std::int64_t> LandmarkRows(const MethodEmbedding& e) {
+// The trajectory rows of the sources whose distances the embed stage kept, sorted.
+std::vector<std::int64_t> KeptSourceRows(const MethodEmbedding& e) {
   std::vector<std::int64_t> rows;
-  for (std::int64_t l : e.landmarks) rows.push_back(e.point_index.at(l));
+  for (std::int64_t k : e.kept_sources) rows.push_back(e.point_index.at(k));
   std::sort(rows.begin(), rows.end());
   return rows;
 }
 
+// Where the embed stage's kept distances came from, for `samples`.
+std::string KeptPairsOrigin(const MethodEmbedding& e) {
+  if (!e.landmarks.empty()) {
+    return "the embed stage's random landmarks and their distances to its " +
+           std::to_string(e.kept_partners.size()) + " random points";
+  }
+  return "the embed stage's geodesic rows of " + std::to_string(e.kept_sources.size()) +
+         " random points, kept from its exact geodesic matrix";
+}
+
 // One method's curves, each sampled set's sources, and whether the
-// landmark distances kept by the embed stage served as fixed pairs.
+// distances kept by the embed stage served as fixed pairs.
 struct MethodCurves {
   std::vector<ResidualCurve> curves;
   std::vector<std::vector<int>> sources;
@@ -687,26 +715,27 @@ MethodCurves GraphCurves(const std::string& method, const MethodEmbedding& e, co
                                       "' graph (its points differ)");
   }
   RequireConnected(g->second, method);
-  // Landmark MDS kept its random landmarks' distances to a random
-  // sample of points: those pairs need no search of the graph.
-  FixedPairs landmark_pairs;
-  if (!e.landmark_partners.empty()) {
-    landmark_pairs.sources.assign(e.landmarks.begin(), e.landmarks.end());
-    landmark_pairs.partners.assign(e.landmark_partners.begin(), e.landmark_partners.end());
-    landmark_pairs.distances = e.landmark_distances;
+  // The embed stage kept the geodesic distances from a random sample of
+  // sources to a sample of partners: those pairs need no search of the graph.
+  FixedPairs kept;
+  const bool have_kept = !e.kept_sources.empty();
+  if (have_kept) {
+    kept.sources.assign(e.kept_sources.begin(), e.kept_sources.end());
+    kept.partners.assign(e.kept_partners.begin(), e.kept_partners.end());
+    kept.distances = e.kept_distances;
   }
   MethodCurves measured;
   measured.curves = ResidualVarianceCurves(GraphGeodesics(g->second, method), e.coords, sets.point_sets,
                                            in.options, reporter, &measured.sources,
-                                           e.landmark_partners.empty() ? nullptr : &landmark_pairs);
-  measured.fixed_used = !e.landmark_partners.empty();
+                                           have_kept ? &kept : nullptr);
+  measured.fixed_used = have_kept;
   return measured;
 }
 
 // Which pairs were sampled: each sampled set's sources (trajectory rows)
 // and partners per source, under samples[method][set].
 void DescribeSamples(const std::string& method, const MethodEmbedding& e, const LabelledSets& sets,
-                     const MethodCurves& measured, const std::vector<std::int64_t>& landmark_rows,
+                     const MethodCurves& measured, const std::vector<std::int64_t>& kept_rows,
                      nlohmann::json* samples) {
   for (std::size_t k = 0; k < measured.curves.size(); ++k) {
     if (!measured.curves[k].sampled) continue;
@@ -716,9 +745,8 @@ void DescribeSamples(const std::string& method, const MethodEmbedding& e, const 
     nlohmann::json& sample = (*samples)[method][set];
     sample = {{"source_rows", rows}, {"sources", rows.size()}, {"pairs", measured.curves[k].pairs}};
     if (measured.fixed_used && !rows.empty() &&
-        std::binary_search(landmark_rows.begin(), landmark_rows.end(), rows.front())) {
-      sample["from"] = "the embed stage's random landmarks and their distances to its " +
-                       std::to_string(e.landmark_partners.size()) + " random points";
+        std::binary_search(kept_rows.begin(), kept_rows.end(), rows.front())) {
+      sample["from"] = KeptPairsOrigin(e);
     } else {
       sample["from"] = "graph searches from the sources";
     }
@@ -732,10 +760,10 @@ MethodResidual MeasureMethod(const std::string& method, const MethodEmbedding& e
                              std::vector<std::string>* small_groups) {
   CheckEmbedding(method, e, in);
   const LabelledSets sets = PointSetsByLabel(e, in, small_groups);
-  const std::vector<std::int64_t> landmark_rows = LandmarkRows(e);
+  const std::vector<std::int64_t> kept_rows = KeptSourceRows(e);
   const MethodCurves measured =
       method == "svd" ? SvdCurves(e, sets, in, reporter) : GraphCurves(method, e, sets, in, reporter);
-  DescribeSamples(method, e, sets, measured, landmark_rows, samples);
+  DescribeSamples(method, e, sets, measured, kept_rows, samples);
   MethodResidual res;
   res.overall = measured.curves[0];
   for (std::size_t k = 0; k < sets.labels.size(); ++k) res.by_group[sets.labels[k]] = measured.curves[k + 1];
@@ -769,9 +797,12 @@ nlohmann::json DescribeResidual(const ResidualOptions& options, const nlohmann::
                           "of the d-dimensional embedding"},
       {"groups", "points of the sessions with that skill label, within the common embedding"},
       {"sampling", "above residual.pair_limit pairs (or when a set's rows would exceed twice "
-                   "that): for a landmark embedding with kept distances, its random landmarks in "
-                   "the set are the sources and its random points in the set their partners; "
-                   "otherwise the set's first members in one random order of all points "
+                   "that): when the embed stage kept geodesic distances (its random landmarks "
+                   "to embed.landmark_partners random points, or embed.residual_sources random "
+                   "points to every point) and at least 40 of their sources are in the set, "
+                   "those sources are the set's and its kept partners in the set (at most "
+                   "residual.partners of them, drawn at random) their partners; otherwise the "
+                   "set's first members in one random order of all points "
                    "(residual.seed) are its sources, residual.sources for all points and a "
                    "proportional share (at least 40) for a group, each paired with "
                    "residual.partners members of its set drawn at random (0: every other "

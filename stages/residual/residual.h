@@ -18,7 +18,7 @@
 
 namespace demoplan {
 
-constexpr int kResidualStageVersion = 3;
+constexpr int kResidualStageVersion = 4;
 
 struct ResidualOptions {
   // Every pair of a point set is used while it has at most this many pairs;
@@ -99,12 +99,14 @@ class EuclideanDistances : public ReferenceDistances {
 };
 
 // Reference distances already computed for a fixed sample of pairs: every
-// source against every partner (the embed stage keeps its random landmarks'
-// distances to a random sample of points).
+// source against every partner (the embed stage keeps the distances from a
+// random sample of points to a sample of points, see
+// MethodEmbedding::kept_sources).
 struct FixedPairs {
   std::vector<int> sources;   // points
   std::vector<int> partners;  // points
-  Eigen::MatrixXf distances;  // sources x partners
+  // sources x partners, a row per source.
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> distances;
 };
 
 // R(d) = 1 - rho^2(reference, |y_i(1..d) - y_j(1..d)|), d = 1..coords.cols(),
@@ -121,8 +123,9 @@ struct FixedPairs {
 // its set drawn at random (seeded; every other member when partners is 0 or
 // the set is smaller). Only the sources' rows of the reference are computed.
 // With `fixed`, a sampled set that holds at least 40 of its sources uses
-// them, paired with its members among the fixed partners, instead: no row
-// of the reference is needed for it.
+// them, paired with its members among the fixed partners (at most
+// `partners` of them, drawn at random as above), instead: no row of the
+// reference is needed for it.
 // The standard error is the delete-a-group jackknife over 20 groups of
 // sources. When `sampled_sources` is given, it receives each set's sources
 // (empty for a set that used every pair). elbow is set by ElbowDimension.

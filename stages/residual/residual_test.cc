@@ -7,6 +7,7 @@
 #include <tuple>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/error.h"
@@ -225,6 +226,40 @@ TEST(Residual, FixedPairsAreTheFormulaOverThosePairs) {
   }
 }
 
+// Fixed partners beyond residual.partners are drawn down to that many
+// (seeded), as sampled partners are.
+TEST(Residual, FixedPartnersAreDrawnDownToResidualPartners) {
+  const World w = MakeWorld(800, 9);
+  FixedPairs fixed;
+  fixed.sources = Range(60);
+  fixed.partners = Range(800);
+  fixed.distances.resize(60, 800);
+  for (int k = 0; k < 60; ++k) {
+    for (int p = 0; p < 800; ++p) fixed.distances(k, p) = static_cast<float>(w.geodesics(k, p));
+  }
+  ResidualOptions o;
+  o.pair_limit = 1000;
+  o.partners = 0;
+  const auto all = ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)}, o,
+                                          SilentReporter(), nullptr, &fixed);
+  EXPECT_EQ(all[0].pairs, 60 * 799);
+  o.partners = 200;
+  const auto drawn = ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)},
+                                            o, SilentReporter(), nullptr, &fixed);
+  EXPECT_GE(drawn[0].pairs, 60 * 199);
+  EXPECT_LE(drawn[0].pairs, 60 * 200);
+  EXPECT_EQ(ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)}, o,
+                                   SilentReporter(), nullptr, &fixed)[0].r,
+            drawn[0].r);
+  o.seed = 2;
+  EXPECT_NE(ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)}, o,
+                                   SilentReporter(), nullptr, &fixed)[0].r,
+            drawn[0].r);
+  for (int d = 1; d <= 4; ++d) {
+    EXPECT_NEAR(drawn[0].r[d - 1], all[0].r[d - 1], 4 * all[0].standard_error[d - 1] + 1e-3);
+  }
+}
+
 TEST(Residual, SvdResidualIsTheReprojectionResidual) {
   Eigen::MatrixXd x = RandomPoints(250, 5, 3);
   x.col(0) *= 4;
@@ -326,6 +361,42 @@ TEST(Residual, StageReportsEveryMethodPerGroupAndReadsBack) {
   EXPECT_EQ(back.groups, r.groups);
   EXPECT_EQ(back.methods.at("svd").by_group.at("novice").r, r.methods.at("svd").by_group.at("novice").r);
   EXPECT_EQ(back.methods.at("isomap").overall.elbow, r.methods.at("isomap").overall.elbow);
+}
+
+// An exact embedding keeps the rows of its random sources; the residual
+// stage's sampled curves are then the formula over those sources against
+// every other point, and its samples say where they came from.
+TEST(Residual, ExactEmbeddingsSampledPairsAreTheKeptRows) {
+  const World w = MakeWorld(800, 4);
+  const Trajectories t = Sessions(w.x, {"expert", "novice"});
+  Graphs graphs;
+  graphs.methods["isomap"] = w.graph;
+  EmbedOptions eo;
+  eo.dims = 4;
+  eo.landmarks = 0;
+  eo.residual_sources = 60;
+  const Embeddings e = RunEmbed(t, graphs, eo, SilentReporter());
+  const MethodEmbedding& iso = e.Method("isomap");
+  ASSERT_EQ(iso.kept_sources.size(), 60u);
+  ResidualOptions o;
+  o.pair_limit = 5000;
+  const Residuals r = RunResidual(t, graphs, e, o, SilentReporter());
+  const ResidualCurve& overall = r.methods.at("isomap").overall;
+  ASSERT_TRUE(overall.sampled);
+  std::vector<std::pair<int, int>> pairs;
+  for (std::int64_t i : iso.kept_sources) {
+    for (int j = 0; j < 800; ++j) {
+      if (j != i) pairs.push_back({static_cast<int>(i), j});
+    }
+  }
+  EXPECT_EQ(overall.pairs, static_cast<std::int64_t>(pairs.size()));
+  for (int d = 1; d <= 4; ++d) {
+    // The kept distances are float32.
+    EXPECT_NEAR(overall.r[d - 1], PairsResidual(w.geodesics, iso.coords, d, pairs), 1e-6);
+  }
+  const nlohmann::json& sample = r.info.at("samples").at("isomap").at("overall");
+  EXPECT_EQ(sample.at("sources"), 60);
+  EXPECT_THAT(sample.at("from").get<std::string>(), ::testing::HasSubstr("geodesic rows of 60 random points"));
 }
 
 TEST(Residual, OptionsNameTheBadParameter) {
