@@ -1,3 +1,15 @@
+#include <malloc.h>
+
 #include "pipeline/cli.h"
 
-int main(int argc, char** argv) { return demoplan::RunCommandLine(argc, argv); }
+int main(int argc, char** argv) {
+  // Blocks of up to 32 MiB (artifact arrays, HDF5 file images, eigensolver
+  // and geodesic row blocks) come from the heap, and the heap keeps what is
+  // freed for the next: by default each such block is a fresh mapping whose
+  // every page faults and is zeroed, which costs more than the data it
+  // holds takes to write (most of all on a virtual machine). Larger blocks
+  // (geodesic matrices) are still mapped and returned on their own.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  return demoplan::RunCommandLine(argc, argv);
+}

@@ -282,8 +282,8 @@ Array ReadDataset(hid_t file, const std::string& name, const std::string& path) 
 }
 
 template <typename T>
-std::vector<T> CheckedNumeric(const Array& array, const std::string& name, const std::string& where,
-                              const char* expected) {
+const std::vector<T>& CheckedNumeric(const Array& array, const std::string& name, const std::string& where,
+                                     const char* expected) {
   if (const auto* v = std::get_if<std::vector<T>>(&array.data)) return *v;
   throw InputError(where, "dataset '" + name + "' is " + DTypeName(array.dtype()) + ", expected " +
                               expected);
@@ -337,17 +337,22 @@ void Artifact::Set(const std::string& name, Array array) {
   arrays_[name] = std::move(array);
 }
 
-void Artifact::PutMatrix(const std::string& name, const Eigen::MatrixXd& m) {
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major = m;
-  Set(name, Array{{m.rows(), m.cols()},
-                  std::vector<double>(row_major.data(), row_major.data() + row_major.size())});
+namespace {
+
+// A matrix's entries in row-major order (the datasets' order), in one copy.
+template <class Scalar>
+Array RowMajorArray(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& m) {
+  std::vector<Scalar> values(static_cast<std::size_t>(m.size()));
+  Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(values.data(), m.rows(),
+                                                                                     m.cols()) = m;
+  return Array{{m.rows(), m.cols()}, std::move(values)};
 }
 
-void Artifact::PutMatrixF(const std::string& name, const Eigen::MatrixXf& m) {
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major = m;
-  Set(name, Array{{m.rows(), m.cols()},
-                  std::vector<float>(row_major.data(), row_major.data() + row_major.size())});
-}
+}  // namespace
+
+void Artifact::PutMatrix(const std::string& name, const Eigen::MatrixXd& m) { Set(name, RowMajorArray(m)); }
+
+void Artifact::PutMatrixF(const std::string& name, const Eigen::MatrixXf& m) { Set(name, RowMajorArray(m)); }
 
 void Artifact::PutVector(const std::string& name, const Eigen::VectorXd& v) {
   Set(name, Array{{v.size()}, std::vector<double>(v.data(), v.data() + v.size())});
@@ -384,7 +389,7 @@ Eigen::MatrixXd Artifact::GetMatrix(const std::string& name) const {
   const Array& a = Get(name);
   const std::string where = source_.empty() ? type_ : source_;
   if (a.shape.size() != 2) throw InputError(where, "dataset '" + name + "' is not 2-D");
-  auto values = CheckedNumeric<double>(a, name, where, "float64");
+  const auto& values = CheckedNumeric<double>(a, name, where, "float64");
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       values.data(), a.shape[0], a.shape[1]);
 }
@@ -393,7 +398,7 @@ Eigen::MatrixXf Artifact::GetMatrixF(const std::string& name) const {
   const Array& a = Get(name);
   const std::string where = source_.empty() ? type_ : source_;
   if (a.shape.size() != 2) throw InputError(where, "dataset '" + name + "' is not 2-D");
-  auto values = CheckedNumeric<float>(a, name, where, "float32");
+  const auto& values = CheckedNumeric<float>(a, name, where, "float32");
   return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       values.data(), a.shape[0], a.shape[1]);
 }
@@ -448,6 +453,28 @@ std::string Artifact::ComputeContentHash() const {
   return sha.HexDigest();
 }
 
+namespace {
+
+// The bytes of an artifact's numeric arrays (strings count their characters).
+std::size_t ArrayBytes(const Artifact& artifact) {
+  std::size_t bytes = 0;
+  for (const auto& [name, array] : artifact.arrays()) {
+    std::visit(
+        [&](const auto& values) {
+          using T = typename std::decay_t<decltype(values)>::value_type;
+          if constexpr (std::is_same_v<T, std::string>) {
+            for (const auto& v : values) bytes += v.size() + sizeof(std::size_t);
+          } else {
+            bytes += values.size() * sizeof(T);
+          }
+        },
+        array.data);
+  }
+  return bytes;
+}
+
+}  // namespace
+
 void WriteArtifactFile(Artifact& artifact, const std::string& path) {
   ValidateArtifact(artifact, path);
   ArtifactHeader& header = artifact.header();
@@ -465,7 +492,9 @@ void WriteArtifactFile(Artifact& artifact, const std::string& path) {
     std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
     SilenceHdf5();
     Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-    H5Pset_fapl_core(fapl.get(), 1 << 20, 0);
+    // The image grows by this much at a time: by the arrays' size, so that
+    // a large artifact is not copied over and over as it grows.
+    H5Pset_fapl_core(fapl.get(), std::max<std::size_t>(std::size_t{1} << 20, ArrayBytes(artifact) + (1 << 16)), 0);
     H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
     const hid_t file = H5Fcreate(TemporaryPathFor(path).c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get());
     if (file < 0) throw std::runtime_error("HDF5: cannot create an in-memory file for " + path);
