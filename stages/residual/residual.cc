@@ -416,22 +416,89 @@ struct TaskInputs {
   const SamplingPlan& plan;
 };
 
+// Pairs are measured a chunk of partners at a time: their reference
+// distances and coordinates side by side, then each d's embedded distances
+// and sums over the whole chunk in vector lanes.
+constexpr int kChunk = 256;  // a multiple of the 8 lanes
+constexpr int kLanes = 8;
+
+// The calling thread's scratch for MeasureTask.
+struct MeasureScratch {
+  explicit MeasureScratch(int dmax)
+      : x(kChunk), squared(kChunk), coords(static_cast<std::size_t>(dmax) * kChunk), sums(dmax) {}
+  std::vector<double> x, squared;
+  std::vector<double> coords;  // coords[d * kChunk + c]: partner c's coordinate d
+  std::vector<RowSums> sums;
+};
+
+// The loop the measurement spends its time in, compiled for the vector
+// units the machine has. Sums are formed lane by lane in a fixed order
+// (lane l takes pairs c = l mod 8, then the lanes are added in order), and
+// the library is built without contracting a * b + c, so every target gives
+// the same bytes.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define DEMOPLAN_RESIDUAL_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define DEMOPLAN_RESIDUAL_CLONES
+#endif
+
+// Adds w pairs (w a multiple of kLanes) to sums[0 .. dmax): x[c] the
+// reference distance of pair c, coords its partner's coordinates, yi the
+// source's. A padding pair is the source against itself (x = 0, the same
+// coordinates): it adds exactly zero. squared is scratch, w long.
+DEMOPLAN_RESIDUAL_CLONES void AddChunk(const double* x, const double* coords, const double* yi, int w,
+                                       int dmax, double* squared, RowSums* sums) {
+  for (int c = 0; c < w; ++c) squared[c] = 0;
+  for (int d = 0; d < dmax; ++d) {
+    const double* g = coords + static_cast<std::size_t>(d) * kChunk;
+    const double y = yi[d];
+    double sy[kLanes] = {}, syy[kLanes] = {}, sxy[kLanes] = {};
+    for (int c = 0; c < w; c += kLanes) {
+      for (int l = 0; l < kLanes; ++l) {
+        const double diff = y - g[c + l];
+        const double sq = squared[c + l] + diff * diff;
+        squared[c + l] = sq;
+        const double e = std::sqrt(sq);
+        sy[l] += e;
+        syy[l] += sq;
+        sxy[l] += x[c + l] * e;
+      }
+    }
+    RowSums& r = sums[d];
+    for (int l = 0; l < kLanes; ++l) {
+      r.sy += sy[l];
+      r.syy += syy[l];
+      r.sxy += sxy[l];
+    }
+  }
+}
+
 // The moments of one task at every d = 1..dmax into moments[0 .. dmax):
 // its source i against the set's members after it (every pair) or against
 // its partners (sampled). distance(j, column) gives the reference distance
-// to member j (column: the partner's column of the fixed pairs, or -1);
-// sums is the calling thread's scratch, dmax long.
+// to member j (column: the partner's column of the fixed pairs, or -1).
 template <typename Distance>
 void MeasureTask(const SourceTask& task, int i, const Distance& distance, const TaskInputs& in,
-                 std::vector<RowSums>* sums, Moments* moments) {
+                 MeasureScratch* scratch, Moments* moments) {
   const int dmax = static_cast<int>(in.y.cols());
   const auto& set = in.point_sets[task.set];
   const double* yi = in.y.row(i).data();
-  std::vector<RowSums>& acc = *sums;
+  std::vector<RowSums>& acc = scratch->sums;
   std::fill(acc.begin(), acc.end(), RowSums{});
   // The reference distance's sums are the same at every d: kept once and
-  // copied to each d at the end (the same additions in the same order).
+  // copied to each d at the end.
   double n_x = 0, sx = 0, sxx = 0;
+  int filled = 0;
+  auto put = [&](double x, const double* y) {
+    scratch->x[filled] = x;
+    for (int d = 0; d < dmax; ++d) scratch->coords[static_cast<std::size_t>(d) * kChunk + filled] = y[d];
+    ++filled;
+  };
+  auto flush = [&] {
+    while (filled % kLanes != 0) put(0.0, yi);
+    AddChunk(scratch->x.data(), scratch->coords.data(), yi, filled, dmax, scratch->squared.data(), acc.data());
+    filled = 0;
+  };
   auto pair_with = [&](int b, int column) {
     const int j = set[b];
     const double x = distance(j, column);
@@ -439,20 +506,11 @@ void MeasureTask(const SourceTask& task, int i, const Distance& distance, const 
       throw InputError("residual", "point " + std::to_string(j) + " cannot be reached from point " +
                                        std::to_string(i) + " (disconnected graph)");
     }
-    const double* yj = in.y.row(j).data();
     n_x += 1;
     sx += x;
     sxx += x * x;
-    double squared = 0;
-    for (int d = 0; d < dmax; ++d) {
-      const double diff = yi[d] - yj[d];
-      squared += diff * diff;
-      const double e = std::sqrt(squared);
-      RowSums& r = acc[d];
-      r.sy += e;
-      r.syy += e * e;
-      r.sxy += x * e;
-    }
+    put(x, in.y.row(j).data());
+    if (filled == kChunk) flush();
   };
   if (in.plan.curves[task.set].sampled) {
     for (const Partner& p : in.plan.partners[task.set]) {
@@ -461,6 +519,7 @@ void MeasureTask(const SourceTask& task, int i, const Distance& distance, const 
   } else {
     for (int b = task.position + 1; b < static_cast<int>(set.size()); ++b) pair_with(b, -1);
   }
+  if (filled > 0) flush();
   for (int d = 0; d < dmax; ++d) {
     acc[d].n = n_x;
     acc[d].sx = sx;
@@ -475,12 +534,12 @@ std::vector<Moments> MeasureTasks(const ReferenceDistances& reference, const Tas
                                   const TaskInputs& in, const FixedPairs* fixed, Reporter& reporter) {
   const int dmax = static_cast<int>(in.y.cols());
   std::vector<Moments> task_moments(order.tasks.size() * dmax);
-  tbb::enumerable_thread_specific<std::vector<RowSums>> sums([dmax] { return std::vector<RowSums>(dmax); });
+  tbb::enumerable_thread_specific<MeasureScratch> scratch([dmax] { return MeasureScratch(dmax); });
   if (!order.sources.empty()) {
     reference.Rows(order.sources, [&](int k, const double* row) {
       for (std::size_t t = order.first_task[k]; t < order.first_task[k + 1]; ++t) {
         MeasureTask(order.tasks[t], order.sources[k], [row](int j, int) { return row[j]; }, in,
-                    &sums.local(), &task_moments[t * dmax]);
+                    &scratch.local(), &task_moments[t * dmax]);
       }
     }, reporter);
   }
@@ -489,7 +548,7 @@ std::vector<Moments> MeasureTasks(const ReferenceDistances& reference, const Tas
     const std::size_t t = order.row_tasks + f;
     MeasureTask(order.tasks[t], fixed->sources[row],
                 [&](int, int column) { return static_cast<double>(fixed->distances(row, column)); }, in,
-                &sums.local(), &task_moments[t * dmax]);
+                &scratch.local(), &task_moments[t * dmax]);
   });
   return task_moments;
 }
