@@ -219,6 +219,63 @@ DEMOPLAN_VECTOR_CLONES void SquaredRowsTimesBlock(const double* const* rows, int
   SquaredRowsTimesBlockRows(rows, n, x, b, y, squares);
 }
 
+// y(j, :) += sum_r s_r[j] x_r(:) for four rows r of precomputed squares s_r
+// over columns j of [0, n) and a row-major block y of width 8 L (the
+// transpose of SquaresTimesBlock): the four rows' x are held in registers,
+// each y row is loaded and stored once for all four.
+template <int L>
+__attribute__((always_inline)) inline void BlockTimesSquares(const double* s, int n, const double* const* x,
+                                                             double* y) {
+  typedef double Lanes __attribute__((vector_size(64)));
+  Lanes xr[4][L];
+  for (int r = 0; r < 4; ++r) {
+    for (int l = 0; l < L; ++l) __builtin_memcpy(&xr[r][l], x[r] + l * 8, sizeof(Lanes));
+  }
+  for (int j = 0; j < n; ++j) {
+    Lanes out[L];
+    double* yj = y + static_cast<std::size_t>(j) * L * 8;
+    for (int l = 0; l < L; ++l) __builtin_memcpy(&out[l], yj + l * 8, sizeof(Lanes));
+    for (int r = 0; r < 4; ++r) {
+      const double sr = s[r * n + j];
+      for (int l = 0; l < L; ++l) out[l] += sr * xr[r][l];
+    }
+    for (int l = 0; l < L; ++l) __builtin_memcpy(yj + l * 8, &out[l], sizeof(Lanes));
+  }
+}
+
+// The transposed product of four rows over columns [0, n) of the given row
+// pointers: y(j, :) += sum_r rows[r][j]^2 x[r](:), y row-major of width b
+// (a multiple of 8, at most 64), x[r] the four rows' entries of the block.
+template <class T>
+__attribute__((always_inline)) inline void SquaredRowsIntoColumnsRows(const T* const* rows, int n,
+                                                                      const double* const* x, int b,
+                                                                      double* y, double* squares) {
+  for (int r = 0; r < 4; ++r) {
+    const T* row = rows[r];
+    double* out = squares + static_cast<std::size_t>(r) * n;
+    for (int j = 0; j < n; ++j) out[j] = static_cast<double>(row[j]) * static_cast<double>(row[j]);
+  }
+  switch (b / 8) {
+    case 1: BlockTimesSquares<1>(squares, n, x, y); break;
+    case 2: BlockTimesSquares<2>(squares, n, x, y); break;
+    case 3: BlockTimesSquares<3>(squares, n, x, y); break;
+    case 4: BlockTimesSquares<4>(squares, n, x, y); break;
+    case 5: BlockTimesSquares<5>(squares, n, x, y); break;
+    case 6: BlockTimesSquares<6>(squares, n, x, y); break;
+    case 7: BlockTimesSquares<7>(squares, n, x, y); break;
+    case 8: BlockTimesSquares<8>(squares, n, x, y); break;
+    default: throw std::logic_error("SquaredRowsIntoColumns: block width must be 8..64");
+  }
+}
+DEMOPLAN_VECTOR_CLONES void SquaredRowsIntoColumns(const float* const* rows, int n, const double* const* x,
+                                                   int b, double* y, double* squares) {
+  SquaredRowsIntoColumnsRows(rows, n, x, b, y, squares);
+}
+DEMOPLAN_VECTOR_CLONES void SquaredRowsIntoColumns(const double* const* rows, int n, const double* const* x,
+                                                   int b, double* y, double* squares) {
+  SquaredRowsIntoColumnsRows(rows, n, x, b, y, squares);
+}
+
 std::int32_t CheckedVertex(std::int32_t v, int n) {
   if (v < 0 || v >= n) throw std::logic_error("neighbour graph: vertex index out of range");
   return v;
@@ -433,22 +490,6 @@ NeighbourGraph Relabelled(const NeighbourGraph& graph, const std::vector<int>& o
   return out;
 }
 
-// Row i's columns [0, first of i's batch) from the finished rows before it:
-// the lower triangle of the batch blocks, as the transpose of the upper.
-template <class T>
-void MirrorEarlierBatches(T* m, int n) {
-  const int blocks = (n + kGeodesicBatch - 1) / kGeodesicBatch;
-  const std::size_t stride = static_cast<std::size_t>(n);
-  tbb::parallel_for(1, blocks, [&](int bi) {
-    const int i_end = std::min(n, (bi + 1) * kGeodesicBatch);
-    for (int bj = 0; bj < bi; ++bj) {
-      for (int i = bi * kGeodesicBatch; i < i_end; ++i) {
-        for (int j = bj * kGeodesicBatch; j < (bj + 1) * kGeodesicBatch; ++j) m[i * stride + j] = m[j * stride + i];
-      }
-    }
-  });
-}
-
 // The all-pairs search's order of sources: breadth-first patches of one
 // batch each, grown from seeds taken in the scattered order (a patch takes
 // only vertices not in an earlier one). The finished rows are then spread
@@ -483,10 +524,12 @@ std::vector<int> PatchOrder(const NeighbourGraph& graph) {
   return order;
 }
 
-// Every row of `matrix` (positions as the vertices of `graph`), by
-// TriangularShortestPaths over batches of sources in position order.
+// Every row of the upper-only `matrix` (positions as the vertices of
+// `graph`), by TriangularShortestPaths over batches of sources in position
+// order.
 void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, const std::string& what,
                         Reporter& reporter) {
+  if (!matrix.upper_only()) throw std::logic_error("TriangularAllPairs: needs an upper-only matrix");
   const int n = graph.vertices();
   tbb::enumerable_thread_specific<TriangularShortestPaths> paths(
       [&] { return TriangularShortestPaths(graph, matrix); });
@@ -494,6 +537,9 @@ void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, con
   const int report_every = std::max(kGeodesicBatch, n / 50);
   // columns[k * n + v] = D(v, first + k) for the finished v < first.
   std::vector<float> columns(static_cast<std::size_t>(kGeodesicBatch) * n);
+  // within[a * kGeodesicBatch + b]: the search from first + a's distance to
+  // first + b, both ends of every pair inside the batch.
+  std::vector<double> within(static_cast<std::size_t>(kGeodesicBatch) * kGeodesicBatch);
   for (int first = 0, reported = 0; first < n; first += kGeodesicBatch) {
     ThrowIfCancelled(reporter);
     const int end = std::min(n, first + kGeodesicBatch);
@@ -510,7 +556,9 @@ void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, con
       std::vector<double>& row = rows.local();
       for (int s = r.begin(); s < r.end(); ++s) {
         sp.From(s, first, columns.data() + static_cast<std::size_t>(s - first) * n, row.data());
-        matrix.SetRowFrom(s, first, row.data());
+        std::copy(row.begin() + first, row.begin() + end,
+                  within.begin() + static_cast<std::size_t>(s - first) * kGeodesicBatch);
+        matrix.SetRowFrom(s, s, row.data());
       }
     });
     // Pairs within the batch were searched from both ends, summed along
@@ -518,14 +566,12 @@ void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, con
     // from above (up to rounding), so the smaller is kept.
     for (int s = first; s < end; ++s) {
       for (int t = s + 1; t < end; ++t) {
+        const double shorter = std::min(within[static_cast<std::size_t>(s - first) * kGeodesicBatch + (t - first)],
+                                        within[static_cast<std::size_t>(t - first) * kGeodesicBatch + (s - first)]);
         if (matrix.single_precision()) {
-          float& a = matrix.MutableRowF(s)[t];
-          float& b = matrix.MutableRowF(t)[s];
-          a = b = std::min(a, b);
+          matrix.MutableRowF(s)[t] = static_cast<float>(shorter);
         } else {
-          double& a = matrix.MutableRowD(s)[t];
-          double& b = matrix.MutableRowD(t)[s];
-          a = b = std::min(a, b);
+          matrix.MutableRowD(s)[t] = shorter;
         }
       }
     }
@@ -534,16 +580,14 @@ void TriangularAllPairs(const NeighbourGraph& graph, GeodesicMatrix& matrix, con
       reported = end;
     }
   }
-  if (matrix.single_precision()) {
-    MirrorEarlierBatches(matrix.MutableRowF(0), n);
-  } else {
-    MirrorEarlierBatches(matrix.MutableRowD(0), n);
-  }
 }
 
 // Y = -1/2 J D^2 J X for a block X without forming J D^2 J: centre X's
 // columns, multiply by the squared distances, centre the result's columns.
-// One pass over the matrix per block.
+// One pass over the stored matrix per block. An upper-only matrix is read
+// twice, each half once: the rows times X (each output row owned by one
+// task), then the transpose, column tiles into their own output rows; so
+// the sums are formed in the same order on every thread count.
 class CentredSquaredDistancesBlock {
  public:
   explicit CentredSquaredDistancesBlock(const GeodesicMatrix& d) : d_(d) {}
@@ -551,12 +595,30 @@ class CentredSquaredDistancesBlock {
   void operator()(const VectorBlock& x_in, VectorBlock* y_out) const {
     const int n = d_.size();
     const int b = static_cast<int>(x_in.cols());
-    VectorBlock x = x_in.rowwise() - x_in.colwise().mean();
+    const VectorBlock x = x_in.rowwise() - x_in.colwise().mean();
     VectorBlock& y = *y_out;
     y.setZero(n, b);
-    // Column tiles of 2,048 (a 256 KiB tile of a 16-wide block stays in
-    // cache), groups of four rows in parallel.
-    constexpr int kTile = 2048;
+    if (d_.upper_only()) {
+      UpperRowsTimesBlock(x, &y);
+      UpperTransposeTimesBlock(x, &y);
+    } else {
+      RowsTimesBlock(x, &y);
+    }
+    y = -0.5 * (y.rowwise() - y.colwise().mean());
+  }
+
+ private:
+  // Column tiles of 2,048 (a 256 KiB tile of a 16-wide block stays in
+  // cache), groups of four rows in parallel.
+  static constexpr int kTile = 2048;
+  // The transpose's column tiles: one task's output rows.
+  static constexpr int kTransposeTile = 512;
+
+  // y(i, :) += sum_j D(i, j)^2 x(j, :) over every column of a full matrix.
+  void RowsTimesBlock(const VectorBlock& x, VectorBlock* y_out) const {
+    VectorBlock& y = *y_out;
+    const int n = d_.size();
+    const int b = static_cast<int>(x.cols());
     const int groups = (n + 3) / 4;
     tbb::enumerable_thread_specific<std::vector<double>> buffers(
         [b] { return std::vector<double>(4 * kTile + b); });
@@ -569,29 +631,110 @@ class CentredSquaredDistancesBlock {
         const double* xt = x.data() + static_cast<std::size_t>(t) * b;
         for (int g = r.begin(); g < r.end(); ++g) {
           double* out[4];
-          const float* rows_f[4];
-          const double* rows_d[4];
+          int rows[4];
           for (int k = 0; k < 4; ++k) {
-            const int i = std::min(4 * g + k, n - 1);
-            out[k] = 4 * g + k < n ? y.data() + static_cast<std::size_t>(i) * b : discard;
-            if (d_.single_precision()) {
-              rows_f[k] = d_.RowF(i) + t;
-            } else {
-              rows_d[k] = d_.RowD(i) + t;
-            }
+            rows[k] = std::min(4 * g + k, n - 1);
+            out[k] = 4 * g + k < n ? y.data() + static_cast<std::size_t>(rows[k]) * b : discard;
           }
-          if (d_.single_precision()) {
-            SquaredRowsTimesBlock(rows_f, width, xt, b, out, squares);
-          } else {
-            SquaredRowsTimesBlock(rows_d, width, xt, b, out, squares);
-          }
+          RowsTimesTile(rows, t, width, xt, b, out, squares);
         }
       }
     });
-    y = -0.5 * (y.rowwise() - y.colwise().mean());
   }
 
- private:
+  // Four rows' columns [t, t + width) times the block rows xt.
+  void RowsTimesTile(const int* rows, int t, int width, const double* xt, int b, double* const* out,
+                     double* squares) const {
+    if (d_.single_precision()) {
+      const float* p[4] = {d_.RowF(rows[0]) + t, d_.RowF(rows[1]) + t, d_.RowF(rows[2]) + t, d_.RowF(rows[3]) + t};
+      SquaredRowsTimesBlock(p, width, xt, b, out, squares);
+    } else {
+      const double* p[4] = {d_.RowD(rows[0]) + t, d_.RowD(rows[1]) + t, d_.RowD(rows[2]) + t, d_.RowD(rows[3]) + t};
+      SquaredRowsTimesBlock(p, width, xt, b, out, squares);
+    }
+  }
+
+  double Squared(int i, int j) const {
+    const double v = d_.single_precision() ? d_.RowF(i)[j] : d_.RowD(i)[j];
+    return v * v;
+  }
+
+  // y(i, :) += sum_{j > i} D(i, j)^2 x(j, :): groups of four rows over the
+  // columns right of the group, the few inside it one by one; rows after
+  // the last whole group one by one.
+  void UpperRowsTimesBlock(const VectorBlock& x, VectorBlock* y_out) const {
+    VectorBlock& y = *y_out;
+    const int n = d_.size();
+    const int b = static_cast<int>(x.cols());
+    const int groups = n / 4;
+    tbb::enumerable_thread_specific<std::vector<double>> buffers([] { return std::vector<double>(4 * kTile); });
+    tbb::parallel_for(tbb::blocked_range<int>(0, groups, 4), [&](const tbb::blocked_range<int>& r) {
+      double* squares = buffers.local().data();
+      for (int g = r.begin(); g < r.end(); ++g) {
+        const int i0 = 4 * g;
+        for (int a = 0; a < 4; ++a) {
+          for (int j = i0 + a + 1; j < i0 + 4; ++j) y.row(i0 + a) += Squared(i0 + a, j) * x.row(j);
+        }
+      }
+      for (int t = 0; t < n; t += kTile) {
+        for (int g = r.begin(); g < r.end(); ++g) {
+          const int i0 = 4 * g;
+          const int begin = std::max(t, i0 + 4), end = std::min(n, t + kTile);
+          if (begin >= end) continue;
+          const int rows[4] = {i0, i0 + 1, i0 + 2, i0 + 3};
+          double* out[4];
+          for (int k = 0; k < 4; ++k) out[k] = y.data() + static_cast<std::size_t>(i0 + k) * b;
+          RowsTimesTile(rows, begin, end - begin, x.data() + static_cast<std::size_t>(begin) * b, b, out, squares);
+        }
+      }
+    });
+    for (int i = 4 * groups; i < n; ++i) {
+      for (int j = i + 1; j < n; ++j) y.row(i) += Squared(i, j) * x.row(j);
+    }
+  }
+
+  // y(j, :) += sum_{i < j} D(i, j)^2 x(i, :): each task one tile of output
+  // rows j, taking the rows above them in order, four at a time.
+  void UpperTransposeTimesBlock(const VectorBlock& x, VectorBlock* y_out) const {
+    VectorBlock& y = *y_out;
+    const int n = d_.size();
+    const int b = static_cast<int>(x.cols());
+    const int groups = n / 4;
+    const int tiles = (n + kTransposeTile - 1) / kTransposeTile;
+    tbb::enumerable_thread_specific<std::vector<double>> buffers(
+        [] { return std::vector<double>(4 * kTransposeTile); });
+    tbb::parallel_for(0, tiles, [&](int tile) {
+      double* squares = buffers.local().data();
+      const int t = tile * kTransposeTile, t_end = std::min(n, t + kTransposeTile);
+      for (int g = 0; g < groups && 4 * g < t_end; ++g) {
+        const int i0 = 4 * g;
+        // Columns inside the group: j in (i, i0 + 4), one by one.
+        for (int a = 0; a < 4; ++a) {
+          for (int j = std::max(t, i0 + a + 1); j < std::min(t_end, i0 + 4); ++j) {
+            y.row(j) += Squared(i0 + a, j) * x.row(i0 + a);
+          }
+        }
+        const int begin = std::max(t, i0 + 4);
+        if (begin >= t_end) continue;
+        const double* xr[4];
+        for (int k = 0; k < 4; ++k) xr[k] = x.data() + static_cast<std::size_t>(i0 + k) * b;
+        double* yt = y.data() + static_cast<std::size_t>(begin) * b;
+        if (d_.single_precision()) {
+          const float* p[4] = {d_.RowF(i0) + begin, d_.RowF(i0 + 1) + begin, d_.RowF(i0 + 2) + begin,
+                               d_.RowF(i0 + 3) + begin};
+          SquaredRowsIntoColumns(p, t_end - begin, xr, b, yt, squares);
+        } else {
+          const double* p[4] = {d_.RowD(i0) + begin, d_.RowD(i0 + 1) + begin, d_.RowD(i0 + 2) + begin,
+                                d_.RowD(i0 + 3) + begin};
+          SquaredRowsIntoColumns(p, t_end - begin, xr, b, yt, squares);
+        }
+      }
+      for (int i = 4 * groups; i < n; ++i) {
+        for (int j = std::max(t, i + 1); j < t_end; ++j) y.row(j) += Squared(i, j) * x.row(i);
+      }
+    });
+  }
+
   const GeodesicMatrix& d_;
 };
 
@@ -658,7 +801,7 @@ const ParamTable<EmbedOptions>& EmbedParams() {
                {{"auto", kAutoLandmarks}})
           .Int("exact_limit", &EmbedOptions::exact_limit, 1, 100'000,
                "largest point count embedded exactly when embed.landmarks = auto "
-               "(the geodesic matrix takes 4 N^2 bytes)")
+               "(the geodesic matrix takes 2 N^2 bytes)")
           .Int("auto_landmarks", &EmbedOptions::auto_landmarks, 2, 1'000'000,
                "landmark count used by embed.landmarks = auto above embed.exact_limit")
           .Choice("landmark_rule", &EmbedOptions::landmark_rule, {"random", "farthest"},
@@ -840,8 +983,29 @@ GeodesicMatrix::GeodesicMatrix(std::vector<int> order, bool single_precision)
   order_ = std::move(order);
 }
 
+GeodesicMatrix GeodesicMatrix::Symmetric(std::vector<int> order, bool single_precision) {
+  GeodesicMatrix m(0, 0, single_precision);
+  m.n_ = m.rows_ = static_cast<int>(order.size());
+  m.upper_only_ = true;
+  const std::size_t n = order.size();
+  if (single_precision) {
+    m.f_.resize(n * (n + 1) / 2);
+  } else {
+    m.d_.resize(n * (n + 1) / 2);
+  }
+  m.rank_.assign(n, -1);
+  for (std::size_t p = 0; p < n; ++p) {
+    const int v = order[p];
+    if (v < 0 || v >= m.n_ || m.rank_[v] >= 0) throw std::logic_error("GeodesicMatrix: order is not a permutation");
+    m.rank_[v] = static_cast<int>(p);
+  }
+  m.order_ = std::move(order);
+  return m;
+}
+
 void GeodesicMatrix::SetRowFrom(int i, int begin, const double* dist) {
-  const std::size_t at = static_cast<std::size_t>(i) * n_;
+  if (upper_only_ && begin < i) throw std::logic_error("GeodesicMatrix::SetRowFrom: below the diagonal");
+  const std::size_t at = RowStart(i);
   if (single_) {
     for (int j = begin; j < n_; ++j) f_[at + j] = static_cast<float>(dist[j]);
   } else {
@@ -850,7 +1014,8 @@ void GeodesicMatrix::SetRowFrom(int i, int begin, const double* dist) {
 }
 
 void GeodesicMatrix::SetRow(int i, const double* dist) {
-  const std::size_t at = static_cast<std::size_t>(i) * n_;
+  if (upper_only_) throw std::logic_error("GeodesicMatrix::SetRow: an upper-only matrix has no whole rows");
+  const std::size_t at = RowStart(i);
   if (single_) {
     for (int j = 0; j < n_; ++j) f_[at + j] = static_cast<float>(dist[j]);
   } else {
@@ -864,7 +1029,7 @@ GeodesicMatrix AllPairsGeodesics(const NeighbourGraph& graph, const std::string&
   const int n = graph.vertices();
   std::vector<int> sources = PatchOrder(graph);
   const NeighbourGraph by_position = Relabelled(graph, sources);
-  GeodesicMatrix matrix(std::move(sources), n > kDoublePrecisionGeodesicLimit);
+  GeodesicMatrix matrix = GeodesicMatrix::Symmetric(std::move(sources), n > kDoublePrecisionGeodesicLimit);
   TriangularAllPairs(by_position, matrix, method + ": geodesic distances", reporter);
   return matrix;
 }

@@ -33,7 +33,7 @@ struct EmbedOptions {
   // points, landmark MDS with `auto_landmarks` landmarks above.
   int landmarks = kAutoLandmarks;
   // Largest graph embedded exactly under `landmarks = auto`. The exact
-  // geodesic matrix takes 4 N^2 bytes (400 MB at N = 10,000).
+  // geodesic matrix takes 2 N^2 bytes (200 MB at N = 10,000).
   int exact_limit = 12000;
   // Landmark count chosen by `landmarks = auto` for larger graphs.
   int auto_landmarks = 300;
@@ -133,10 +133,15 @@ class GeodesicMatrix {
   GeodesicMatrix(int rows, int n, bool single_precision);
   // n x n with position p holding vertex order[p] (a permutation of 0..n-1).
   GeodesicMatrix(std::vector<int> order, bool single_precision);
+  // The same, symmetric, with only its upper triangle stored (half the
+  // memory): row i holds columns [i, n).
+  static GeodesicMatrix Symmetric(std::vector<int> order, bool single_precision);
 
   int size() const { return n_; }
   int rows() const { return rows_; }
   bool single_precision() const { return single_; }
+  // Only the upper triangle is stored (Symmetric).
+  bool upper_only() const { return upper_only_; }
   const std::vector<int>& order() const { return order_; }
   // The distance between vertices i and j.
   double operator()(int i, int j) const {
@@ -144,22 +149,32 @@ class GeodesicMatrix {
       i = rank_[i];
       j = rank_[j];
     }
-    const std::size_t at = static_cast<std::size_t>(i) * n_ + j;
+    if (upper_only_ && j < i) std::swap(i, j);
+    const std::size_t at = RowStart(i) + j;
     return single_ ? f_[at] : d_[at];
   }
-  const float* RowF(int i) const { return f_.data() + static_cast<std::size_t>(i) * n_; }
-  const double* RowD(int i) const { return d_.data() + static_cast<std::size_t>(i) * n_; }
-  float* MutableRowF(int i) { return f_.data() + static_cast<std::size_t>(i) * n_; }
-  double* MutableRowD(int i) { return d_.data() + static_cast<std::size_t>(i) * n_; }
-  // Copies a row of double distances in.
+  // Row i: RowF(i)[j] is element (i, j), for j >= i only when upper_only().
+  const float* RowF(int i) const { return f_.data() + RowStart(i); }
+  const double* RowD(int i) const { return d_.data() + RowStart(i); }
+  float* MutableRowF(int i) { return f_.data() + RowStart(i); }
+  double* MutableRowD(int i) { return d_.data() + RowStart(i); }
+  // Copies a row of double distances in (not for an upper-only matrix).
   void SetRow(int i, const double* dist);
-  // Columns [begin, n) of row i from dist[begin, n).
+  // Columns [begin, n) of row i from dist[begin, n); begin >= i when
+  // upper_only().
   void SetRowFrom(int i, int begin, const double* dist);
   std::size_t Bytes() const { return f_.size() * sizeof(float) + d_.size() * sizeof(double); }
 
  private:
+  // Where row i's column 0 is (or would be) stored: row i's columns [i, n)
+  // follow rows 0..i-1's when upper_only().
+  std::size_t RowStart(int i) const {
+    const auto row = static_cast<std::size_t>(i);
+    return upper_only_ ? row * n_ - row * (row + 1) / 2 : row * n_;
+  }
+
   int n_ = 0, rows_ = 0;
-  bool single_ = false;
+  bool single_ = false, upper_only_ = false;
   std::vector<int> order_, rank_;
   std::vector<float, LargeBlockAllocator<float>> f_;
   std::vector<double, LargeBlockAllocator<double>> d_;
@@ -179,7 +194,8 @@ constexpr int kDoublePrecisionGeodesicLimit = 4096;
 // rows they read. Symmetry halves the rows' work: the matrix's positions are
 // the sources in order, and a source searches only for the columns of
 // sources not yet finished (the others are the transpose of finished rows);
-// it stops as soon as no vertex left can shorten them.
+// it stops as soon as no vertex left can shorten them. The matrix is
+// upper-only (GeodesicMatrix::Symmetric): each pair is stored once.
 // Exact: the reuse changes which sums are formed, not the distances, beyond
 // rounding; with float32 storage the reused rows carry its rounding (relative
 // differences of a few 1e-7 from float64 Dijkstra). Exactly symmetric,

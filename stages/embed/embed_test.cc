@@ -307,6 +307,39 @@ TEST(Embed, ReorderedGeodesicMatrixReadsAndEmbedsByVertex) {
   EXPECT_THROW(GeodesicMatrix(std::vector<int>{0, 2, 2}, false), std::logic_error);
 }
 
+// The all-pairs matrix keeps only its upper triangle; classical MDS over it
+// (a pass over each half, rows then transpose) equals MDS over the whole
+// matrix, for block widths 8 to 32 and a size that leaves rows outside the
+// groups of four.
+TEST(Embed, UpperOnlyGeodesicMatrixEmbedsAsTheWholeMatrix) {
+  const int n = 1001;
+  const NeighbourGraph g = KnnGraph(RandomPoints(n, 3, 17), 8);
+  const GeodesicMatrix upper = AllPairsGeodesics(g, "isomap", SilentReporter());
+  ASSERT_TRUE(upper.upper_only());
+  EXPECT_EQ(upper.Bytes(), sizeof(double) * n * (n + 1) / 2);
+  GeodesicMatrix whole(n, false);
+  std::vector<double> row(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      row[j] = upper(i, j);
+      ASSERT_EQ(upper(i, j), upper(j, i));
+    }
+    whole.SetRow(i, row.data());
+  }
+  for (int dims : {2, 10, 20}) {
+    const MdsResult a = ClassicalMds(whole, dims, SilentReporter());
+    const MdsResult b = ClassicalMds(upper, dims, SilentReporter());
+    ASSERT_EQ(b.solver.rfind("block Krylov", 0), 0u);
+    for (int k = 0; k < dims; ++k) EXPECT_NEAR(a.eigenvalues[k], b.eigenvalues[k], 1e-9 * a.eigenvalues[0]) << dims;
+    const int shown = std::min(dims, 3);
+    EXPECT_LT((a.coords.leftCols(shown) - b.coords.leftCols(shown)).cwiseAbs().maxCoeff(), 1e-6) << dims;
+  }
+  GeodesicMatrix copy = GeodesicMatrix::Symmetric(upper.order(), false);
+  EXPECT_THROW(copy.SetRow(0, row.data()), std::logic_error);
+  EXPECT_THROW(copy.SetRowFrom(5, 4, row.data()), std::logic_error);
+  EXPECT_THROW(GeodesicMatrix::Symmetric(std::vector<int>{0, 2, 2}, false), std::logic_error);
+}
+
 // Rows from a subset of sources, in the order given, are the Floyd-Warshall
 // rows of those sources, whatever the thread count.
 TEST(Embed, GeodesicRowsFromEqualFloydWarshallRows) {
