@@ -1282,7 +1282,9 @@ void KeepLandmarkPairs(const Landmarks& chosen, const EmbedOptions& options, int
 }
 
 // Exact mode: the rows of a seeded sample of options.residual_sources
-// points, against every point.
+// points, against every point. The matrix is read in its own order: a
+// source's stored row, then the columns above it row by row (element by
+// element in vertex order would be a cache miss each).
 void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
                    MethodEmbedding* embedding, nlohmann::json* info) {
   const int n = geodesics.size();
@@ -1292,10 +1294,36 @@ void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
   embedding->kept_sources.assign(sample.begin(), sample.end());
   embedding->kept_partners.resize(n);
   std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
-  embedding->kept_distances.resize(sources, n);
-  tbb::parallel_for(0, sources, [&](int k) {
-    for (int j = 0; j < n; ++j) embedding->kept_distances(k, j) = static_cast<float>(geodesics(sample[k], j));
+  Eigen::MatrixXf& kept = embedding->kept_distances;
+  kept.resize(sources, n);
+  const std::vector<int>& order = geodesics.order();
+  auto vertex = [&](int position) { return order.empty() ? position : order[position]; };
+  auto at = [&](int row, int column) -> float {
+    return geodesics.single_precision() ? geodesics.RowF(row)[column]
+                                        : static_cast<float>(geodesics.RowD(row)[column]);
+  };
+  // (position, k) by position.
+  std::vector<std::pair<int, int>> by_position(sources);
+  for (int k = 0; k < sources; ++k) {
+    const int v = sample[k];
+    by_position[k] = {order.empty() ? v : geodesics.Position(v), k};
+  }
+  std::sort(by_position.begin(), by_position.end());
+  const bool upper = geodesics.upper_only();
+  // Row p's columns [p, n) (every column for a whole matrix).
+  tbb::parallel_for(0, sources, [&](int s) {
+    const auto [p, k] = by_position[s];
+    for (int q = upper ? p : 0; q < n; ++q) kept(k, vertex(q)) = at(p, q);
   });
+  // Upper-only: columns [0, p) of row p, as row q's column p for q < p.
+  if (upper) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 64), [&](const tbb::blocked_range<int>& r) {
+      for (int q = r.begin(); q < r.end(); ++q) {
+        auto first = std::upper_bound(by_position.begin(), by_position.end(), std::make_pair(q, sources));
+        for (auto it = first; it != by_position.end(); ++it) kept(it->second, vertex(q)) = at(q, it->first);
+      }
+    });
+  }
   (*info)["residual_sources"] = sources;
 }
 

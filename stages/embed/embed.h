@@ -143,6 +143,8 @@ class GeodesicMatrix {
   // Only the upper triangle is stored (Symmetric).
   bool upper_only() const { return upper_only_; }
   const std::vector<int>& order() const { return order_; }
+  // The position holding vertex v (v itself when order() is empty).
+  int Position(int v) const { return rank_.empty() ? v : rank_[v]; }
   // The distance between vertices i and j.
   double operator()(int i, int j) const {
     if (!rank_.empty()) {
