@@ -219,51 +219,66 @@ DEMOPLAN_VECTOR_CLONES void SquaredRowsTimesBlock(const double* const* rows, int
   SquaredRowsTimesBlockRows(rows, n, x, b, y, squares);
 }
 
-// y(j, :) += sum_r s_r[j] x_r(:) for four rows r of precomputed squares s_r
+// Rows per group of the transposed product: eight while the block is at
+// most 16 wide (their x then fit in registers beside the sums), else four.
+constexpr int TransposeGroupRows(int b) { return b <= 16 ? 8 : 4; }
+
+// y(j, :) += sum_r s_r[j] x_r(:) for R rows r of precomputed squares s_r
 // over columns j of [0, n) and a row-major block y of width 8 L (the
-// transpose of SquaresTimesBlock): the four rows' x are held in registers,
-// each y row is loaded and stored once for all four.
-template <int L>
+// transpose of SquaresTimesBlock): the R rows' x are held in registers,
+// each y row is loaded and stored once for all of them, its sum split in
+// two chains of R / 2 rows.
+template <int R, int L>
 __attribute__((always_inline)) inline void BlockTimesSquares(const double* s, int n, const double* const* x,
                                                              double* y) {
   typedef double Lanes __attribute__((vector_size(64)));
-  Lanes xr[4][L];
-  for (int r = 0; r < 4; ++r) {
+  Lanes xr[R][L];
+  for (int r = 0; r < R; ++r) {
     for (int l = 0; l < L; ++l) __builtin_memcpy(&xr[r][l], x[r] + l * 8, sizeof(Lanes));
   }
   for (int j = 0; j < n; ++j) {
-    Lanes out[L];
+    Lanes out[L], second[L];
     double* yj = y + static_cast<std::size_t>(j) * L * 8;
-    for (int l = 0; l < L; ++l) __builtin_memcpy(&out[l], yj + l * 8, sizeof(Lanes));
-    for (int r = 0; r < 4; ++r) {
-      const double sr = s[r * n + j];
-      for (int l = 0; l < L; ++l) out[l] += sr * xr[r][l];
+    for (int l = 0; l < L; ++l) {
+      __builtin_memcpy(&out[l], yj + l * 8, sizeof(Lanes));
+      second[l] = Lanes{};
     }
-    for (int l = 0; l < L; ++l) __builtin_memcpy(yj + l * 8, &out[l], sizeof(Lanes));
+    for (int r = 0; r < R / 2; ++r) {
+      const double sa = s[r * n + j], sb = s[(r + R / 2) * n + j];
+      for (int l = 0; l < L; ++l) {
+        out[l] += sa * xr[r][l];
+        second[l] += sb * xr[r + R / 2][l];
+      }
+    }
+    for (int l = 0; l < L; ++l) {
+      out[l] += second[l];
+      __builtin_memcpy(yj + l * 8, &out[l], sizeof(Lanes));
+    }
   }
 }
 
-// The transposed product of four rows over columns [0, n) of the given row
-// pointers: y(j, :) += sum_r rows[r][j]^2 x[r](:), y row-major of width b
-// (a multiple of 8, at most 64), x[r] the four rows' entries of the block.
+// The transposed product of TransposeGroupRows(b) rows over columns [0, n)
+// of the given row pointers: y(j, :) += sum_r rows[r][j]^2 x[r](:), y
+// row-major of width b (a multiple of 8, at most 64), x[r] the rows'
+// entries of the block; squares holds 8 n doubles.
 template <class T>
 __attribute__((always_inline)) inline void SquaredRowsIntoColumnsRows(const T* const* rows, int n,
                                                                       const double* const* x, int b,
                                                                       double* y, double* squares) {
-  for (int r = 0; r < 4; ++r) {
+  for (int r = 0; r < TransposeGroupRows(b); ++r) {
     const T* row = rows[r];
     double* out = squares + static_cast<std::size_t>(r) * n;
     for (int j = 0; j < n; ++j) out[j] = static_cast<double>(row[j]) * static_cast<double>(row[j]);
   }
   switch (b / 8) {
-    case 1: BlockTimesSquares<1>(squares, n, x, y); break;
-    case 2: BlockTimesSquares<2>(squares, n, x, y); break;
-    case 3: BlockTimesSquares<3>(squares, n, x, y); break;
-    case 4: BlockTimesSquares<4>(squares, n, x, y); break;
-    case 5: BlockTimesSquares<5>(squares, n, x, y); break;
-    case 6: BlockTimesSquares<6>(squares, n, x, y); break;
-    case 7: BlockTimesSquares<7>(squares, n, x, y); break;
-    case 8: BlockTimesSquares<8>(squares, n, x, y); break;
+    case 1: BlockTimesSquares<8, 1>(squares, n, x, y); break;
+    case 2: BlockTimesSquares<8, 2>(squares, n, x, y); break;
+    case 3: BlockTimesSquares<4, 3>(squares, n, x, y); break;
+    case 4: BlockTimesSquares<4, 4>(squares, n, x, y); break;
+    case 5: BlockTimesSquares<4, 5>(squares, n, x, y); break;
+    case 6: BlockTimesSquares<4, 6>(squares, n, x, y); break;
+    case 7: BlockTimesSquares<4, 7>(squares, n, x, y); break;
+    case 8: BlockTimesSquares<4, 8>(squares, n, x, y); break;
     default: throw std::logic_error("SquaredRowsIntoColumns: block width must be 8..64");
   }
 }
@@ -694,42 +709,49 @@ class CentredSquaredDistancesBlock {
   }
 
   // y(j, :) += sum_{i < j} D(i, j)^2 x(i, :): each task one tile of output
-  // rows j, taking the rows above them in order, four at a time.
+  // rows j, taking the rows above them in order, a group at a time
+  // (TransposeGroupRows).
   void UpperTransposeTimesBlock(const VectorBlock& x, VectorBlock* y_out) const {
     VectorBlock& y = *y_out;
     const int n = d_.size();
     const int b = static_cast<int>(x.cols());
-    const int groups = n / 4;
+    const int rows = TransposeGroupRows(b);
+    const int groups = n / rows;
     const int tiles = (n + kTransposeTile - 1) / kTransposeTile;
     tbb::enumerable_thread_specific<std::vector<double>> buffers(
-        [] { return std::vector<double>(4 * kTransposeTile); });
+        [] { return std::vector<double>(8 * kTransposeTile); });
     tbb::parallel_for(0, tiles, [&](int tile) {
       double* squares = buffers.local().data();
       const int t = tile * kTransposeTile, t_end = std::min(n, t + kTransposeTile);
-      for (int g = 0; g < groups && 4 * g < t_end; ++g) {
-        const int i0 = 4 * g;
-        // Columns inside the group: j in (i, i0 + 4), one by one.
-        for (int a = 0; a < 4; ++a) {
-          for (int j = std::max(t, i0 + a + 1); j < std::min(t_end, i0 + 4); ++j) {
+      for (int g = 0; g < groups && rows * g < t_end; ++g) {
+        const int i0 = rows * g;
+        // Columns inside the group: j in (i, i0 + rows), one by one.
+        for (int a = 0; a < rows; ++a) {
+          for (int j = std::max(t, i0 + a + 1); j < std::min(t_end, i0 + rows); ++j) {
             y.row(j) += Squared(i0 + a, j) * x.row(i0 + a);
           }
         }
-        const int begin = std::max(t, i0 + 4);
+        const int begin = std::max(t, i0 + rows);
         if (begin >= t_end) continue;
-        const double* xr[4];
-        for (int k = 0; k < 4; ++k) xr[k] = x.data() + static_cast<std::size_t>(i0 + k) * b;
+        const double* xr[8];
+        const float* pf[8];
+        const double* pd[8];
+        for (int k = 0; k < rows; ++k) {
+          xr[k] = x.data() + static_cast<std::size_t>(i0 + k) * b;
+          if (d_.single_precision()) {
+            pf[k] = d_.RowF(i0 + k) + begin;
+          } else {
+            pd[k] = d_.RowD(i0 + k) + begin;
+          }
+        }
         double* yt = y.data() + static_cast<std::size_t>(begin) * b;
         if (d_.single_precision()) {
-          const float* p[4] = {d_.RowF(i0) + begin, d_.RowF(i0 + 1) + begin, d_.RowF(i0 + 2) + begin,
-                               d_.RowF(i0 + 3) + begin};
-          SquaredRowsIntoColumns(p, t_end - begin, xr, b, yt, squares);
+          SquaredRowsIntoColumns(pf, t_end - begin, xr, b, yt, squares);
         } else {
-          const double* p[4] = {d_.RowD(i0) + begin, d_.RowD(i0 + 1) + begin, d_.RowD(i0 + 2) + begin,
-                                d_.RowD(i0 + 3) + begin};
-          SquaredRowsIntoColumns(p, t_end - begin, xr, b, yt, squares);
+          SquaredRowsIntoColumns(pd, t_end - begin, xr, b, yt, squares);
         }
       }
-      for (int i = 4 * groups; i < n; ++i) {
+      for (int i = rows * groups; i < n; ++i) {
         for (int j = std::max(t, i + 1); j < t_end; ++j) y.row(j) += Squared(i, j) * x.row(i);
       }
     });
