@@ -17,6 +17,10 @@
 #include "schemas/trajectories.h"
 
 namespace demoplan {
+
+StageDef EmbedIsomapStage();  // stages/embed/register_embed.cc
+StageDef EmbedStisomapStage();
+
 namespace {
 
 using ::testing::AllOf;
@@ -425,6 +429,25 @@ TEST(StageGraph, AParameterAStageDoesNotReadIsLeftOutOfItsParameters) {
   resolved["gate.on"] = true;
   EXPECT_EQ(StageParams(graph.Get("gate"), resolved),
             nlohmann::json({{"gate.on", true}, {"gate.level", 1.0}}));
+}
+
+// Exact MDS draws the rows it keeps for the residual with the seed: both
+// parameters are in its key, and landmark mode's are not read there.
+TEST(StageGraph, ExactEmbeddingReadsTheParametersOfItsKeptRows) {
+  for (const StageDef& def : {EmbedIsomapStage(), EmbedStisomapStage()}) {
+    nlohmann::json p = {{"embed.landmarks", 0}};
+    EXPECT_TRUE(def.reads_param("embed.dims", p));
+    EXPECT_TRUE(def.reads_param("embed.residual_sources", p));
+    EXPECT_TRUE(def.reads_param("embed.seed", p));
+    EXPECT_FALSE(def.reads_param("embed.landmark_partners", p));
+    EXPECT_FALSE(def.reads_param("embed.exact_limit", p));
+    p["embed.landmarks"] = 300;
+    EXPECT_FALSE(def.reads_param("embed.residual_sources", p));
+    EXPECT_TRUE(def.reads_param("embed.landmark_partners", p));
+    EXPECT_TRUE(def.reads_param("embed.seed", p));
+    p["embed.landmarks"] = "auto";
+    EXPECT_TRUE(def.reads_param("embed.residual_sources", p));
+  }
 }
 
 TEST_F(DriverTest, SelectedInputsAndUnreadParametersReRunOnlyWhatReadsThem) {

@@ -455,7 +455,7 @@ std::string Artifact::ComputeContentHash() const {
 
 namespace {
 
-// The bytes of an artifact's numeric arrays (strings count their characters).
+// About the bytes an artifact's arrays take in its file.
 std::size_t ArrayBytes(const Artifact& artifact) {
   std::size_t bytes = 0;
   for (const auto& [name, array] : artifact.arrays()) {
@@ -463,7 +463,7 @@ std::size_t ArrayBytes(const Artifact& artifact) {
         [&](const auto& values) {
           using T = typename std::decay_t<decltype(values)>::value_type;
           if constexpr (std::is_same_v<T, std::string>) {
-            for (const auto& v : values) bytes += v.size() + sizeof(std::size_t);
+            for (const auto& v : values) bytes += v.size() + 48;  // with HDF5's heap record
           } else {
             bytes += values.size() * sizeof(T);
           }
@@ -494,7 +494,8 @@ void WriteArtifactFile(Artifact& artifact, const std::string& path) {
     Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     // The image grows by this much at a time: by the arrays' size, so that
     // a large artifact is not copied over and over as it grows.
-    H5Pset_fapl_core(fapl.get(), std::max<std::size_t>(std::size_t{1} << 20, ArrayBytes(artifact) + (1 << 16)), 0);
+    const std::size_t bytes = ArrayBytes(artifact);
+    H5Pset_fapl_core(fapl.get(), std::max<std::size_t>(std::size_t{1} << 20, bytes + bytes / 16 + (1 << 16)), 0);
     H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
     const hid_t file = H5Fcreate(TemporaryPathFor(path).c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get());
     if (file < 0) throw std::runtime_error("HDF5: cannot create an in-memory file for " + path);

@@ -1,6 +1,8 @@
 #include "schemas/embedding.h"
 
+#include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "schemas/archive.h"
 
@@ -70,6 +72,16 @@ Embeddings Embeddings::FromArtifact(const Artifact& a) {
       (e.kept_distances.rows() != static_cast<Eigen::Index>(e.kept_sources.size()) ||
        e.kept_distances.cols() != static_cast<Eigen::Index>(e.kept_partners.size()))) {
     throw InputError(a.source(), "embedding '" + m + "': kept_distances is not kept_sources x kept_partners");
+  }
+  if (a.Has("kept_sources") && (e.kept_sources.empty() || e.kept_partners.empty())) {
+    throw InputError(a.source(), "embedding '" + m + "': kept_sources and kept_partners may not be empty");
+  }
+  for (Eigen::Index i = 0; i < e.kept_distances.size(); ++i) {
+    const float d = e.kept_distances.data()[i];
+    if (!std::isfinite(d) || d < 0) {
+      throw InputError(a.source(), "embedding '" + m + "': kept_distances holds " + std::to_string(d) +
+                                       " (a distance must be finite and non-negative)");
+    }
   }
   const auto points = static_cast<std::int64_t>(e.point_index.size());
   for (const auto* list : {&e.kept_sources, &e.kept_partners}) {

@@ -317,13 +317,15 @@ TEST(Embed, UpperOnlyGeodesicMatrixEmbedsAsTheWholeMatrix) {
   const GeodesicMatrix upper = AllPairsGeodesics(g, "isomap", SilentReporter());
   ASSERT_TRUE(upper.upper_only());
   EXPECT_EQ(upper.Bytes(), sizeof(double) * n * (n + 1) / 2);
-  GeodesicMatrix whole(n, false);
+  ShortestPaths paths(g);
   std::vector<double> row(n);
+  for (int i = 0; i < n; i += 50) {
+    paths.From(i, row.data());
+    for (int j = 0; j < n; ++j) ASSERT_NEAR(upper(i, j), row[j], 1e-12 * (1 + row[j]));
+  }
+  GeodesicMatrix whole(n, false);
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      row[j] = upper(i, j);
-      ASSERT_EQ(upper(i, j), upper(j, i));
-    }
+    for (int j = 0; j < n; ++j) row[j] = upper(i, j);
     whole.SetRow(i, row.data());
   }
   for (int dims : {2, 10, 20}) {
@@ -338,6 +340,34 @@ TEST(Embed, UpperOnlyGeodesicMatrixEmbedsAsTheWholeMatrix) {
   EXPECT_THROW(copy.SetRow(0, row.data()), std::logic_error);
   EXPECT_THROW(copy.SetRowFrom(5, 4, row.data()), std::logic_error);
   EXPECT_THROW(GeodesicMatrix::Symmetric(std::vector<int>{0, 2, 2}, false), std::logic_error);
+}
+
+// The same in float32 storage, over several column tiles, with a block of
+// 40 (the transposed product's four-row groups): and the same bytes on one
+// thread as on every thread.
+TEST(Embed, UpperOnlyFloatMatrixEmbedsTheSameOnAnyThreadCount) {
+  const int n = 4500;
+  const NeighbourGraph g = KnnGraph(RandomPoints(n, 3, 23), 8);
+  const GeodesicMatrix upper = AllPairsGeodesics(g, "isomap", SilentReporter());
+  ASSERT_TRUE(upper.single_precision());
+  GeodesicMatrix whole(n, true);
+  std::vector<double> row(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) row[j] = upper(i, j);
+    whole.SetRow(i, row.data());
+  }
+  const int dims = 30;
+  const MdsResult a = ClassicalMds(whole, dims, SilentReporter());
+  const MdsResult b = ClassicalMds(upper, dims, SilentReporter());
+  for (int k = 0; k < dims; ++k) EXPECT_NEAR(a.eigenvalues[k], b.eigenvalues[k], 1e-9 * a.eigenvalues[0]);
+  EXPECT_LT((a.coords.leftCols(3) - b.coords.leftCols(3)).cwiseAbs().maxCoeff(), 1e-6);
+  MdsResult one;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = ClassicalMds(upper, dims, SilentReporter());
+  }
+  EXPECT_EQ(one.eigenvalues, b.eigenvalues);
+  EXPECT_EQ(one.coords, b.coords);
 }
 
 // Rows from a subset of sources, in the order given, are the Floyd-Warshall

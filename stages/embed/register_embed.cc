@@ -36,13 +36,16 @@ StageDef GraphEmbedStage(const std::string& method, std::string description) {
         return RunEmbedMethod(method, trajectories, &it->second, options, reporter).ToArtifact();
       },
       std::move(description));
-  // Exact MDS reads no landmark setting; a fixed landmark count makes the
-  // automatic rule's limits unread.
+  // Exact MDS reads no landmark setting (the seed draws its kept rows); a
+  // fixed landmark count makes the automatic rule's limits and the exact
+  // mode's kept rows unread.
   def.reads_param = [](const std::string& name, const nlohmann::json& p) {
     const nlohmann::json& landmarks = p.at("embed.landmarks");
     if (!landmarks.is_number()) return true;  // auto: depends on the graph's size
-    if (landmarks.get<int>() == 0) return name == "embed.dims";
-    return name != "embed.exact_limit" && name != "embed.auto_landmarks";
+    if (landmarks.get<int>() == 0) {
+      return name == "embed.dims" || name == "embed.residual_sources" || name == "embed.seed";
+    }
+    return name != "embed.exact_limit" && name != "embed.auto_landmarks" && name != "embed.residual_sources";
   };
   return def;
 }

@@ -101,11 +101,13 @@ const ParamTable<ResidualOptions>& ResidualParams() {
                "pairs are sampled by source")
           .Int("sources", &ResidualOptions::sources, 2 * kJackknifeGroups, 1'000'000,
                "sampled mode: source points drawn for the largest point set (a smaller set: a "
-               "proportional share, at least 40)")
+               "proportional share, at least 40), unless the embed stage kept the distances of "
+               "at least 40 of the set's points (embed.residual_sources, landmark partners)")
           .Int("partners", &ResidualOptions::partners, 0, 2'000'000'000,
                "sampled mode: partners drawn for each source from its point set; 0: every other "
                "point")
-          .Int("seed", &ResidualOptions::seed, 0, 2'147'483'647, "seed of the sampled sources")
+          .Int("seed", &ResidualOptions::seed, 0, 2'147'483'647,
+               "seed of the sampled sources and partners")
           .Double("elbow_drop", &ResidualOptions::elbow_drop, 1e-6, 0.999999,
                   "elbow: the smallest d with R(d) - R(d+1) below this");
   return table;
@@ -181,7 +183,17 @@ void GraphGeodesics::Rows(const std::vector<int>& sources, const RowUse& use,
 }
 
 void MatrixDistances::Row(int source, double* dist) const {
-  for (int j = 0; j < matrix_.size(); ++j) dist[j] = matrix_(source, j);
+  const GeodesicMatrix& m = matrix_;
+  const int n = m.size();
+  const std::vector<int>& order = m.order();
+  const int p = m.Position(source);
+  auto at = [&](int row, int column) { return m.single_precision() ? m.RowF(row)[column] : m.RowD(row)[column]; };
+  // Row p's stored columns in one sweep; an upper-only matrix's columns
+  // before p are column p of the rows above.
+  for (int q = m.upper_only() ? p : 0; q < n; ++q) dist[order.empty() ? q : order[q]] = at(p, q);
+  if (m.upper_only()) {
+    for (int q = 0; q < p; ++q) dist[order.empty() ? q : order[q]] = at(q, p);
+  }
 }
 
 void EuclideanDistances::Row(int source, double* dist) const {

@@ -25,7 +25,9 @@ struct ResidualOptions {
   // above, pairs are sampled (see ResidualVarianceCurves).
   int pair_limit = 5'000'000;
   // Sampled mode: source points drawn (without replacement) for the largest
-  // point set; a smaller set gets a proportional share, at least 40.
+  // point set; a smaller set gets a proportional share, at least 40. A set
+  // that holds at least 40 of the points whose distances the embed stage
+  // kept takes those instead (see ResidualVarianceCurves).
   int sources = 400;
   // Sampled mode: partners each source is paired with, drawn from its set
   // (without replacement); 0 pairs every source with every other point.

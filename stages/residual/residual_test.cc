@@ -246,8 +246,9 @@ TEST(Residual, FixedPartnersAreDrawnDownToResidualPartners) {
   o.partners = 200;
   const auto drawn = ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)},
                                             o, SilentReporter(), nullptr, &fixed);
-  EXPECT_GE(drawn[0].pairs, 60 * 199);
-  EXPECT_LE(drawn[0].pairs, 60 * 200);
+  // 200 partners each, less the sources that are among them.
+  EXPECT_GT(drawn[0].pairs, 60 * 199);
+  EXPECT_LT(drawn[0].pairs, 60 * 200);
   EXPECT_EQ(ResidualVarianceCurves(MatrixDistances(w.geodesics), w.embedding.coords, {Range(800)}, o,
                                    SilentReporter(), nullptr, &fixed)[0].r,
             drawn[0].r);
