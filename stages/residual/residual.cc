@@ -47,7 +47,8 @@ struct Moments {
   double Residual() const {
     if (n < 2 || sxx <= 0 || syy <= 0) return 1.0;
     const double rho = sxy / std::sqrt(sxx * syy);
-    return 1.0 - rho * rho;
+    // |rho| can pass 1 by rounding when the two agree exactly.
+    return std::max(0.0, 1.0 - rho * rho);
   }
 };
 

@@ -261,6 +261,27 @@ TEST(Residual, FixedPartnersAreDrawnDownToResidualPartners) {
   }
 }
 
+// Reference distances that are the embedding's own give R = 0, never a
+// rounding below it.
+TEST(Residual, AnExactFitIsZeroNotBelow) {
+  Eigen::MatrixXd y = RandomPoints(3000, 2, 31);
+  y.col(1) *= 1e-3;
+  GeodesicMatrix reference(3000, false);
+  std::vector<double> row(3000);
+  for (int i = 0; i < 3000; ++i) {
+    for (int j = 0; j < 3000; ++j) row[j] = (y.row(i) - y.row(j)).norm();
+    reference.SetRow(i, row.data());
+  }
+  ResidualOptions o;
+  o.pair_limit = 100'000;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    o.seed = static_cast<int>(seed);
+    const ResidualCurve c = ResidualVariance(MatrixDistances(reference), y, o, SilentReporter());
+    EXPECT_GE(c.r[1], 0.0);
+    EXPECT_LT(c.r[1], 1e-12);
+  }
+}
+
 TEST(Residual, SvdResidualIsTheReprojectionResidual) {
   Eigen::MatrixXd x = RandomPoints(250, 5, 3);
   x.col(0) *= 4;
