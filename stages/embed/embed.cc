@@ -670,7 +670,7 @@ class CentredSquaredDistancesBlock {
   }
 
   double Squared(int i, int j) const {
-    const double v = d_.single_precision() ? d_.RowF(i)[j] : d_.RowD(i)[j];
+    const double v = d_.At(i, j);
     return v * v;
   }
 
@@ -996,13 +996,7 @@ GeodesicMatrix::GeodesicMatrix(int rows, int n, bool single_precision)
 
 GeodesicMatrix::GeodesicMatrix(std::vector<int> order, bool single_precision)
     : GeodesicMatrix(static_cast<int>(order.size()), single_precision) {
-  rank_.assign(order.size(), -1);
-  for (std::size_t p = 0; p < order.size(); ++p) {
-    const int v = order[p];
-    if (v < 0 || v >= n_ || rank_[v] >= 0) throw std::logic_error("GeodesicMatrix: order is not a permutation");
-    rank_[v] = static_cast<int>(p);
-  }
-  order_ = std::move(order);
+  SetOrder(std::move(order));
 }
 
 GeodesicMatrix GeodesicMatrix::Symmetric(std::vector<int> order, bool single_precision) {
@@ -1015,14 +1009,28 @@ GeodesicMatrix GeodesicMatrix::Symmetric(std::vector<int> order, bool single_pre
   } else {
     m.d_.resize(n * (n + 1) / 2);
   }
-  m.rank_.assign(n, -1);
-  for (std::size_t p = 0; p < n; ++p) {
-    const int v = order[p];
-    if (v < 0 || v >= m.n_ || m.rank_[v] >= 0) throw std::logic_error("GeodesicMatrix: order is not a permutation");
-    m.rank_[v] = static_cast<int>(p);
-  }
-  m.order_ = std::move(order);
+  m.SetOrder(std::move(order));
   return m;
+}
+
+void GeodesicMatrix::SetOrder(std::vector<int> order) {
+  rank_.assign(order.size(), -1);
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    const int v = order[p];
+    if (v < 0 || v >= n_ || rank_[v] >= 0) throw std::logic_error("GeodesicMatrix: order is not a permutation");
+    rank_[v] = static_cast<int>(p);
+  }
+  order_ = std::move(order);
+}
+
+void GeodesicMatrix::VertexRow(int v, double* dist) const {
+  const int p = Position(v);
+  // Row p's stored columns in one sweep; an upper-only matrix's columns
+  // before p are column p of the rows above.
+  for (int q = upper_only_ ? p : 0; q < n_; ++q) dist[Vertex(q)] = At(p, q);
+  if (upper_only_) {
+    for (int q = 0; q < p; ++q) dist[Vertex(q)] = At(q, p);
+  }
 }
 
 void GeodesicMatrix::SetRowFrom(int i, int begin, const double* dist) {
@@ -1318,31 +1326,25 @@ void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
   std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
   Eigen::MatrixXf& kept = embedding->kept_distances;
   kept.resize(sources, n);
-  const std::vector<int>& order = geodesics.order();
-  auto vertex = [&](int position) { return order.empty() ? position : order[position]; };
-  auto at = [&](int row, int column) -> float {
-    return geodesics.single_precision() ? geodesics.RowF(row)[column]
-                                        : static_cast<float>(geodesics.RowD(row)[column]);
-  };
+  const GeodesicMatrix& m = geodesics;
   // (position, k) by position.
   std::vector<std::pair<int, int>> by_position(sources);
-  for (int k = 0; k < sources; ++k) {
-    const int v = sample[k];
-    by_position[k] = {order.empty() ? v : geodesics.Position(v), k};
-  }
+  for (int k = 0; k < sources; ++k) by_position[k] = {m.Position(sample[k]), k};
   std::sort(by_position.begin(), by_position.end());
-  const bool upper = geodesics.upper_only();
+  const bool upper = m.upper_only();
   // Row p's columns [p, n) (every column for a whole matrix).
   tbb::parallel_for(0, sources, [&](int s) {
     const auto [p, k] = by_position[s];
-    for (int q = upper ? p : 0; q < n; ++q) kept(k, vertex(q)) = at(p, q);
+    for (int q = upper ? p : 0; q < n; ++q) kept(k, m.Vertex(q)) = static_cast<float>(m.At(p, q));
   });
   // Upper-only: columns [0, p) of row p, as row q's column p for q < p.
   if (upper) {
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 64), [&](const tbb::blocked_range<int>& r) {
       for (int q = r.begin(); q < r.end(); ++q) {
         auto first = std::upper_bound(by_position.begin(), by_position.end(), std::make_pair(q, sources));
-        for (auto it = first; it != by_position.end(); ++it) kept(it->second, vertex(q)) = at(q, it->first);
+        for (auto it = first; it != by_position.end(); ++it) {
+          kept(it->second, m.Vertex(q)) = static_cast<float>(m.At(q, it->first));
+        }
       }
     });
   }

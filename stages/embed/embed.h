@@ -143,18 +143,23 @@ class GeodesicMatrix {
   // Only the upper triangle is stored (Symmetric).
   bool upper_only() const { return upper_only_; }
   const std::vector<int>& order() const { return order_; }
-  // The position holding vertex v (v itself when order() is empty).
+  // The position holding vertex v, and the vertex at position p (each the
+  // other when order() is empty).
   int Position(int v) const { return rank_.empty() ? v : rank_[v]; }
-  // The distance between vertices i and j.
-  double operator()(int i, int j) const {
-    if (!rank_.empty()) {
-      i = rank_[i];
-      j = rank_[j];
-    }
-    if (upper_only_ && j < i) std::swap(i, j);
-    const std::size_t at = RowStart(i) + j;
+  int Vertex(int p) const { return order_.empty() ? p : order_[p]; }
+  // The element stored at positions (p, q); p <= q when upper_only().
+  double At(int p, int q) const {
+    const std::size_t at = RowStart(p) + q;
     return single_ ? f_[at] : d_[at];
   }
+  // The distance between vertices i and j.
+  double operator()(int i, int j) const {
+    int p = Position(i), q = Position(j);
+    if (upper_only_ && q < p) std::swap(p, q);
+    return At(p, q);
+  }
+  // dist[j] = (*this)(v, j) for every vertex j, read in stored order.
+  void VertexRow(int v, double* dist) const;
   // Row i: RowF(i)[j] is element (i, j), for j >= i only when upper_only().
   const float* RowF(int i) const { return f_.data() + RowStart(i); }
   const double* RowD(int i) const { return d_.data() + RowStart(i); }
@@ -174,6 +179,9 @@ class GeodesicMatrix {
     const auto row = static_cast<std::size_t>(i);
     return upper_only_ ? row * n_ - row * (row + 1) / 2 : row * n_;
   }
+
+  // order_ and rank_ from a permutation of 0..n-1 (a logic error otherwise).
+  void SetOrder(std::vector<int> order);
 
   int n_ = 0, rows_ = 0;
   bool single_ = false, upper_only_ = false;

@@ -307,6 +307,18 @@ TEST(Embed, ReorderedGeodesicMatrixReadsAndEmbedsByVertex) {
   EXPECT_THROW(GeodesicMatrix(std::vector<int>{0, 2, 2}, false), std::logic_error);
 }
 
+// A matrix stored whole, in vertex order, with m's distances and precision.
+GeodesicMatrix WholeCopy(const GeodesicMatrix& m) {
+  const int n = m.size();
+  GeodesicMatrix whole(n, m.single_precision());
+  std::vector<double> row(n);
+  for (int i = 0; i < n; ++i) {
+    m.VertexRow(i, row.data());
+    whole.SetRow(i, row.data());
+  }
+  return whole;
+}
+
 // The all-pairs matrix keeps only its upper triangle; classical MDS over it
 // (a pass over each half, rows then transpose) equals MDS over the whole
 // matrix, for block widths 8 to 32 and a size that leaves rows outside the
@@ -323,11 +335,7 @@ TEST(Embed, UpperOnlyGeodesicMatrixEmbedsAsTheWholeMatrix) {
     paths.From(i, row.data());
     for (int j = 0; j < n; ++j) ASSERT_NEAR(upper(i, j), row[j], 1e-12 * (1 + row[j]));
   }
-  GeodesicMatrix whole(n, false);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) row[j] = upper(i, j);
-    whole.SetRow(i, row.data());
-  }
+  const GeodesicMatrix whole = WholeCopy(upper);
   for (int dims : {2, 10, 20}) {
     const MdsResult a = ClassicalMds(whole, dims, SilentReporter());
     const MdsResult b = ClassicalMds(upper, dims, SilentReporter());
@@ -350,12 +358,7 @@ TEST(Embed, UpperOnlyFloatMatrixEmbedsTheSameOnAnyThreadCount) {
   const NeighbourGraph g = KnnGraph(RandomPoints(n, 3, 23), 8);
   const GeodesicMatrix upper = AllPairsGeodesics(g, "isomap", SilentReporter());
   ASSERT_TRUE(upper.single_precision());
-  GeodesicMatrix whole(n, true);
-  std::vector<double> row(n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) row[j] = upper(i, j);
-    whole.SetRow(i, row.data());
-  }
+  const GeodesicMatrix whole = WholeCopy(upper);
   const int dims = 30;
   const MdsResult a = ClassicalMds(whole, dims, SilentReporter());
   const MdsResult b = ClassicalMds(upper, dims, SilentReporter());

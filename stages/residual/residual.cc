@@ -183,19 +183,7 @@ void GraphGeodesics::Rows(const std::vector<int>& sources, const RowUse& use,
                           });
 }
 
-void MatrixDistances::Row(int source, double* dist) const {
-  const GeodesicMatrix& m = matrix_;
-  const int n = m.size();
-  const std::vector<int>& order = m.order();
-  const int p = m.Position(source);
-  auto at = [&](int row, int column) { return m.single_precision() ? m.RowF(row)[column] : m.RowD(row)[column]; };
-  // Row p's stored columns in one sweep; an upper-only matrix's columns
-  // before p are column p of the rows above.
-  for (int q = m.upper_only() ? p : 0; q < n; ++q) dist[order.empty() ? q : order[q]] = at(p, q);
-  if (m.upper_only()) {
-    for (int q = 0; q < p; ++q) dist[order.empty() ? q : order[q]] = at(q, p);
-  }
-}
+void MatrixDistances::Row(int source, double* dist) const { matrix_.VertexRow(source, dist); }
 
 void EuclideanDistances::Row(int source, double* dist) const {
   const Eigen::Index n = points_.rows();
