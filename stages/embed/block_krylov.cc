@@ -66,7 +66,7 @@ struct KrylovSpace {
 };
 
 // The space before the first pass: the start block, orthonormalised.
-KrylovSpace StartSpace(int n, int block) {
+KrylovSpace StartSpace(int n, int block, const Eigen::MatrixXd& start) {
   KrylovSpace space;
   space.block = block;
   space.steps = std::max(2, std::min(10, n / (2 * block)));
@@ -74,6 +74,17 @@ KrylovSpace StartSpace(int n, int block) {
   space.basis.resize(n, space.width);
   space.images.resize(n, space.width);
   space.current = StartBlock(n, block);
+  if (start.size() > 0) {
+    if (start.rows() != n || start.cols() != block) {
+      throw std::logic_error("BlockKrylovEigenpairs: the start block must be n x block");
+    }
+    // A given column replaces the pseudo-random one unless it is zero or
+    // not finite (landmark coordinates past the landmarks' rank are zero).
+    for (int c = 0; c < block; ++c) {
+      const double norm = start.col(c).norm();
+      if (norm > 0 && std::isfinite(norm)) space.current.col(c) = start.col(c) / norm;
+    }
+  }
   Orthonormalise(&space.current, space.basis.leftCols(0));
   space.x.resize(n, block);
   space.y.resize(n, block);
@@ -163,11 +174,11 @@ void RestartFromRitz(KrylovSpace* space) {
 }  // namespace
 
 BlockEigenpairs BlockKrylovEigenpairs(int n, int count, int block, const BlockProduct& product,
-                                      double tolerance, int max_passes) {
+                                      double tolerance, int max_passes, const Eigen::MatrixXd& start) {
   if (count < 1 || block < count || n < 2 * block) {
     throw std::logic_error("BlockKrylovEigenpairs: needs 1 <= count <= block <= n / 2");
   }
-  KrylovSpace space = StartSpace(n, block);
+  KrylovSpace space = StartSpace(n, block, start);
   BlockEigenpairs result;
   double norm_estimate = 0;
   for (;;) {

@@ -25,7 +25,7 @@ struct BlockEigenpairs {
   // by the largest |Ritz value| seen. Each l_i is then within
   // residual * max(|l_i|, 1e-2 ||A||) of some eigenvalue of A. It does not
   // show that no larger eigenvalue was missed: that rests on the Krylov
-  // space from a random start block containing its direction.
+  // space from the start block containing its direction.
   double residual = 0;
 };
 
@@ -33,13 +33,16 @@ struct BlockEigenpairs {
 // restarted block Krylov method (block Lanczos with full reorthogonalisation:
 // Golub & Underwood 1977; Rayleigh-Ritz over the whole basis). Each pass
 // multiplies a block of `block` vectors, so the operator is read once per
-// pass for all of them. The start block is a fixed pseudo-random one, so the
-// result is deterministic. Stops when every wanted Ritz pair's residual norm
+// pass for all of them. The start block is `start` (n x block) when given,
+// for instance approximate eigenvectors, which save passes; a zero or
+// non-finite column of it, or the whole block when none is given, is a
+// fixed pseudo-random one, so the result is deterministic. Stops when every wanted Ritz pair's residual norm
 // is at most `tolerance` (relative as in BlockEigenpairs::residual); throws
 // std::runtime_error after `max_passes` passes without that, and Cancelled
 // (common/reporter.h) before a pass once an interrupt was requested.
 BlockEigenpairs BlockKrylovEigenpairs(int n, int count, int block, const BlockProduct& product,
-                                      double tolerance = 1e-10, int max_passes = 400);
+                                      double tolerance = 1e-10, int max_passes = 400,
+                                      const Eigen::MatrixXd& start = Eigen::MatrixXd());
 
 }  // namespace demoplan
 

@@ -32,14 +32,19 @@ BlockProduct Dense(const Eigen::MatrixXd& a) {
 
 // Compares with the full decomposition (Eigen's SelfAdjointEigenSolver):
 // eigenvalues to `tol` of the largest magnitude, eigenvectors by their
-// angle where the eigenvalue is separated from its neighbours.
-void ExpectTopEigenpairs(const Eigen::MatrixXd& a, int count, int block, const std::string& what) {
+// angle where the eigenvalue is separated from its neighbours. Returns the
+// passes the solver took from `start` (empty: its own start block).
+int ExpectTopEigenpairs(const Eigen::MatrixXd& a, int count, int block, const std::string& what,
+                        const Eigen::MatrixXd& start = Eigen::MatrixXd()) {
   const int n = static_cast<int>(a.rows());
-  const BlockEigenpairs got = BlockKrylovEigenpairs(n, count, block, Dense(a));
+  const BlockEigenpairs got = BlockKrylovEigenpairs(n, count, block, Dense(a), 1e-10, 400, start);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ref(a);
   const Eigen::VectorXd& l = ref.eigenvalues();
   const double scale = l.cwiseAbs().maxCoeff();
-  ASSERT_EQ(got.values.size(), count) << what;
+  if (got.values.size() != count) {
+    ADD_FAILURE() << what << ": " << got.values.size() << " eigenvalues, not " << count;
+    return got.passes;
+  }
   EXPECT_LE(got.residual, 1e-10) << what;
   EXPECT_GT(got.passes, 0) << what;
   // Orthonormal.
@@ -57,6 +62,7 @@ void ExpectTopEigenpairs(const Eigen::MatrixXd& a, int count, int block, const s
       EXPECT_NEAR(cosine, 1.0, 1e-9) << what << ", eigenvector " << i;
     }
   }
+  return got.passes;
 }
 
 TEST(BlockKrylov, RandomSymmetricMatricesMatchTheDenseSolver) {
@@ -93,6 +99,31 @@ TEST(BlockKrylov, SpectraOfDistanceMatricesMatchTheDenseSolver) {
     cluster[n - 1] = -0.9;
     ExpectTopEigenpairs(WithSpectrum(cluster, seed), 5, 8, "cluster seed " + std::to_string(seed));
   }
+}
+
+TEST(BlockKrylov, AStartNearTheAnswerSavesPassesAndChangesNoResult) {
+  const int n = 400, count = 10, block = 16;
+  Eigen::VectorXd decay(n);
+  for (int i = 0; i < n; ++i) decay[i] = 1.0 / (1 + i);
+  const Eigen::MatrixXd a = WithSpectrum(decay, 6);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ref(a);
+  // The top `block` eigenvectors, each disturbed by 1e-3 of noise.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd near(n, block);
+  for (int c = 0; c < block; ++c) {
+    near.col(c) = ref.eigenvectors().col(n - 1 - c);
+    for (int r = 0; r < n; ++r) near(r, c) += 1e-3 * normal(rng);
+  }
+  const int own = ExpectTopEigenpairs(a, count, block, "own start");
+  const int given = ExpectTopEigenpairs(a, count, block, "near start", near);
+  EXPECT_LT(given, own) << given << " " << own;
+  // Zero and non-finite columns are the solver's own pseudo-random ones.
+  Eigen::MatrixXd partial = near;
+  partial.rightCols(block - 4).setZero();
+  partial(0, 2) = NAN;
+  ExpectTopEigenpairs(a, count, block, "partial start", partial);
+  EXPECT_THROW(BlockKrylovEigenpairs(n, count, block, Dense(a), 1e-10, 400, near.leftCols(8)), std::logic_error);
 }
 
 TEST(BlockKrylov, HandComputedPath) {

@@ -25,6 +25,7 @@
 
 #include "common/error.h"
 #include "common/format.h"
+#include "common/reporter.h"
 #include "stages/embed/block_krylov.h"
 #include "stages/embed/packed_paths.h"
 
@@ -1097,13 +1098,21 @@ void FixSigns(Eigen::MatrixXd* columns) {
   }
 }
 
-MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter) {
+MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter,
+                       const Eigen::MatrixXd& start) {
   const int n = distances.size();
   const int block = MdsBlockWidth(dims);
   if (n <= kDenseMdsLimit || 2 * block > n) return DenseMds(distances, dims);
   reporter.Progress(0.0, "classical MDS (block Krylov)");
   const CentredSquaredDistancesBlock op(distances);
-  const BlockEigenpairs eig = BlockKrylovEigenpairs(n, dims, block, std::cref(op), kMdsTolerance);
+  Eigen::MatrixXd start_by_position;
+  if (start.size() > 0) {
+    start_by_position.resize(n, block);
+    const std::vector<int>& order = distances.order();
+    for (int p = 0; p < n; ++p) start_by_position.row(p) = start.row(order.empty() ? p : order[p]);
+  }
+  const BlockEigenpairs eig =
+      BlockKrylovEigenpairs(n, dims, block, std::cref(op), kMdsTolerance, 400, start_by_position);
   reporter.Progress(1.0, "classical MDS (block Krylov)");
   std::ostringstream solver;
   solver << "block Krylov (" << block << " vectors, " << eig.passes
@@ -1312,24 +1321,21 @@ void KeepLandmarkPairs(const Landmarks& chosen, const EmbedOptions& options, int
 }
 
 // Exact mode: the rows of a seeded sample of options.residual_sources
-// points, against every point. The matrix is read in its own order: a
-// source's stored row, then the columns above it row by row (element by
-// element in vertex order would be a cache miss each).
-void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
-                   MethodEmbedding* embedding, nlohmann::json* info) {
+// points, against every point (column = vertex). The matrix is read in its
+// own order: a source's stored row, then the columns above it row by row
+// (element by element in vertex order would be a cache miss each).
+Landmarks SampledRows(const GeodesicMatrix& geodesics, const EmbedOptions& options) {
   const int n = geodesics.size();
   const int sources = std::min(options.residual_sources, n);
-  if (sources == 0) return;
-  const std::vector<int> sample = SeededSample(n, sources, static_cast<std::uint64_t>(options.seed) + 2);
-  embedding->kept_sources.assign(sample.begin(), sample.end());
-  embedding->kept_partners.resize(n);
-  std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
-  Eigen::MatrixXf& kept = embedding->kept_distances;
+  Landmarks rows;
+  if (sources == 0) return rows;
+  rows.vertices = SeededSample(n, sources, static_cast<std::uint64_t>(options.seed) + 2);
+  auto& kept = rows.distances;
   kept.resize(sources, n);
   const GeodesicMatrix& m = geodesics;
   // (position, k) by position.
   std::vector<std::pair<int, int>> by_position(sources);
-  for (int k = 0; k < sources; ++k) by_position[k] = {m.Position(sample[k]), k};
+  for (int k = 0; k < sources; ++k) by_position[k] = {m.Position(rows.vertices[k]), k};
   std::sort(by_position.begin(), by_position.end());
   const bool upper = m.upper_only();
   // Row p's columns [p, n) (every column for a whole matrix).
@@ -1348,7 +1354,18 @@ void KeepExactRows(const GeodesicMatrix& geodesics, const EmbedOptions& options,
       }
     });
   }
-  (*info)["residual_sources"] = sources;
+  return rows;
+}
+
+// The sampled rows (SampledRows) as the residual stage's pairs: every
+// kept source against every one of the n points.
+void KeepExactRows(const Landmarks& rows, int n, MethodEmbedding* embedding, nlohmann::json* info) {
+  if (rows.vertices.empty()) return;
+  embedding->kept_sources.assign(rows.vertices.begin(), rows.vertices.end());
+  embedding->kept_partners.resize(n);
+  std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
+  embedding->kept_distances = rows.distances;
+  (*info)["residual_sources"] = rows.vertices.size();
 }
 
 }  // namespace
@@ -1373,10 +1390,18 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
   if (landmarks == 0) {
     const GeodesicMatrix geodesics = AllPairsGeodesics(graph, method, reporter);
     ThrowIfCancelled(reporter);
-    mds = ClassicalMds(geodesics, options.dims, reporter);
+    const Landmarks kept = SampledRows(geodesics, options);
+    const bool started = static_cast<int>(kept.vertices.size()) >= 2 * MdsBlockWidth(options.dims);
+    const Eigen::MatrixXd start =
+        started ? LandmarkMds(kept, MdsBlockWidth(options.dims), SilentReporter()).coords : Eigen::MatrixXd();
+    mds = ClassicalMds(geodesics, options.dims, reporter, start);
     info["mode"] = "exact";
     info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
-    KeepExactRows(geodesics, options, &embedding, &info);
+    if (mds.solver != "dense") {
+      info["mds_start"] = started ? "landmark MDS of the " + std::to_string(kept.vertices.size()) + " kept rows"
+                                  : std::string("a fixed pseudo-random block");
+    }
+    KeepExactRows(kept, n, &embedding, &info);
   } else {
     const bool random = options.landmark_rule == "random";
     const Landmarks chosen = random ? RandomLandmarks(graph, landmarks, options.seed, reporter)

@@ -20,7 +20,7 @@
 
 namespace demoplan {
 
-constexpr int kEmbedStageVersion = 6;
+constexpr int kEmbedStageVersion = 7;
 
 // `embed.landmarks = auto`.
 constexpr int kAutoLandmarks = -1;
@@ -255,8 +255,13 @@ constexpr int MdsBlockWidth(int dims) { return (dims + 6 + 7) / 8 * 8; }
 // B = -1/2 J D^2 J, J = I - 11'/n. For large n a block Krylov solver
 // (BlockKrylovEigenpairs) multiplies MdsBlockWidth(dims) vectors per pass,
 // with the centring applied inside the product, so no second n x n matrix
-// exists and the matrix is read once per pass for the whole block.
-MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter);
+// exists and the matrix is read once per pass for the whole block. `start`,
+// when given (n x MdsBlockWidth(dims), row v for vertex v), is the solver's
+// start block: approximate coordinates, such as landmark MDS's, save passes
+// and leave the converged result as it is, up to the tolerance. The dense
+// solver ignores it.
+MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& reporter,
+                       const Eigen::MatrixXd& start = Eigen::MatrixXd());
 
 // Classical MDS's doubly centred matrix B = -1/2 J D^2 J, J = I - 11'/n
 // (Torgerson 1952), dense; the solvers below kDenseMdsLimit points start from it.
@@ -310,7 +315,9 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
 // landmark mode with random landmarks, their distances to a seeded sample of
 // points are kept for the residual stage, and in exact mode the rows of a
 // seeded sample of sources (MethodEmbedding::kept_sources, kept_partners,
-// kept_distances).
+// kept_distances). In exact mode the iterative MDS starts from landmark MDS
+// of those rows when there are at least twice as many as its block has
+// vectors (info "mds_start" says which start it took).
 // Throws InputError for a disconnected graph. `method` names it in
 // messages and info.
 MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,

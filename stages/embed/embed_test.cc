@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -486,6 +487,37 @@ TEST(Embed, ExactModeKeepsTheRowsOfASeededSampleOfSources) {
   EXPECT_EQ(EmbedGraph(g, o, SilentReporter()).kept_sources.size(), 700u);
   o.residual_sources = 0;
   EXPECT_TRUE(EmbedGraph(g, o, SilentReporter()).kept_sources.empty());
+}
+
+// The exact solver's start block is landmark MDS of the kept rows: it
+// changes the passes taken, not the embedding (up to the solver's
+// tolerance), against the solver's own pseudo-random start.
+TEST(Embed, ExactModeStartsFromTheKeptRowsWithTheSameResult) {
+  Eigen::MatrixXd x = RandomPoints(1500, 3, 21);
+  x.col(0) *= 3;
+  x.col(1) *= 2;  // distinct variances: separated eigenvalues
+  const NeighbourGraph g = KnnGraph(x, 8);
+  EmbedOptions o;
+  o.dims = 4;
+  o.landmarks = 0;
+  const MethodEmbedding started = EmbedGraph(g, o, SilentReporter());
+  o.residual_sources = 2 * MdsBlockWidth(o.dims) - 1;  // too few rows for a start
+  const MethodEmbedding own = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(started.info.at("mds_start"), "landmark MDS of the 400 kept rows");
+  EXPECT_EQ(own.info.at("mds_start"), "a fixed pseudo-random block");
+  const auto passes = [](const MethodEmbedding& e) {
+    const std::string solver = e.info.at("solver");
+    return std::stoi(solver.substr(solver.find(", ") + 2));
+  };
+  EXPECT_LT(passes(started), passes(own)) << started.info.at("solver") << " / " << own.info.at("solver");
+  const double top = own.eigenvalues[0];
+  for (int i = 0; i < o.dims; ++i) {
+    EXPECT_NEAR(started.eigenvalues[i], own.eigenvalues[i], 1e-9 * top) << "eigenvalue " << i;
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double scale = own.coords.col(i).cwiseAbs().maxCoeff();
+    EXPECT_LT((started.coords.col(i) - own.coords.col(i)).cwiseAbs().maxCoeff(), 1e-6 * scale) << "axis " << i;
+  }
 }
 
 TEST(Embed, DisconnectedGraphIsAnInputErrorNamingTheVertex) {
