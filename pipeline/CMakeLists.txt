@@ -42,7 +42,7 @@ target_include_directories(demoplan_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}
 # The command line: a table of commands (cli.cc), one file per command.
 demoplan_library(cli
   SOURCES cli.cc cli_run.cc cli_info.cc cli_stage.cc cli_plan.cc cli_simulate.cc cli_assess.cc
-          cli_compare.cc cli_export.cc cli_init.cc log.cc
+          cli_compare.cc cli_export.cc cli_init.cc log.cc huge_pages.cc
   PUBLIC_LINK demoplan::pipeline demoplan::datasets CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(demoplan_cli PRIVATE DEMOPLAN_VERSION="${PROJECT_VERSION}"
   DEMOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -55,6 +55,7 @@ set_target_properties(demoplan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 demoplan_test(pipeline driver_test SOURCES driver_test.cc LINK demoplan::pipeline)
 demoplan_test(pipeline run_compare_test SOURCES run_compare_test.cc LINK demoplan::pipeline)
 demoplan_test(pipeline run_facts_test SOURCES run_facts_test.cc LINK demoplan::pipeline)
+demoplan_test(pipeline huge_pages_test SOURCES huge_pages_test.cc LINK demoplan::cli)
 
 demoplan_test(pipeline cli_plan_test SOURCES cli_plan_test.cc LINK demoplan::pipeline demoplan::plan)
 target_compile_definitions(pipeline_cli_plan_test PRIVATE DEMOPLAN_BINARY="$<TARGET_FILE:demoplan>")

@@ -1,8 +1,10 @@
 #include <malloc.h>
 
 #include "pipeline/cli.h"
+#include "pipeline/huge_pages.h"
 
 int main(int argc, char** argv) {
+  demoplan::RestartWithHugePages(argv);
   // Blocks of up to 32 MiB (artifact arrays, HDF5 file images, eigensolver
   // and geodesic row blocks) come from the heap, and the heap keeps what is
   // freed for the next: by default each such block is a fresh mapping whose
