@@ -133,16 +133,17 @@ bool Store::Contains(const std::string& type, const std::string& key, std::strin
 void Store::Put(const std::string& type, const std::string& key, Artifact& artifact) const {
   const std::string path = PathFor(type, key);
   artifact.header().key = key;
-  // A stale digest must never vouch for the new file.
-  std::error_code ignored;
-  fs::remove(DigestPath(path), ignored);
-  WriteArtifactFile(artifact, path);
+  const std::string image = ArtifactFileImage(artifact, path);
+  // The digest goes first, each file whole or not at all (WriteOutputFile):
+  // a crash between the two leaves a digest without its artifact, which
+  // nothing reads, never an artifact without its digest. A digest that
+  // outlives a failed write vouches for no file of other bytes.
+  WriteOutputFile(DigestPath(path), Sha256Hex(image) + "\n");
   try {
-    WriteOutputFile(DigestPath(path), Sha256File(path) + "\n");
+    WriteOutputFile(path, image);
   } catch (...) {
-    // Without its digest the artifact would never be trusted: do not leave
-    // it behind for `verify` to report.
-    fs::remove(path, ignored);
+    std::error_code ignored;
+    fs::remove(DigestPath(path), ignored);
     throw;
   }
   // Downstream stages see the same artifact whether it was just computed or

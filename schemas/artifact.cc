@@ -475,7 +475,7 @@ std::size_t ArrayBytes(const Artifact& artifact) {
 
 }  // namespace
 
-void WriteArtifactFile(Artifact& artifact, const std::string& path) {
+std::string ArtifactFileImage(Artifact& artifact, const std::string& path) {
   ValidateArtifact(artifact, path);
   ArtifactHeader& header = artifact.header();
   header.content_hash = artifact.ComputeContentHash();
@@ -529,7 +529,11 @@ void WriteArtifactFile(Artifact& artifact, const std::string& path) {
     H5Fclose(file);
     if (!written) throw std::runtime_error("HDF5: cannot build the file image of " + path);
   }
-  WriteOutputFile(path, image);
+  return image;
+}
+
+void WriteArtifactFile(Artifact& artifact, const std::string& path) {
+  WriteOutputFile(path, ArtifactFileImage(artifact, path));
 }
 
 namespace {

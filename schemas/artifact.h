@@ -113,6 +113,10 @@ class Artifact {
   std::string source_;
 };
 
+// The bytes of `artifact` as the HDF5 file WriteArtifactFile writes to
+// `path` (named in errors). Validates it and sets header().content_hash.
+std::string ArtifactFileImage(Artifact& artifact, const std::string& path);
+
 // Writes `artifact` to `path` as HDF5: to a temporary file beside it, flushed
 // and fsync'ed, then renamed. Sets header().content_hash. A crash leaves no
 // file at `path`.

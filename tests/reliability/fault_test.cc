@@ -135,6 +135,44 @@ TEST_F(Faults, WriteFailureAtEveryWriteCallIsExitTwoAndLeavesNothingTrustedWrong
               checked, writes);
 }
 
+// Kill -9 at the worst moments, deterministically: right after a rename,
+// when one file of an artifact and its digest is in place and the other
+// may not be. Each death leaves a store that `verify` trusts, and a later
+// run agrees with a clean one.
+TEST_F(Faults, DeathRightAfterARenameLeavesAStoreVerifyTrusts) {
+  const std::string shim = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM;
+  const fs::path count_file = root_ / "renames";
+  ASSERT_EQ(Run(root_ / "clean", "", shim + " DEMOPLAN_FAULT=die-after-rename:0 DEMOPLAN_FAULT_COUNT_FILE=" +
+                                         Quote(count_file))
+                .exit_code,
+            0);
+  const long renames = std::stol(ReadText(count_file));
+  ASSERT_GT(renames, 10);
+  const auto clean = Hashes(root_ / "clean");
+  // The first six renames (the first artifacts and their digests) and a
+  // seeded sample of the rest.
+  std::set<long> dying;
+  for (long k = 1; k <= 6; ++k) dying.insert(k);
+  std::mt19937 random(25);
+  std::uniform_int_distribution<long> any(7, renames);
+  while (static_cast<long>(dying.size()) < std::min(renames, 12L)) dying.insert(any(random));
+  int resumed = 0;
+  for (const long k : dying) {
+    const fs::path work = root_ / ("died_" + std::to_string(k));
+    const Outcome o = Run(work, "", shim + " DEMOPLAN_FAULT=die-after-rename:" + std::to_string(k));
+    EXPECT_EQ(o.exit_code, 137) << "rename " << k << " of " << renames << ":\n" << o.output;
+    const Outcome verify = Demoplan("verify --workdir " + Quote(work), 120);
+    EXPECT_EQ(verify.exit_code, 0) << "after rename " << k << " of " << renames << "\n" << verify.output;
+    if (resumed++ % 3 == 0) {
+      const Outcome again = Run(work);
+      EXPECT_EQ(again.exit_code, 0) << again.output;
+      EXPECT_EQ(Hashes(work), clean) << "after rename " << k;
+      ExpectConsistent(work, "after rename " + std::to_string(k));
+    }
+    fs::remove_all(work);
+  }
+}
+
 TEST_F(Faults, ReadOnlyStoreIsExitTwoAndStillReadable) {
   ASSERT_EQ(Run(root_ / "w", "regions").exit_code, 0);
   const std::string readonly = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM +

@@ -8,6 +8,11 @@
 //   DEMOPLAN_FAULT=erofs      every open for writing, mkdir, rename and
 //                             unlink under $DEMOPLAN_FAULT_PREFIX fails with
 //                             EROFS
+//   DEMOPLAN_FAULT=die-after-rename:N
+//                             the process ends as kill -9 would (no exit
+//                             handlers, no flush) right after its N-th
+//                             successful rename; with N = 0 it counts the
+//                             renames into $DEMOPLAN_FAULT_COUNT_FILE
 //
 // Write calls are write, pwrite, writev and pwritev on descriptors above 2
 // (standard output and error are left alone), and fsync of a file.
@@ -25,10 +30,11 @@
 #include <sys/uio.h>
 #include <unistd.h>
 
-enum Mode { kOff, kCount, kEnospc, kErofs };
+enum Mode { kOff, kCount, kEnospc, kErofs, kDieAfterRename };
 static enum Mode mode = kOff;
 static long fail_at = 0;
 static atomic_long calls = 0;
+static atomic_long renames = 0;
 static const char* prefix = "";
 
 __attribute__((constructor)) static void Setup(void) {
@@ -40,16 +46,20 @@ __attribute__((constructor)) static void Setup(void) {
     fail_at = atol(spec + 7);
   }
   if (strcmp(spec, "erofs") == 0) mode = kErofs;
+  if (strncmp(spec, "die-after-rename:", 17) == 0) {
+    mode = kDieAfterRename;
+    fail_at = atol(spec + 17);
+  }
   const char* p = getenv("DEMOPLAN_FAULT_PREFIX");
   if (p != NULL) prefix = p;
 }
 
 __attribute__((destructor)) static void Report(void) {
   const char* file = getenv("DEMOPLAN_FAULT_COUNT_FILE");
-  if (mode != kCount || file == NULL) return;
+  if (file == NULL || !(mode == kCount || (mode == kDieAfterRename && fail_at == 0))) return;
   FILE* out = fopen(file, "w");
   if (out == NULL) return;
-  fprintf(out, "%ld\n", (long)atomic_load(&calls));
+  fprintf(out, "%ld\n", (long)atomic_load(mode == kCount ? &calls : &renames));
   fclose(out);
 }
 
@@ -160,7 +170,9 @@ int mkdir(const char* path, mode_t m) {
 int rename(const char* from, const char* to) {
   REAL(rename);
   if (UnderPrefix(from) || UnderPrefix(to)) return -1;
-  return real(from, to);
+  const int result = real(from, to);
+  if (result == 0 && mode == kDieAfterRename && atomic_fetch_add(&renames, 1) + 1 == fail_at) _exit(137);
+  return result;
 }
 int unlink(const char* path) {
   REAL(unlink);
