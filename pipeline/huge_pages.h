@@ -19,9 +19,11 @@ namespace demoplan {
 // glibc.malloc.hugetlb (the user's choice stands).
 std::optional<std::string> TunablesWithHugePages(const char* current);
 
-// Called first thing in main: unless transparent huge pages are off on
-// this machine or GLIBC_TUNABLES already sets glibc.malloc.hugetlb, execs
-// the running binary again with the same arguments and the tunable added.
+// Called first thing in main: where this machine gives transparent huge
+// pages on request (enabled = madvise) and GLIBC_TUNABLES does not already
+// set glibc.malloc.hugetlb, execs the running binary again by its path with
+// the same arguments and the tunable added (not when /proc/self/exe is
+// another program, as under a loader or valgrind).
 // In the restarted process it puts GLIBC_TUNABLES back as it was, so that
 // programs demoplan starts do not inherit the setting. When the restart
 // cannot be made it returns and the process carries on as it is.

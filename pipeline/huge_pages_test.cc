@@ -35,6 +35,16 @@ long AnonHugePagesKb() {
   return -1;
 }
 
+// The value of `name` in the environment this process was exec'd with, or
+// "(unset)" (glibc may rewrite GLIBC_TUNABLES there, keeping one item).
+std::string StartingValue(const std::string& name) {
+  std::ifstream in("/proc/self/environ", std::ios::binary);
+  for (std::string item; std::getline(in, item, '\0');) {
+    if (item.rfind(name + "=", 0) == 0) return item.substr(name.size() + 1);
+  }
+  return "(unset)";
+}
+
 // Run by the test below in a process of its own: restarts as main does,
 // touches a 64 MiB block from malloc, and writes how much of the process is
 // on huge pages and what its environment says afterwards.
@@ -57,12 +67,13 @@ TEST(HugePages, ReportsItsEnvironment) {
   const char* now = std::getenv("GLIBC_TUNABLES");
   std::ofstream(report) << huge << "\n"
                         << (now ? now : "(unset)") << "\n"
-                        << (std::getenv("DEMOPLAN_GLIBC_TUNABLES_BEFORE") ? "marker left" : "no marker") << "\n";
+                        << (std::getenv("DEMOPLAN_GLIBC_TUNABLES_BEFORE") ? "marker left" : "no marker") << "\n"
+                        << StartingValue("GLIBC_TUNABLES") << "\n";
 }
 
 struct Seen {
   long huge_kb = -1;
-  std::string afterwards, marker;
+  std::string afterwards, marker, started_with;
 };
 
 // Execs this test binary as the child above with GLIBC_TUNABLES = `tunables`
@@ -92,6 +103,7 @@ Seen RunChild(const char* tunables) {
   if (!huge.empty()) seen.huge_kb = std::stol(huge);
   std::getline(in, seen.afterwards);
   std::getline(in, seen.marker);
+  std::getline(in, seen.started_with);
   std::filesystem::remove(report);
   return seen;
 }
@@ -107,21 +119,21 @@ std::string HugePageMode() {
 }
 
 TEST(HugePages, TheRestartTurnsHugePagesOnAndPutsTheEnvironmentBack) {
-  const std::string mode = HugePageMode();
-  if (mode.empty() || mode == "never") GTEST_SKIP() << "transparent huge pages are off here: no restart";
+  if (HugePageMode() != "madvise") GTEST_SKIP() << "huge pages are not given on request here: no restart";
   const Seen unset = RunChild(nullptr);
-  EXPECT_GE(unset.huge_kb, 2048);
+  EXPECT_EQ(unset.started_with, "glibc.malloc.hugetlb=1");  // restarted with the tunable
+  EXPECT_GE(unset.huge_kb, 2048);                           // and glibc asked for huge pages
   EXPECT_EQ(unset.afterwards, "(unset)");
   EXPECT_EQ(unset.marker, "no marker");
   const Seen other = RunChild("glibc.malloc.arena_max=4");
   EXPECT_GE(other.huge_kb, 2048);
   EXPECT_EQ(other.afterwards, "glibc.malloc.arena_max=4");
   EXPECT_EQ(other.marker, "no marker");
-  // The user's own setting stands: no restart, and on a machine that gives
-  // huge pages only where asked, none.
+  // The user's own setting stands: no restart, no huge pages.
   const Seen own = RunChild("glibc.malloc.hugetlb=0");
+  EXPECT_EQ(own.started_with, "glibc.malloc.hugetlb=0");
   EXPECT_EQ(own.afterwards, "glibc.malloc.hugetlb=0");
-  if (mode == "madvise") EXPECT_EQ(own.huge_kb, 0);
+  EXPECT_EQ(own.huge_kb, 0);
 }
 
 }  // namespace

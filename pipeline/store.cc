@@ -100,7 +100,7 @@ std::optional<Artifact> Store::Load(const std::string& type, const std::string& 
   if (status.type() != fs::file_type::regular) return untrusted("not a regular file");
   const std::string digest_path = DigestPath(path);
   if (!fs::exists(fs::symlink_status(digest_path, ec))) {
-    // The writer died between the artifact and its digest: not trusted.
+    // Not written by Put, which writes the digest first: not trusted.
     return untrusted("incomplete (no digest)");
   }
   try {
@@ -134,6 +134,9 @@ void Store::Put(const std::string& type, const std::string& key, Artifact& artif
   const std::string path = PathFor(type, key);
   artifact.header().key = key;
   const std::string image = ArtifactFileImage(artifact, path);
+  // Whatever holds the digest's place (a stale digest, an empty folder) goes.
+  std::error_code ignored;
+  fs::remove(DigestPath(path), ignored);
   // The digest goes first, each file whole or not at all (WriteOutputFile):
   // a crash between the two leaves a digest without its artifact, which
   // nothing reads, never an artifact without its digest. A digest that
@@ -142,7 +145,6 @@ void Store::Put(const std::string& type, const std::string& key, Artifact& artif
   try {
     WriteOutputFile(path, image);
   } catch (...) {
-    std::error_code ignored;
     fs::remove(DigestPath(path), ignored);
     throw;
   }

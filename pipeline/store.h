@@ -13,9 +13,10 @@ namespace demoplan {
 
 // The artifacts of one workdir: <workdir>/store/<type>/<key>.h5, each with a
 // <key>.h5.sha256 beside it holding the digest of the whole file. An
-// artifact is trusted only when both exist and agree; the digest is written
-// after the file is complete, so a run killed at any moment leaves nothing a
-// later run trusts.
+// artifact is trusted only when both exist and agree. The digest is written
+// first, of the bytes about to be written, and the file after it, each whole
+// or not at all: a run killed at any moment leaves nothing a later run
+// trusts wrongly.
 class Store {
  public:
   explicit Store(std::string workdir);

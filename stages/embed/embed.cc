@@ -1102,11 +1102,14 @@ MdsResult ClassicalMds(const GeodesicMatrix& distances, int dims, Reporter& repo
                        const Eigen::MatrixXd& start) {
   const int n = distances.size();
   const int block = MdsBlockWidth(dims);
-  if (n <= kDenseMdsLimit || 2 * block > n) return DenseMds(distances, dims);
+  if (DenseMdsFor(n, dims)) return DenseMds(distances, dims);
   reporter.Progress(0.0, "classical MDS (block Krylov)");
   const CentredSquaredDistancesBlock op(distances);
   Eigen::MatrixXd start_by_position;
   if (start.size() > 0) {
+    if (start.rows() != n || start.cols() != block) {
+      throw std::logic_error("ClassicalMds: the start block must be n x MdsBlockWidth(dims)");
+    }
     start_by_position.resize(n, block);
     const std::vector<int>& order = distances.order();
     for (int p = 0; p < n; ++p) start_by_position.row(p) = start.row(order.empty() ? p : order[p]);
@@ -1359,13 +1362,35 @@ Landmarks SampledRows(const GeodesicMatrix& geodesics, const EmbedOptions& optio
 
 // The sampled rows (SampledRows) as the residual stage's pairs: every
 // kept source against every one of the n points.
-void KeepExactRows(const Landmarks& rows, int n, MethodEmbedding* embedding, nlohmann::json* info) {
+void KeepExactRows(Landmarks&& rows, int n, MethodEmbedding* embedding, nlohmann::json* info) {
   if (rows.vertices.empty()) return;
   embedding->kept_sources.assign(rows.vertices.begin(), rows.vertices.end());
   embedding->kept_partners.resize(n);
   std::iota(embedding->kept_partners.begin(), embedding->kept_partners.end(), 0);
-  embedding->kept_distances = rows.distances;
+  embedding->kept_distances = std::move(rows.distances);
   (*info)["residual_sources"] = rows.vertices.size();
+}
+
+// The iterative MDS's start block (n x MdsBlockWidth(dims), by vertex):
+// landmark MDS of the first kMaxMdsStartRows kept rows in its leading
+// `dims` columns, approximations of the eigenvectors wanted; the other
+// columns zero, which the solver fills with its pseudo-random ones, so the
+// Krylov space still starts from generic directions. Empty when the dense
+// solver runs or the rows are fewer than twice the block.
+Eigen::MatrixXd MdsStartBlock(const Landmarks& kept, int dims, int n) {
+  const int block = MdsBlockWidth(dims);
+  const int rows = static_cast<int>(std::min<std::size_t>(kept.vertices.size(), kMaxMdsStartRows));
+  if (DenseMdsFor(n, dims) || rows < 2 * block) return Eigen::MatrixXd();
+  Eigen::MatrixXd start = Eigen::MatrixXd::Zero(n, block);
+  if (rows == static_cast<int>(kept.vertices.size())) {
+    start.leftCols(dims) = LandmarkMds(kept, dims, SilentReporter()).coords;
+  } else {
+    Landmarks first;
+    first.vertices.assign(kept.vertices.begin(), kept.vertices.begin() + rows);
+    first.distances = kept.distances.topRows(rows);
+    start.leftCols(dims) = LandmarkMds(first, dims, SilentReporter()).coords;
+  }
+  return start;
 }
 
 }  // namespace
@@ -1390,18 +1415,19 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
   if (landmarks == 0) {
     const GeodesicMatrix geodesics = AllPairsGeodesics(graph, method, reporter);
     ThrowIfCancelled(reporter);
-    const Landmarks kept = SampledRows(geodesics, options);
-    const bool started = static_cast<int>(kept.vertices.size()) >= 2 * MdsBlockWidth(options.dims);
-    const Eigen::MatrixXd start =
-        started ? LandmarkMds(kept, MdsBlockWidth(options.dims), SilentReporter()).coords : Eigen::MatrixXd();
+    Landmarks kept = SampledRows(geodesics, options);
+    const Eigen::MatrixXd start = MdsStartBlock(kept, options.dims, n);
     mds = ClassicalMds(geodesics, options.dims, reporter, start);
     info["mode"] = "exact";
     info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
-    if (mds.solver != "dense") {
-      info["mds_start"] = started ? "landmark MDS of the " + std::to_string(kept.vertices.size()) + " kept rows"
-                                  : std::string("a fixed pseudo-random block");
+    if (!DenseMdsFor(n, options.dims)) {
+      info["mds_start"] = start.size() > 0 ? "landmark MDS of " +
+                                                 std::to_string(std::min<std::size_t>(kept.vertices.size(), kMaxMdsStartRows)) +
+                                                 " kept rows, " + std::to_string(options.dims) + " of " +
+                                                 std::to_string(MdsBlockWidth(options.dims)) + " vectors"
+                                           : std::string("a fixed pseudo-random block");
     }
-    KeepExactRows(kept, n, &embedding, &info);
+    KeepExactRows(std::move(kept), n, &embedding, &info);
   } else {
     const bool random = options.landmark_rule == "random";
     const Landmarks chosen = random ? RandomLandmarks(graph, landmarks, options.seed, reporter)

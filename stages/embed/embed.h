@@ -52,7 +52,9 @@ struct EmbedOptions {
   // Exact mode: the geodesic distances from this many points drawn at random
   // (seeded) to every point are kept in the artifact, so that the residual
   // stage takes its sampled pairs from them instead of searching the graph
-  // again; 0 keeps none.
+  // again; 0 keeps none. Landmark MDS of the first of them
+  // (kMaxMdsStartRows) starts the iterative MDS, which changes the
+  // embedding within the solver's tolerance only.
   int residual_sources = 400;
 
   bool Check(std::string* error) const;
@@ -251,6 +253,14 @@ constexpr double kMdsTolerance = 1e-10;
 // multiple of 8 (a vector register of float64 lanes per row of the block).
 constexpr int MdsBlockWidth(int dims) { return (dims + 6 + 7) / 8 * 8; }
 
+// Whether ClassicalMds of n points in `dims` dimensions takes the dense
+// solver (small n, or too few points for the iterative one's block).
+constexpr bool DenseMdsFor(int n, int dims) { return n <= kDenseMdsLimit || 2 * MdsBlockWidth(dims) > n; }
+
+// The iterative MDS of exact mode starts from landmark MDS of at most this
+// many of the rows kept for the residual stage.
+constexpr std::size_t kMaxMdsStartRows = 400;
+
 // Classical MDS (Torgerson): the top `dims` eigenpairs of
 // B = -1/2 J D^2 J, J = I - 11'/n. For large n a block Krylov solver
 // (BlockKrylovEigenpairs) multiplies MdsBlockWidth(dims) vectors per pass,
@@ -316,8 +326,8 @@ MdsResult LandmarkMds(const Landmarks& landmarks, int dims, Reporter& reporter);
 // points are kept for the residual stage, and in exact mode the rows of a
 // seeded sample of sources (MethodEmbedding::kept_sources, kept_partners,
 // kept_distances). In exact mode the iterative MDS starts from landmark MDS
-// of those rows when there are at least twice as many as its block has
-// vectors (info "mds_start" says which start it took).
+// of those rows (MdsStartBlock in embed.cc) when there are at least twice as
+// many as its block has vectors (info "mds_start" says which start it took).
 // Throws InputError for a disconnected graph. `method` names it in
 // messages and info.
 MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& options,

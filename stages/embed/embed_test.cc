@@ -503,13 +503,18 @@ TEST(Embed, ExactModeStartsFromTheKeptRowsWithTheSameResult) {
   const MethodEmbedding started = EmbedGraph(g, o, SilentReporter());
   o.residual_sources = 2 * MdsBlockWidth(o.dims) - 1;  // too few rows for a start
   const MethodEmbedding own = EmbedGraph(g, o, SilentReporter());
-  EXPECT_EQ(started.info.at("mds_start"), "landmark MDS of the 400 kept rows");
+  EXPECT_EQ(started.info.at("mds_start"), "landmark MDS of 400 kept rows, 4 of 16 vectors");
   EXPECT_EQ(own.info.at("mds_start"), "a fixed pseudo-random block");
   const auto passes = [](const MethodEmbedding& e) {
     const std::string solver = e.info.at("solver");
     return std::stoi(solver.substr(solver.find(", ") + 2));
   };
   EXPECT_LT(passes(started), passes(own)) << started.info.at("solver") << " / " << own.info.at("solver");
+  // More kept rows than the start reads: it takes the first 400.
+  o.residual_sources = 1000;
+  const MethodEmbedding many = EmbedGraph(g, o, SilentReporter());
+  EXPECT_EQ(many.kept_sources.size(), 1000u);
+  EXPECT_EQ(many.info.at("mds_start"), "landmark MDS of 400 kept rows, 4 of 16 vectors");
   const double top = own.eigenvalues[0];
   for (int i = 0; i < o.dims; ++i) {
     EXPECT_NEAR(started.eigenvalues[i], own.eigenvalues[i], 1e-9 * top) << "eigenvalue " << i;
