@@ -173,6 +173,45 @@ TEST_F(Faults, DeathRightAfterARenameLeavesAStoreVerifyTrusts) {
   }
 }
 
+// The same deaths where a corrupt artifact already holds the path the run
+// rewrites: the new digest may land beside the old bytes, which it must
+// not vouch for. A resumed run agrees with a clean one, so nothing made
+// from the corrupt file was trusted.
+TEST_F(Faults, DeathOverACorruptArtifactTrustsNothingWrongly) {
+  const std::string shim = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM;
+  ASSERT_EQ(Run(root_ / "clean").exit_code, 0);
+  const auto clean = Hashes(root_ / "clean");
+  fs::path denoise;
+  for (const auto& entry : fs::directory_iterator(root_ / "clean" / "runs")) {
+    const auto record = nlohmann::json::parse(ReadText(entry.path()));
+    for (const auto& st : record.at("stages")) {
+      if (st.at("name") == "denoise") {
+        denoise = fs::path("store") / st.at("type").get<std::string>() / (st.at("key").get<std::string>() + ".h5");
+      }
+    }
+  }
+  ASSERT_FALSE(denoise.empty());
+  for (int k = 1; k <= 3; ++k) {
+    const fs::path work = root_ / ("corrupt_" + std::to_string(k));
+    fs::copy(root_ / "clean", work, fs::copy_options::recursive);
+    {
+      // One byte of the data, near the end of the file, flipped.
+      std::fstream file(work / denoise, std::ios::in | std::ios::out | std::ios::binary);
+      file.seekg(-64, std::ios::end);
+      const char byte = static_cast<char>(file.get() ^ 0x5a);
+      file.seekp(-64, std::ios::end);
+      file.put(byte);
+    }
+    const Outcome o = Run(work, "", shim + " DEMOPLAN_FAULT=die-after-rename:" + std::to_string(k));
+    EXPECT_TRUE(o.exit_code == 137 || o.exit_code == 0) << o.output;
+    const Outcome again = Run(work);
+    EXPECT_EQ(again.exit_code, 0) << again.output;
+    EXPECT_EQ(Hashes(work), clean) << "after rename " << k;
+    ExpectConsistent(work, "after rename " + std::to_string(k) + " over a corrupt artifact");
+    fs::remove_all(work);
+  }
+}
+
 TEST_F(Faults, ReadOnlyStoreIsExitTwoAndStillReadable) {
   ASSERT_EQ(Run(root_ / "w", "regions").exit_code, 0);
   const std::string readonly = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM +
