@@ -79,7 +79,8 @@ KrylovSpace StartSpace(int n, int block, const Eigen::MatrixXd& start) {
       throw std::logic_error("BlockKrylovEigenpairs: the start block must be n x block");
     }
     // A given column replaces the pseudo-random one unless it is zero or
-    // not finite (landmark coordinates past the landmarks' rank are zero).
+    // not finite: a start that knows only some directions leaves the
+    // others zero, and they keep their pseudo-random columns.
     for (int c = 0; c < block; ++c) {
       const double norm = start.col(c).norm();
       if (norm > 0 && std::isfinite(norm)) space.current.col(c) = start.col(c) / norm;
