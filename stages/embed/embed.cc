@@ -1376,11 +1376,18 @@ void KeepExactRows(Landmarks&& rows, int n, MethodEmbedding* embedding, nlohmann
 // `dims` columns, approximations of the eigenvectors wanted; the other
 // columns zero, which the solver fills with its pseudo-random ones, so the
 // Krylov space still starts from generic directions. Empty when the dense
-// solver runs or the rows are fewer than twice the block.
-Eigen::MatrixXd MdsStartBlock(const Landmarks& kept, int dims, int n) {
+// solver runs or the rows are fewer than twice the block. info's
+// "mds_start" says which start the iterative solver gets.
+Eigen::MatrixXd MdsStartBlock(const Landmarks& kept, int dims, int n, nlohmann::json* info) {
+  if (DenseMdsFor(n, dims)) return Eigen::MatrixXd();
   const int block = MdsBlockWidth(dims);
   const int rows = static_cast<int>(std::min<std::size_t>(kept.vertices.size(), kMaxMdsStartRows));
-  if (DenseMdsFor(n, dims) || rows < 2 * block) return Eigen::MatrixXd();
+  if (rows < 2 * block) {
+    (*info)["mds_start"] = "a fixed pseudo-random block";
+    return Eigen::MatrixXd();
+  }
+  (*info)["mds_start"] = "landmark MDS of " + std::to_string(rows) + " kept rows, " + std::to_string(dims) +
+                         " of " + std::to_string(block) + " vectors";
   Eigen::MatrixXd start = Eigen::MatrixXd::Zero(n, block);
   if (rows == static_cast<int>(kept.vertices.size())) {
     start.leftCols(dims) = LandmarkMds(kept, dims, SilentReporter()).coords;
@@ -1416,17 +1423,10 @@ MethodEmbedding EmbedGraph(const NeighbourGraph& graph, const EmbedOptions& opti
     const GeodesicMatrix geodesics = AllPairsGeodesics(graph, method, reporter);
     ThrowIfCancelled(reporter);
     Landmarks kept = SampledRows(geodesics, options);
-    const Eigen::MatrixXd start = MdsStartBlock(kept, options.dims, n);
+    const Eigen::MatrixXd start = MdsStartBlock(kept, options.dims, n, &info);
     mds = ClassicalMds(geodesics, options.dims, reporter, start);
     info["mode"] = "exact";
     info["geodesic_storage"] = geodesics.single_precision() ? "float32" : "float64";
-    if (!DenseMdsFor(n, options.dims)) {
-      info["mds_start"] = start.size() > 0 ? "landmark MDS of " +
-                                                 std::to_string(std::min<std::size_t>(kept.vertices.size(), kMaxMdsStartRows)) +
-                                                 " kept rows, " + std::to_string(options.dims) + " of " +
-                                                 std::to_string(MdsBlockWidth(options.dims)) + " vectors"
-                                           : std::string("a fixed pseudo-random block");
-    }
     KeepExactRows(std::move(kept), n, &embedding, &info);
   } else {
     const bool random = options.landmark_rule == "random";

@@ -43,6 +43,25 @@ class Faults : public ScratchTest {
                      DEMOPLAN_BINARY + " " + RunArgs(workdir, until),
                  300);
   }
+  // A clean run into root_/clean under the fault shim in one of its
+  // counting modes (`fault`): what it counted, or -1.
+  long CountedCleanRun(const std::string& fault) {
+    const fs::path count_file = root_ / "count";
+    const Outcome o = Run(root_ / "clean", "", Shim() + " DEMOPLAN_FAULT=" + fault +
+                                                   " DEMOPLAN_FAULT_COUNT_FILE=" + Quote(count_file));
+    EXPECT_EQ(o.exit_code, 0) << o.output;
+    const std::string count = ReadText(count_file);
+    return count.empty() ? -1 : std::stol(count);
+  }
+  // `chosen` topped up to `size` values by seeded uniform draws from
+  // [low, high] (a new seed draws others).
+  static std::set<long> ToppedUp(std::set<long> chosen, long low, long high, long size, unsigned seed) {
+    std::mt19937 random(seed);
+    std::uniform_int_distribution<long> any(low, high);
+    while (static_cast<long>(chosen.size()) < size) chosen.insert(any(random));
+    return chosen;
+  }
+  static std::string Shim() { return std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM; }
   // stage -> content hash of the newest successful run.
   std::map<std::string, std::string> Hashes(const fs::path& workdir) {
     std::vector<fs::path> records;
@@ -95,24 +114,17 @@ TEST_F(Faults, KillNineAtSeededMomentsThenAgreesWithACleanRun) {
 }
 
 TEST_F(Faults, WriteFailureAtEveryWriteCallIsExitTwoAndLeavesNothingTrustedWrongly) {
-  const std::string shim = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM;
-  const fs::path count_file = root_ / "writes";
-  ASSERT_EQ(Run(root_ / "clean", "", shim + " DEMOPLAN_FAULT=count DEMOPLAN_FAULT_COUNT_FILE=" +
-                                         Quote(count_file))
-                .exit_code,
-            0);
-  const long writes = std::stol(ReadText(count_file));
+  const std::string shim = Shim();
+  const long writes = CountedCleanRun("count");
   ASSERT_GT(writes, 20);
   const auto clean = Hashes(root_ / "clean");
 
   // The first four write calls, the last four and a seeded sample between
   // are each tried as the first to fail (a new seed tries other calls).
-  std::set<long> failing;
-  for (long k = 1; k <= std::min(writes, 4L); ++k) failing.insert(k);
-  for (long k = std::max(1L, writes - 3); k <= writes; ++k) failing.insert(k);
-  std::mt19937 random(14);
-  std::uniform_int_distribution<long> any(1, writes);
-  while (static_cast<long>(failing.size()) < std::min(writes, 16L)) failing.insert(any(random));
+  std::set<long> ends;
+  for (long k = 1; k <= std::min(writes, 4L); ++k) ends.insert(k);
+  for (long k = std::max(1L, writes - 3); k <= writes; ++k) ends.insert(k);
+  const std::set<long> failing = ToppedUp(ends, 1, writes, std::min(writes, 16L), 14);
   int checked = 0;
   for (const long k : failing) {
     const fs::path work = root_ / ("full_" + std::to_string(k));
@@ -140,22 +152,13 @@ TEST_F(Faults, WriteFailureAtEveryWriteCallIsExitTwoAndLeavesNothingTrustedWrong
 // may not be. Each death leaves a store that `verify` trusts, and a later
 // run agrees with a clean one.
 TEST_F(Faults, DeathRightAfterARenameLeavesAStoreVerifyTrusts) {
-  const std::string shim = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM;
-  const fs::path count_file = root_ / "renames";
-  ASSERT_EQ(Run(root_ / "clean", "", shim + " DEMOPLAN_FAULT=die-after-rename:0 DEMOPLAN_FAULT_COUNT_FILE=" +
-                                         Quote(count_file))
-                .exit_code,
-            0);
-  const long renames = std::stol(ReadText(count_file));
+  const std::string shim = Shim();
+  const long renames = CountedCleanRun("die-after-rename:0");
   ASSERT_GT(renames, 10);
   const auto clean = Hashes(root_ / "clean");
   // The first six renames (the first artifacts and their digests) and a
   // seeded sample of the rest.
-  std::set<long> dying;
-  for (long k = 1; k <= 6; ++k) dying.insert(k);
-  std::mt19937 random(25);
-  std::uniform_int_distribution<long> any(7, renames);
-  while (static_cast<long>(dying.size()) < std::min(renames, 12L)) dying.insert(any(random));
+  const std::set<long> dying = ToppedUp({1, 2, 3, 4, 5, 6}, 7, renames, std::min(renames, 12L), 25);
   int resumed = 0;
   for (const long k : dying) {
     const fs::path work = root_ / ("died_" + std::to_string(k));
@@ -178,7 +181,7 @@ TEST_F(Faults, DeathRightAfterARenameLeavesAStoreVerifyTrusts) {
 // not vouch for. A resumed run agrees with a clean one, so nothing made
 // from the corrupt file was trusted.
 TEST_F(Faults, DeathOverACorruptArtifactTrustsNothingWrongly) {
-  const std::string shim = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM;
+  const std::string shim = Shim();
   ASSERT_EQ(Run(root_ / "clean").exit_code, 0);
   const auto clean = Hashes(root_ / "clean");
   fs::path denoise;
@@ -214,7 +217,7 @@ TEST_F(Faults, DeathOverACorruptArtifactTrustsNothingWrongly) {
 
 TEST_F(Faults, ReadOnlyStoreIsExitTwoAndStillReadable) {
   ASSERT_EQ(Run(root_ / "w", "regions").exit_code, 0);
-  const std::string readonly = std::string("LD_PRELOAD=") + DEMOPLAN_FAULT_SHIM +
+  const std::string readonly = Shim() +
                                " DEMOPLAN_FAULT=erofs DEMOPLAN_FAULT_PREFIX=" +
                                Quote(root_ / "w");
   const Outcome run = Run(root_ / "w", "regions", readonly);
